@@ -1,0 +1,207 @@
+"""One bowl and its puja as plain arrays, advanced block by block.
+
+:class:`BowlEngine` owns the arrays that :func:`singingbowl.kernel.advance_bowl`
+reads and writes, and offers the operations a caller needs between blocks:
+set the force and speed, press or launch the puja, change the side, save and
+restore the state. It does no I/O.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kernel import advance_bowl
+from .layout import (
+    N_DIAG,
+    N_PARAMS,
+    N_WORK_ROWS,
+    P_CC,
+    P_CONVECTIVE,
+    P_EPS,
+    P_H,
+    P_KC,
+    P_MASS,
+    P_MAX_ENERGY,
+    P_MUD,
+    P_MUS,
+    P_RADIUS,
+    P_SCHEME,
+    P_SIDE,
+    P_SUBSTEPS,
+    P_V0,
+    SCHEME_EXPLICIT,
+    SCHEME_IMPLICIT,
+    STATUS_OK,
+    W_INV_N,
+    W_N,
+    state_size,
+    z_index,
+)
+from .model import Bowl, Listener, Puja
+
+SIDES = {"external": 1.0, "internal": -1.0}
+SCHEMES = {"explicit": SCHEME_EXPLICIT, "implicit": SCHEME_IMPLICIT}
+
+#: Sub-steps per output sample of the live (implicit) setting.
+DEFAULT_SUBSTEPS = 4
+#: Energy (J) above which a voice is declared unstable, muted and reset.
+DEFAULT_MAX_ENERGY = 50.0
+
+
+def side_sign(side: str) -> float:
+    """+1 for ``"external"`` (puja outside, pushing in), -1 for ``"internal"``."""
+    try:
+        return SIDES[side]
+    except KeyError:
+        raise ValueError(f"side: must be one of {sorted(SIDES)}, got {side!r}") from None
+
+
+def resolve_step(sample_rate: float, dt: float | None, substeps: int | None):
+    """Sub-steps per sample M and sub-step h (s) from a requested dt or M.
+
+    ``dt`` is rounded so that a whole number of sub-steps fits in a sample:
+    ``M = round(1 / (sample_rate dt))``, ``h = 1 / (sample_rate M)``.
+    """
+    if not (np.isfinite(sample_rate) and sample_rate > 0):
+        raise ValueError(f"sample_rate: must be > 0 Hz, got {sample_rate!r}")
+    if dt is not None and substeps is not None:
+        raise ValueError("give dt or substeps, not both")
+    if dt is not None:
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt: must be > 0 s, got {dt!r}")
+        m = max(1, int(round(1.0 / (sample_rate * dt))))
+    elif substeps is None:
+        m = DEFAULT_SUBSTEPS
+    else:
+        if not (float(substeps).is_integer() and substeps >= 1):
+            raise ValueError(f"substeps: must be an integer >= 1, got {substeps!r}")
+        m = int(substeps)
+    return m, 1.0 / (sample_rate * m)
+
+
+class BowlEngine:
+    """A bowl, a puja and their state, stepped by the Numba kernel.
+
+    Parameters
+    ----------
+    bowl : Bowl
+    puja : Puja
+    sample_rate : float
+        Output sample rate, Hz.
+    substeps : int, optional
+        Sub-steps per output sample (default :data:`DEFAULT_SUBSTEPS`).
+    dt : float, optional
+        Requested sub-step, s (rounded, see :func:`resolve_step`).
+    side : {"external", "internal"}
+    scheme : {"implicit", "explicit"}
+        How contact and friction forces are held over a sub-step (see
+        :mod:`singingbowl.kernel`).
+    convective : bool
+        Include the convective (moving-load) terms of Eq. 11.
+    listener : Listener, optional
+    """
+
+    def __init__(self, bowl: Bowl, puja: Puja, sample_rate: float = 48000.0, *,
+                 substeps=None, dt=None, side="external", scheme="implicit",
+                 convective=True, listener=None, max_energy=DEFAULT_MAX_ENERGY):
+        if scheme not in SCHEMES:
+            raise ValueError(f"scheme: must be one of {sorted(SCHEMES)}, got {scheme!r}")
+        self.bowl = bowl
+        self.puja = puja
+        self.sample_rate = float(sample_rate)
+        self.substeps, self.h = resolve_step(self.sample_rate, dt, substeps)
+        self.scheme = scheme
+        self.listener = listener or Listener()
+        n = bowl.n_modes
+        self.orders = np.asarray(bowl.orders, dtype=np.int64)
+        self.coef = bowl.coefficients(self.h)
+        self.params = np.zeros(N_PARAMS)
+        p = self.params
+        p[P_KC] = puja.contact_stiffness_n_per_m
+        p[P_CC] = puja.contact_damping_n_s_per_m
+        p[P_MASS] = puja.mass_kg
+        p[P_MUS] = puja.mu_s
+        p[P_MUD] = puja.mu_d
+        p[P_V0] = puja.v0_m_per_s
+        p[P_EPS] = puja.eps_m_per_s
+        p[P_RADIUS] = bowl.radius_m
+        p[P_SIDE] = side_sign(side)
+        p[P_H] = self.h
+        p[P_CONVECTIVE] = 1.0 if convective else 0.0
+        p[P_SCHEME] = SCHEMES[scheme]
+        p[P_SUBSTEPS] = self.substeps
+        p[P_MAX_ENERGY] = max_energy
+        self.lis_c, self.lis_s = self.listener.weights(bowl, self.sample_rate)
+        self.work = np.zeros((N_WORK_ROWS, n))
+        self.work[W_N] = self.orders
+        self.work[W_INV_N] = 1.0 / self.orders
+        self.state = np.zeros(state_size(n))
+        self.status = STATUS_OK
+
+    # -- state ------------------------------------------------------------
+    @property
+    def side(self) -> str:
+        return "external" if self.params[P_SIDE] > 0 else "internal"
+
+    @property
+    def n_channels(self) -> int:
+        return self.lis_c.shape[0]
+
+    def reset(self):
+        """Bowl at rest, puja at rest touching the rim (no penetration)."""
+        self.state[:] = 0.0
+        self.status = STATUS_OK
+
+    def launch(self, speed_m_per_s: float):
+        """Place the puja on the rim surface at the contact angle and give it
+        ``speed_m_per_s`` towards the bowl (a strike). The bowl keeps moving."""
+        if not (np.isfinite(speed_m_per_s) and speed_m_per_s >= 0):
+            raise ValueError(f"strike speed: must be >= 0 m/s, got {speed_m_per_s!r}")
+        iz = z_index(self.bowl.n_modes)
+        self.state[iz] = self.rim_displacement_at_contact()
+        self.state[iz + 1] = -self.params[P_SIDE] * speed_m_per_s
+
+    def rim_displacement_at_contact(self) -> float:
+        """Radial rim displacement Y^R at the current contact angle, m."""
+        n = self.bowl.n_modes
+        theta = self.state[4 * n + 2]
+        ang = self.orders * theta
+        return float(self.state[:n] @ np.cos(ang) + self.state[2 * n:3 * n] @ np.sin(ang))
+
+    def get_state(self) -> np.ndarray:
+        return self.state.copy()
+
+    def set_state(self, state) -> None:
+        state = np.asarray(state, dtype=np.float64)
+        if state.shape != self.state.shape:
+            raise ValueError(f"state: expected shape {self.state.shape}, got {state.shape}")
+        self.state[:] = state
+
+    # -- stepping ---------------------------------------------------------
+    def run(self, force, speed, out=None, diag=None):
+        """Advance by ``len(force)`` output samples.
+
+        Parameters
+        ----------
+        force, speed : np.ndarray [shape=(n,)]
+            Normal force per sample (N, >= 0) and puja speed (m/s, signed).
+        out : np.ndarray [shape=(channels, n)], optional
+            Listener output, m/s; allocated when not given.
+        diag : np.ndarray [shape=(N_DIAG, n)], optional
+            Diagnostics; pass ``np.empty((N_DIAG, 0))`` to skip them.
+
+        Returns
+        -------
+        (np.ndarray, np.ndarray)
+            ``out`` and ``diag``.
+        """
+        force = np.ascontiguousarray(force, dtype=np.float64)
+        speed = np.ascontiguousarray(speed, dtype=np.float64)
+        n = force.shape[0]
+        if out is None:
+            out = np.empty((self.n_channels, n))
+        if diag is None:
+            diag = np.empty((N_DIAG, n))
+        self.status = advance_bowl(self.state, self.coef, self.orders, self.params,
+                                   force, speed, self.lis_c, self.lis_s, out, diag, self.work)
+        return out, diag

@@ -1,0 +1,520 @@
+"""Numba block kernel: one bowl, one puja, a block of output samples.
+
+The kernel is pure: it reads and writes plain float64 arrays (layout in
+:mod:`singingbowl.layout`), allocates nothing, and holds no Python object, so
+it compiles once (cached on disk) and can be called from any thread or from a
+compiled audio callback. Rendering a run in one block or in many gives the
+same samples bit for bit: everything a block needs is in ``state``.
+
+Physics (Eqs. 1-16 of the seed paper; signs derived in ``docs/physics.md``)::
+
+    m_n q_n'' + c_n q_n' + k_n q_n = f^R phi_R(theta_c) + f^T phi_T(theta_c)
+    m Z''  = -s F_N - f^R                                  (s = +1 external)
+    delta  = s (Y^R(theta_c) - Z)                           penetration, m
+    f^R    = -s max(0, K_c delta + C_c d(delta)/dt)         on the bowl, N
+    w      = v_T - dY^T(theta_c)/dt                         slip, m/s
+    f^T    = mu(w) |f^R| sign(w)                            on the bowl, N
+
+Two ways of holding the contact and friction forces over a sub-step ``h``:
+
+explicit (``SCHEME_EXPLICIT``, the paper's reference)
+    forces from the state at the start of the step. The contact force then
+    acts half a step late, a negative damper of about ``K_c h / 2``.
+implicit (``SCHEME_IMPLICIT``, the live setting)
+    the end-of-step state is linear in the two forces (exact modal step with
+    the force held), so the contact force is solved together with the step at
+    the step's midpoint, ``K_c (delta_0 + delta_1)/2 + C_c (delta_1 - delta_0)/h``,
+    and the friction force from the end-of-step slip. The contact spring is
+    then exactly conservative over a step and the scheme is second order.
+
+The modal forces are projected on the mode shapes at the contact angle that
+the scheme evaluates the force at (start of the step for explicit, end for
+implicit). The convective terms (Eq. 11) enter through the penetration rate and
+the slip, which use the change of the rim displacement *at the moving contact*
+(on) or at a fixed angle (off).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .friction import friction_force, solve_implicit_friction
+from .layout import (
+    C_A,
+    C_AP,
+    C_B,
+    C_BP,
+    C_DAMP,
+    C_G,
+    C_GV,
+    C_MASS,
+    C_STIFF,
+    D_CONTACT,
+    D_DELTA,
+    D_EMODAL,
+    D_EPUJA,
+    D_FR,
+    D_FT,
+    D_PCD,
+    D_PF,
+    D_PMD,
+    D_PML,
+    D_PPUSH,
+    D_SLIP,
+    D_VR,
+    D_VR_CONV,
+    D_VT,
+    D_VT_CONV,
+    D_Z,
+    P_CC,
+    P_CONVECTIVE,
+    P_EPS,
+    P_H,
+    P_KC,
+    P_MASS,
+    P_MAX_ENERGY,
+    P_MUD,
+    P_MUS,
+    P_RADIUS,
+    P_SCHEME,
+    P_SIDE,
+    P_SUBSTEPS,
+    P_V0,
+    STATUS_OK,
+    STATUS_RESET,
+    W_C0,
+    W_C1,
+    W_CD,
+    W_HQA,
+    W_HQB,
+    W_HVA,
+    W_HVB,
+    W_INV_N,
+    W_N,
+    W_S0,
+    W_S1,
+    W_SD,
+)
+from .numba_flags import FASTMATH
+
+TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _angles(theta, dtheta, orders, work):
+    """Fill cos/sin of ``n theta`` (rows C0, S0) and ``n dtheta`` (CD, SD).
+
+    Multiples by the angle-addition recurrence: 4 library calls per sample,
+    whatever the number of modes.
+    """
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    cd = math.cos(dtheta)
+    sd = math.sin(dtheta)
+    cn, sn, cdn, sdn = 1.0, 0.0, 1.0, 0.0
+    idx = 0
+    n_modes = orders.shape[0]
+    order = 0
+    while idx < n_modes:
+        order += 1
+        cn, sn = cn * ct - sn * st, sn * ct + cn * st
+        cdn, sdn = cdn * cd - sdn * sd, sdn * cd + cdn * sd
+        if order == orders[idx]:
+            work[W_C0, idx] = cn
+            work[W_S0, idx] = sn
+            work[W_CD, idx] = cdn
+            work[W_SD, idx] = sdn
+            idx += 1
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _damping_power(state, coef, n_modes):
+    """Instantaneous modal damping loss ``sum c_n v_n^2``, W."""
+    p = 0.0
+    for i in range(n_modes):
+        va = state[n_modes + i]
+        vb = state[3 * n_modes + i]
+        p += coef[0, C_DAMP, i] * va * va + coef[1, C_DAMP, i] * vb * vb
+    return p
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _substep_explicit(state, coef, work, n_modes, par, force_n, v_t, omega):
+    """One sub-step with contact and friction forces from the start state.
+
+    Returns ``(f_R, f_T, w, W_f, W_push, W_ml, W_cd, pd1)``: forces on the
+    bowl (N), slip (m/s), works over the step (J) and the damping power at the
+    end of the step (W).
+    """
+    n = n_modes
+    h = par[P_H]
+    side = par[P_SIDE]
+    kc = par[P_KC]
+    cc = par[P_CC]
+    mp = par[P_MASS]
+    conv = par[P_CONVECTIVE]
+    iz = 4 * n
+    z0 = state[iz]
+    zd0 = state[iz + 1]
+    yr0 = 0.0
+    yt0 = 0.0
+    yr0v = 0.0
+    yt0v = 0.0
+    yr0th = 0.0
+    yt0th = 0.0
+    for i in range(n):
+        qa = state[i]
+        va = state[n + i]
+        qb = state[2 * n + i]
+        vb = state[3 * n + i]
+        c0 = work[W_C0, i]
+        s0 = work[W_S0, i]
+        inv = work[W_INV_N, i]
+        yr0 += qa * c0 + qb * s0
+        yt0 += (qb * c0 - qa * s0) * inv
+        yr0v += va * c0 + vb * s0
+        yt0v += (vb * c0 - va * s0) * inv
+        yr0th += (qb * c0 - qa * s0) * work[W_N, i]
+        yt0th -= qa * c0 + qb * s0
+    delta0 = side * (yr0 - z0)
+    fc = 0.0
+    if delta0 > 0.0:
+        ddelta0 = side * (yr0v + conv * omega * yr0th - zd0)
+        fc = kc * delta0 + cc * ddelta0
+        if fc < 0.0:
+            fc = 0.0
+    w = v_t - (yt0v + conv * omega * yt0th)
+    ft = friction_force(w, fc, par[P_MUS], par[P_MUD], par[P_V0], par[P_EPS])
+    fr = -side * fc
+    yr1 = 0.0
+    yr1p = 0.0
+    yt1p = 0.0
+    pd1 = 0.0
+    for i in range(n):
+        c0 = work[W_C0, i]
+        s0 = work[W_S0, i]
+        inv = work[W_INV_N, i]
+        fa = fr * c0 - ft * s0 * inv
+        fb = fr * s0 + ft * c0 * inv
+        qa = state[i]
+        va = state[n + i]
+        qb = state[2 * n + i]
+        vb = state[3 * n + i]
+        qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
+        va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
+        qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
+        vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
+        state[i] = qa1
+        state[n + i] = va1
+        state[2 * n + i] = qb1
+        state[3 * n + i] = vb1
+        yr1p += qa1 * c0 + qb1 * s0
+        yt1p += (qb1 * c0 - qa1 * s0) * inv
+        yr1 += qa1 * work[W_C1, i] + qb1 * work[W_S1, i]
+        pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
+    f_puja = -side * force_n - fr
+    z1 = z0 + h * zd0 + 0.5 * h * h * f_puja / mp
+    state[iz] = z1
+    state[iz + 1] = zd0 + h * f_puja / mp
+    delta1 = side * (yr1 - z1)
+    w_f = ft * (yt1p - yt0)
+    w_push = -side * force_n * (z1 - z0)
+    w_ml = -fr * (yr1 - yr1p)
+    w_cd = 0.0
+    if fc > 0.0:
+        w_cd = (fc - kc * delta0) * (delta1 - delta0)
+    return fr, ft, w, w_f, w_push, w_ml, w_cd, pd1
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _substep_implicit(state, coef, work, n_modes, par, force_n, v_t):
+    """One sub-step with contact and friction solved together with the step.
+
+    Same return values as :func:`_substep_explicit`.
+    """
+    n = n_modes
+    h = par[P_H]
+    side = par[P_SIDE]
+    kc = par[P_KC]
+    cc = par[P_CC]
+    mp = par[P_MASS]
+    conv = par[P_CONVECTIVE]
+    iz = 4 * n
+    z0 = state[iz]
+    zd0 = state[iz + 1]
+    yr0 = 0.0  # Y^R(theta_0, q_0)
+    yt0 = 0.0
+    yr0p = 0.0  # Y^R(theta_1, q_0)
+    yt0p = 0.0
+    hyr1 = 0.0  # Y^R(theta_1, free step)
+    hyt1 = 0.0
+    srr = 0.0  # compliances of Y^R, Y^T at theta_1 to f^R, f^T, m/N
+    stt = 0.0
+    srt = 0.0
+    for i in range(n):
+        qa = state[i]
+        va = state[n + i]
+        qb = state[2 * n + i]
+        vb = state[3 * n + i]
+        c0 = work[W_C0, i]
+        s0 = work[W_S0, i]
+        c1 = work[W_C1, i]
+        s1 = work[W_S1, i]
+        inv = work[W_INV_N, i]
+        ga = coef[0, C_G, i]
+        gb = coef[1, C_G, i]
+        hqa = coef[0, C_A, i] * qa + coef[0, C_B, i] * va
+        hqb = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb
+        work[W_HQA, i] = hqa
+        work[W_HQB, i] = hqb
+        work[W_HVA, i] = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va
+        work[W_HVB, i] = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb
+        yr0 += qa * c0 + qb * s0
+        yt0 += (qb * c0 - qa * s0) * inv
+        yr0p += qa * c1 + qb * s1
+        yt0p += (qb * c1 - qa * s1) * inv
+        hyr1 += hqa * c1 + hqb * s1
+        hyt1 += (hqb * c1 - hqa * s1) * inv
+        srr += ga * c1 * c1 + gb * s1 * s1
+        stt += (ga * s1 * s1 + gb * c1 * c1) * inv * inv
+        srt += (gb - ga) * s1 * c1 * inv
+    hh2m = 0.5 * h * h / mp
+    zhat1 = z0 + h * zd0 - hh2m * side * force_n
+    delta0 = side * (yr0 - z0)
+    if conv != 0.0:
+        delta0r = delta0
+        yt0r = yt0
+    else:
+        delta0r = side * (yr0p - z0)
+        yt0r = yt0p
+    dhat1 = side * (hyr1 - zhat1)
+    w_hat = v_t - (hyt1 - yt0r) / h
+    fc = 0.0
+    ft = 0.0
+    w = w_hat
+    if delta0 + dhat1 > 0.0:
+        c_r = srr + hh2m
+        kappa = 0.5 * kc + cc / h
+        p0 = 0.5 * kc * (delta0 + dhat1) + cc * (dhat1 - delta0r) / h
+        b = stt / h
+        for _ in range(8):
+            fc_new = (p0 + kappa * side * srt * ft) / (1.0 + kappa * c_r)
+            if fc_new < 0.0:
+                fc_new = 0.0
+            w, ft = solve_implicit_friction(
+                w_hat + side * srt * fc_new / h, b, fc_new,
+                par[P_MUS], par[P_MUD], par[P_V0], par[P_EPS],
+            )
+            done = srt == 0.0 or abs(fc_new - fc) <= 1e-13 * (abs(fc_new) + 1e-9)
+            fc = fc_new
+            if done:
+                break
+    fr = -side * fc
+    yr1 = 0.0
+    yt1 = 0.0
+    pd1 = 0.0
+    for i in range(n):
+        c1 = work[W_C1, i]
+        s1 = work[W_S1, i]
+        inv = work[W_INV_N, i]
+        fa = fr * c1 - ft * s1 * inv
+        fb = fr * s1 + ft * c1 * inv
+        qa1 = work[W_HQA, i] + coef[0, C_G, i] * fa
+        qb1 = work[W_HQB, i] + coef[1, C_G, i] * fb
+        va1 = work[W_HVA, i] + coef[0, C_GV, i] * fa
+        vb1 = work[W_HVB, i] + coef[1, C_GV, i] * fb
+        state[i] = qa1
+        state[n + i] = va1
+        state[2 * n + i] = qb1
+        state[3 * n + i] = vb1
+        yr1 += qa1 * c1 + qb1 * s1
+        yt1 += (qb1 * c1 - qa1 * s1) * inv
+        pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
+    z1 = zhat1 - hh2m * fr
+    state[iz] = z1
+    state[iz + 1] = zd0 + h * (-side * force_n - fr) / mp
+    delta1 = side * (yr1 - z1)
+    w_f = ft * (yt1 - yt0p)
+    w_push = -side * force_n * (z1 - z0)
+    w_ml = -fr * (yr0p - yr0)
+    w_cd = 0.0
+    if fc > 0.0:
+        w_cd = (fc - 0.5 * kc * (delta0 + delta1)) * (delta1 - delta0)
+    return fr, ft, w, w_f, w_push, w_ml, w_cd, pd1
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag, work):
+    """Advance one bowl over ``force.shape[0]`` output samples.
+
+    Parameters
+    ----------
+    state : np.ndarray [shape=(4N+3,)]
+        Bowl and puja state (layout in :mod:`singingbowl.layout`); updated.
+    coef : np.ndarray [shape=(2, 9, N)]
+        Per family (A, B) the exact-step coefficients and m, c, k per mode.
+    orders : np.ndarray [shape=(N,), dtype=int64]
+        Circumferential orders n, ascending.
+    par : np.ndarray [shape=(N_PARAMS,)]
+        Scalar parameters (units in :mod:`singingbowl.layout`).
+    force : np.ndarray [shape=(n_samples,)]
+        Player's normal force F_N per output sample, N (>= 0).
+    speed : np.ndarray [shape=(n_samples,)]
+        Puja tangential speed v_T per output sample, m/s (signed).
+    lis_c, lis_s : np.ndarray [shape=(channels, N)]
+        Listener weights ``w_n cos(n alpha)`` and ``w_n sin(n alpha)``.
+    out : np.ndarray [shape=(channels, n_samples)]
+        Listener signals (weighted radial rim velocity), m/s; written.
+    diag : np.ndarray [shape=(N_DIAG, n_samples)] or [shape=(N_DIAG, 0)]
+        Diagnostics (rows in ``DIAG_NAMES``); written when it has columns.
+    work : np.ndarray [shape=(N_WORK_ROWS, N)]
+        Scratch space; row ``W_INV_N`` must hold ``1/n`` on entry.
+
+    Returns
+    -------
+    int
+        ``STATUS_OK``, or ``STATUS_RESET`` when the voice went unstable (an
+        energy above ``par[P_MAX_ENERGY]`` or not finite): the state is then
+        reset to rest and the rest of the block is silent.
+    """
+    n = orders.shape[0]
+    n_samples = force.shape[0]
+    n_ch = out.shape[0]
+    want_diag = diag.shape[1] > 0
+    iz = 4 * n
+    m_sub = int(par[P_SUBSTEPS])
+    h = par[P_H]
+    side = par[P_SIDE]
+    kc = par[P_KC]
+    mp = par[P_MASS]
+    radius = par[P_RADIUS]
+    conv = par[P_CONVECTIVE]
+    implicit = par[P_SCHEME] != 0.0
+    status = STATUS_OK
+    for j in range(n_samples):
+        if status != STATUS_OK:
+            for ch in range(n_ch):
+                out[ch, j] = 0.0
+            if want_diag:
+                for r in range(diag.shape[0]):
+                    diag[r, j] = 0.0
+            continue
+        force_n = force[j]
+        v_t = speed[j]
+        omega = v_t / radius
+        dtheta = omega * h
+        theta = state[iz + 2]
+        _angles(theta, dtheta, orders, work)
+        pd0 = _damping_power(state, coef, n)
+        sum_fr = 0.0
+        sum_ft = 0.0
+        sum_w = 0.0
+        w_f = 0.0
+        w_md = 0.0
+        w_cd = 0.0
+        w_push = 0.0
+        w_ml = 0.0
+        n_contact = 0
+        for _ in range(m_sub):
+            for i in range(n):
+                c0 = work[W_C0, i]
+                s0 = work[W_S0, i]
+                cd = work[W_CD, i]
+                sd = work[W_SD, i]
+                work[W_C1, i] = c0 * cd - s0 * sd
+                work[W_S1, i] = s0 * cd + c0 * sd
+            if implicit:
+                fr, ft, w, dwf, dwp, dwml, dwcd, pd1 = _substep_implicit(
+                    state, coef, work, n, par, force_n, v_t
+                )
+            else:
+                fr, ft, w, dwf, dwp, dwml, dwcd, pd1 = _substep_explicit(
+                    state, coef, work, n, par, force_n, v_t, omega
+                )
+            sum_fr += fr
+            sum_ft += ft
+            sum_w += w
+            w_f += dwf
+            w_push += dwp
+            w_ml += dwml
+            w_cd += dwcd
+            w_md += 0.5 * h * (pd0 + pd1)
+            pd0 = pd1
+            if fr != 0.0:
+                n_contact += 1
+            for i in range(n):
+                work[W_C0, i] = work[W_C1, i]
+                work[W_S0, i] = work[W_S1, i]
+        theta += m_sub * dtheta
+        if theta >= math.pi:
+            theta -= TWO_PI
+        elif theta < -math.pi:
+            theta += TWO_PI
+        state[iz + 2] = theta
+        # sample-end quantities, with cos/sin at the end angle in rows C0/S0
+        e_modal = 0.0
+        yr = 0.0
+        vr = 0.0
+        vt = 0.0
+        vr_th = 0.0
+        vt_th = 0.0
+        for i in range(n):
+            qa = state[i]
+            va = state[n + i]
+            qb = state[2 * n + i]
+            vb = state[3 * n + i]
+            e_modal += 0.5 * (
+                coef[0, C_MASS, i] * va * va + coef[0, C_STIFF, i] * qa * qa
+                + coef[1, C_MASS, i] * vb * vb + coef[1, C_STIFF, i] * qb * qb
+            )
+            c = work[W_C0, i]
+            s = work[W_S0, i]
+            inv = work[W_INV_N, i]
+            yr += qa * c + qb * s
+            vr += va * c + vb * s
+            vt += (vb * c - va * s) * inv
+            vr_th += (qb * c - qa * s) * work[W_N, i]
+            vt_th -= qa * c + qb * s
+        for ch in range(n_ch):
+            acc = 0.0
+            for i in range(n):
+                acc += lis_c[ch, i] * state[n + i] + lis_s[ch, i] * state[3 * n + i]
+            out[ch, j] = acc
+        z = state[iz]
+        zd = state[iz + 1]
+        delta = side * (yr - z)
+        e_puja = 0.5 * mp * zd * zd
+        if delta > 0.0:
+            e_puja += 0.5 * kc * delta * delta
+        if not (e_modal + e_puja < par[P_MAX_ENERGY]):
+            for i in range(state.shape[0]):
+                state[i] = 0.0
+            status = STATUS_RESET
+            for ch in range(n_ch):
+                out[ch, j] = 0.0
+            if want_diag:
+                for r in range(diag.shape[0]):
+                    diag[r, j] = 0.0
+            continue
+        if want_diag:
+            inv_t = 1.0 / (m_sub * h)
+            diag[D_VR, j] = vr + conv * omega * vr_th
+            diag[D_VT, j] = vt + conv * omega * vt_th
+            diag[D_VR_CONV, j] = omega * vr_th
+            diag[D_VT_CONV, j] = omega * vt_th
+            diag[D_FR, j] = sum_fr / m_sub
+            diag[D_FT, j] = sum_ft / m_sub
+            diag[D_PF, j] = w_f * inv_t
+            diag[D_PMD, j] = w_md * inv_t
+            diag[D_PCD, j] = w_cd * inv_t
+            diag[D_PPUSH, j] = w_push * inv_t
+            diag[D_PML, j] = w_ml * inv_t
+            diag[D_EMODAL, j] = e_modal
+            diag[D_EPUJA, j] = e_puja
+            diag[D_Z, j] = z
+            diag[D_DELTA, j] = delta
+            diag[D_SLIP, j] = sum_w / m_sub
+            diag[D_CONTACT, j] = n_contact / m_sub
+    return status

@@ -1,0 +1,115 @@
+"""Index layout of the plain arrays that the kernels read and write.
+
+Everything the kernel needs is in float64 arrays, so that the state of a bowl
+can be saved, copied, changed between blocks and resumed exactly.
+
+State vector of one bowl with ``N`` mode pairs (length ``4 N + 3``)::
+
+    [q_A (N) | v_A (N) | q_B (N) | v_B (N) | Z | dZ/dt | theta_c]
+
+``q`` in m (modal amplitudes are scaled so that the radial rim displacement
+of a unit amplitude is 1 m), ``v`` in m/s, ``Z`` in m (radial position of the
+puja's contact surface, positive outward from the undeformed rim), ``dZ/dt``
+in m/s, ``theta_c`` in rad (contact angle, kept in [-pi, pi)).
+"""
+
+from __future__ import annotations
+
+# --- state ----------------------------------------------------------------
+
+
+def state_size(n_modes: int) -> int:
+    """Length of one bowl's state vector."""
+    return 4 * n_modes + 3
+
+
+def z_index(n_modes: int) -> int:
+    """Index of the puja's radial position ``Z`` in the state vector."""
+    return 4 * n_modes
+
+
+# --- modal coefficients: coef[family, row, mode] ----------------------------
+C_A, C_B, C_AP, C_BP, C_G, C_GV, C_MASS, C_DAMP, C_STIFF = range(9)
+N_COEF_ROWS = 9
+
+# --- scalar parameters: params[index] ---------------------------------------
+P_KC = 0  # contact stiffness K_c, N/m
+P_CC = 1  # contact damping C_c, N s/m
+P_MASS = 2  # puja mass m, kg
+P_MUS = 3  # static friction coefficient mu_S
+P_MUD = 4  # asymptotic dynamic coefficient mu_D
+P_V0 = 5  # friction decay speed v0, m/s
+P_EPS = 6  # regularisation eps, m/s
+P_RADIUS = 7  # rim radius R, m
+P_SIDE = 8  # +1 external (puja outside, pushes in), -1 internal
+P_H = 9  # sub-step h, s
+P_CONVECTIVE = 10  # 1.0: convective terms of Eq. 11 on, 0.0 off
+P_SCHEME = 11  # 0.0: explicit (paper), 1.0: implicit contact/friction solve
+P_SUBSTEPS = 12  # sub-steps per output sample (integer-valued)
+P_MAX_ENERGY = 13  # bowl + puja energy beyond this (J) marks the voice unstable
+N_PARAMS = 14
+
+SCHEME_EXPLICIT = 0
+SCHEME_IMPLICIT = 1
+
+# --- scratch rows: work[row, mode] ----------------------------------------
+(
+    W_C0,  # cos(n theta) at the start of the sub-step
+    W_S0,
+    W_C1,  # cos(n theta) at the end of the sub-step
+    W_S1,
+    W_CD,  # cos(n Omega h): rotation per sub-step
+    W_SD,
+    W_HQA,  # free-step (zero force) modal state
+    W_HQB,
+    W_HVA,
+    W_HVB,
+    W_INV_N,  # 1/n, filled by the caller
+    W_N,  # n, filled by the caller
+) = range(12)
+N_WORK_ROWS = 12
+
+# --- diagnostics: diag[row, sample] -----------------------------------------
+DIAG_NAMES = (
+    "radial_velocity_contact",  # dY^R/dt at the contact (material derivative), m/s
+    "tangential_velocity_contact",  # dY^T/dt at the contact, m/s
+    "radial_velocity_convective",  # Omega dY^R/dtheta at the contact, m/s
+    "tangential_velocity_convective",  # Omega dY^T/dtheta at the contact, m/s
+    "radial_force",  # f^R on the bowl, mean over the sample, N
+    "friction_force",  # f^T on the bowl, mean over the sample, N
+    "power_friction",  # work of friction on the bowl / sample period, W
+    "power_modal_damping",  # modal damping loss, W
+    "power_contact_damping",  # contact damper loss, W
+    "power_push",  # work of the player's normal push on the puja, W
+    "power_moving_load",  # work of the travelling contact (Eq. 10 term), W
+    "energy_modal",  # bowl modal energy at the sample end, J
+    "energy_puja",  # puja kinetic + contact spring energy at the sample end, J
+    "puja_position",  # Z, m
+    "penetration",  # delta = side (Y^R - Z) at the contact, m
+    "slip_velocity",  # w = v_T - dY^T/dt, mean over the sample, m/s
+    "contact_fraction",  # fraction of sub-steps in contact
+)
+N_DIAG = len(DIAG_NAMES)
+(
+    D_VR,
+    D_VT,
+    D_VR_CONV,
+    D_VT_CONV,
+    D_FR,
+    D_FT,
+    D_PF,
+    D_PMD,
+    D_PCD,
+    D_PPUSH,
+    D_PML,
+    D_EMODAL,
+    D_EPUJA,
+    D_Z,
+    D_DELTA,
+    D_SLIP,
+    D_CONTACT,
+) = range(N_DIAG)
+
+# --- status codes returned by the kernel -------------------------------------
+STATUS_OK = 0
+STATUS_RESET = 1  # the voice went unstable; it was muted and reset
