@@ -12,6 +12,8 @@ import numpy as np
 
 from .kernel import advance_bowl
 from .layout import (
+    C_MASS,
+    C_STIFF,
     N_DIAG,
     N_PARAMS,
     N_WORK_ROWS,
@@ -167,6 +169,19 @@ class BowlEngine:
         theta = self.state[4 * n + 2]
         ang = self.orders * theta
         return float(self.state[:n] @ np.cos(ang) + self.state[2 * n:3 * n] @ np.sin(ang))
+
+    def energy(self) -> float:
+        """Bowl modal energy plus puja kinetic and contact-spring energy, J."""
+        n = self.bowl.n_modes
+        st, c = self.state, self.coef
+        e = 0.5 * (c[0, C_MASS] @ st[n:2 * n] ** 2 + c[0, C_STIFF] @ st[:n] ** 2
+                   + c[1, C_MASS] @ st[3 * n:4 * n] ** 2 + c[1, C_STIFF] @ st[2 * n:3 * n] ** 2)
+        iz = z_index(n)
+        e += 0.5 * self.puja.mass_kg * st[iz + 1] ** 2
+        delta = self.params[P_SIDE] * (self.rim_displacement_at_contact() - st[iz])
+        if delta > 0:
+            e += 0.5 * self.puja.contact_stiffness_n_per_m * delta**2
+        return float(e)
 
     def get_state(self) -> np.ndarray:
         return self.state.copy()

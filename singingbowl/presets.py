@@ -1,0 +1,233 @@
+"""Bowl and puja presets: TOML files validated into :class:`Bowl` / :class:`Puja`.
+
+A preset is found by name in the factory bank (``presets/bowls/*.toml`` and
+``presets/pujas/*.toml``, installed inside the package as
+``singingbowl/bank``) or given as a path. Every error names the file, the
+key, the value and what is allowed. Unknown keys are errors, with a
+did-you-mean, so that a misspelt key is never silently ignored.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .model import Bowl, Puja
+from .shell import hemispherical_mass_fraction, ring_mass_fraction
+
+SCHEMA_VERSION = 1
+DEFAULT_BOWL = "inacio-bowl2"
+DEFAULT_PUJA = "soft"
+
+
+class PresetError(ValueError):
+    """A preset file or name that cannot be used; the message says why."""
+
+
+def factory_dir() -> Path:
+    """Folder of the factory bank (installed package data, or the source tree)."""
+    installed = resources.files("singingbowl") / "bank"
+    if installed.is_dir():
+        return Path(str(installed))
+    return Path(__file__).resolve().parents[1] / "presets"
+
+
+def available(kind: str) -> list[str]:
+    """Names of the factory presets of ``kind`` ("bowls" or "pujas")."""
+    return sorted(p.stem for p in (factory_dir() / kind).glob("*.toml"))
+
+
+def _resolve(name_or_path, kind: str) -> Path:
+    text = str(name_or_path)
+    path = Path(text).expanduser()
+    if text.endswith(".toml") or path.parent != Path("."):
+        if not path.is_file():
+            raise PresetError(f"{text}: no such preset file")
+        return path
+    candidate = factory_dir() / kind / f"{text}.toml"
+    if candidate.is_file():
+        return candidate
+    names = available(kind)
+    close = difflib.get_close_matches(text, names, n=3)
+    hint = f"; did you mean {', '.join(close)}?" if close else ""
+    raise PresetError(f"unknown {kind[:-1]} preset {text!r}{hint} (available: {', '.join(names)})")
+
+
+class _Reader:
+    """Typed, range-checked access to one table of a preset file."""
+
+    def __init__(self, path: Path, table: dict, prefix: str, allowed: set[str]):
+        self.path, self.table, self.prefix = path, table, prefix
+        for key in table:
+            if key not in allowed:
+                close = difflib.get_close_matches(key, sorted(allowed), n=1)
+                hint = f" (did you mean '{prefix}{close[0]}'?)" if close else ""
+                raise self.error(key, table[key], f"unknown key{hint}; allowed keys: {', '.join(sorted(allowed))}")
+
+    def error(self, key, value, why) -> PresetError:
+        return PresetError(f"{self.path}: key '{self.prefix}{key}' = {value!r}: {why}")
+
+    def has(self, key) -> bool:
+        return key in self.table
+
+    def text(self, key, default=None) -> str:
+        if key not in self.table:
+            if default is None:
+                raise self.error(key, None, "missing (a string is required)")
+            return default
+        value = self.table[key]
+        if not isinstance(value, str):
+            raise self.error(key, value, "must be a string")
+        return value
+
+    def number(self, key, lo, hi, *, lo_open=False, hi_open=False, default=None, unit="") -> float:
+        if key not in self.table:
+            if default is None:
+                raise self.error(key, None, f"missing (a number {_range(lo, hi, lo_open, hi_open, unit)} is required)")
+            return default
+        value = self.table[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(key, value, f"must be a number {_range(lo, hi, lo_open, hi_open, unit)}")
+        self._check(key, value, float(value), lo, hi, lo_open, hi_open, unit)
+        return float(value)
+
+    def numbers(self, key, n, lo, hi, *, lo_open=False, hi_open=False, unit="", allow_scalar=True):
+        value = self.table[key]
+        if allow_scalar and isinstance(value, (int, float)) and not isinstance(value, bool):
+            items = [value] * n
+        elif isinstance(value, list):
+            items = value
+        else:
+            raise self.error(key, value, f"must be a list of {n} numbers" + (" or one number" if allow_scalar else ""))
+        if len(items) != n:
+            raise self.error(key, value, f"must have {n} values, one per mode order, got {len(items)}")
+        out = []
+        for i, item in enumerate(items):
+            if isinstance(item, bool) or not isinstance(item, (int, float)):
+                raise self.error(key, value, f"item {i} must be a number")
+            self._check(f"{key}[{i}]", value, float(item), lo, hi, lo_open, hi_open, unit)
+            out.append(float(item))
+        return np.array(out)
+
+    def _check(self, key, shown, x, lo, hi, lo_open, hi_open, unit):
+        ok = math.isfinite(x)
+        ok = ok and (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
+        if not ok:
+            raise self.error(key, shown, f"out of range: allowed {_range(lo, hi, lo_open, hi_open, unit)}")
+
+
+def _range(lo, hi, lo_open, hi_open, unit):
+    u = f" {unit}" if unit else ""
+    return f"{lo} {'<' if lo_open else '<='} value {'<' if hi_open else '<='} {hi}{u}"
+
+
+def _load_toml(path: Path) -> dict:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise PresetError(f"{path}: not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise PresetError(f"{path}: cannot read: {exc.strerror}") from None
+
+
+def _top(path: Path, data: dict, table: str) -> dict:
+    top = _Reader(path, data, "", {"schema_version", table, "modes"} if table == "bowl" else {"schema_version", table})
+    version = data.get("schema_version")
+    if version is None:
+        raise top.error("schema_version", None, f"missing (this version reads schema_version = {SCHEMA_VERSION})")
+    if version != SCHEMA_VERSION:
+        raise top.error("schema_version", version, f"unsupported: allowed {SCHEMA_VERSION}")
+    if not isinstance(data.get(table), dict):
+        raise top.error(table, data.get(table), f"missing table [{table}]")
+    return data
+
+
+BOWL_KEYS = {"name", "description", "source", "diameter_m", "mass_kg", "wall_thickness_m"}
+MODE_KEYS = {
+    "orders", "frequency_a_hz", "frequency_b_hz", "damping_ratio", "damping_ratio_a", "damping_ratio_b",
+    "modal_mass", "modal_mass_kg", "modal_mass_scale", "radiation_weight", "notes",
+}
+MODAL_MASS_RULES = {"hemispherical-shell": hemispherical_mass_fraction, "ring": ring_mass_fraction}
+
+
+def load_bowl(name_or_path=DEFAULT_BOWL) -> Bowl:
+    """Load and validate a bowl preset (factory name or path to a .toml)."""
+    path = _resolve(name_or_path, "bowls")
+    data = _top(path, _load_toml(path), "bowl")
+    b = _Reader(path, data["bowl"], "bowl.", BOWL_KEYS)
+    if not isinstance(data.get("modes"), dict):
+        raise PresetError(f"{path}: missing table [modes]")
+    m = _Reader(path, data["modes"], "modes.", MODE_KEYS)
+    diameter = b.number("diameter_m", 0.0, 3.0, lo_open=True, unit="m")
+    mass = b.number("mass_kg", 0.0, 200.0, lo_open=True, unit="kg")
+    if not m.has("orders"):
+        raise m.error("orders", None, "missing (a list of integers >= 2, ascending)")
+    orders = m.table["orders"]
+    if (not isinstance(orders, list) or not orders or any(isinstance(o, bool) or not isinstance(o, int) for o in orders)
+            or any(o < 2 for o in orders) or any(b2 <= a2 for a2, b2 in zip(orders, orders[1:]))):
+        raise m.error("orders", orders, "must be a list of integers >= 2, strictly ascending")
+    n = len(orders)
+    if not m.has("frequency_a_hz"):
+        raise m.error("frequency_a_hz", None, "missing (a list of frequencies in Hz, one per order)")
+    fa = m.numbers("frequency_a_hz", n, 0.0, 1e5, lo_open=True, unit="Hz", allow_scalar=False)
+    fb = m.numbers("frequency_b_hz", n, 0.0, 1e5, lo_open=True, unit="Hz", allow_scalar=False) if m.has("frequency_b_hz") else fa
+    if m.has("damping_ratio"):
+        if m.has("damping_ratio_a") or m.has("damping_ratio_b"):
+            raise m.error("damping_ratio", m.table["damping_ratio"], "give damping_ratio or damping_ratio_a/_b, not both")
+        za = zb = m.numbers("damping_ratio", n, 0.0, 1.0, hi_open=True)
+    else:
+        if not m.has("damping_ratio_a"):
+            raise m.error("damping_ratio", None, "missing (0 <= value < 1, one number or one per order)")
+        za = m.numbers("damping_ratio_a", n, 0.0, 1.0, hi_open=True)
+        zb = m.numbers("damping_ratio_b", n, 0.0, 1.0, hi_open=True) if m.has("damping_ratio_b") else za
+    scale = m.number("modal_mass_scale", 0.0, 100.0, lo_open=True, default=1.0)
+    if m.has("modal_mass_kg"):
+        if m.has("modal_mass"):
+            raise m.error("modal_mass", m.table["modal_mass"], "give modal_mass (a rule) or modal_mass_kg, not both")
+        masses = m.numbers("modal_mass_kg", n, 0.0, 200.0, lo_open=True, unit="kg") * scale
+    else:
+        rule = m.text("modal_mass", "hemispherical-shell")
+        if rule not in MODAL_MASS_RULES:
+            raise m.error("modal_mass", rule, f"unknown rule: allowed {', '.join(sorted(MODAL_MASS_RULES))}")
+        masses = mass * MODAL_MASS_RULES[rule](orders) * scale
+    weight = m.numbers("radiation_weight", n, 0.0, 1e3, unit="") if m.has("radiation_weight") else None
+    if b.has("wall_thickness_m"):
+        b.number("wall_thickness_m", 0.0, 0.1, lo_open=True, unit="m")
+    m.text("notes", "")
+    return Bowl(
+        name=b.text("name", path.stem), radius_m=0.5 * diameter, orders=tuple(orders),
+        frequency_a_hz=fa, frequency_b_hz=fb, damping_a=za, damping_b=zb,
+        mass_a_kg=masses, mass_b_kg=masses, radiation_weight=weight, mass_kg=mass,
+        source=b.text("source", ""), description=b.text("description", ""),
+    )
+
+
+PUJA_KEYS = {
+    "name", "description", "source", "mass_kg", "contact_stiffness_n_per_m", "contact_damping_n_s_per_m",
+    "mu_s", "mu_d", "v0_m_per_s", "eps_m_per_s",
+}
+
+
+def load_puja(name_or_path=DEFAULT_PUJA) -> Puja:
+    """Load and validate a puja preset (factory name or path to a .toml)."""
+    path = _resolve(name_or_path, "pujas")
+    data = _top(path, _load_toml(path), "puja")
+    p = _Reader(path, data["puja"], "puja.", PUJA_KEYS)
+    mu_s = p.number("mu_s", 0.0, 3.0)
+    return Puja(
+        name=p.text("name", path.stem),
+        mass_kg=p.number("mass_kg", 0.0, 10.0, lo_open=True, unit="kg"),
+        contact_stiffness_n_per_m=p.number("contact_stiffness_n_per_m", 1.0, 1e10, unit="N/m"),
+        contact_damping_n_s_per_m=p.number("contact_damping_n_s_per_m", 0.0, 1e5, unit="N s/m"),
+        mu_s=mu_s,
+        mu_d=p.number("mu_d", 0.0, mu_s, unit="(and <= mu_s)"),
+        v0_m_per_s=p.number("v0_m_per_s", 0.0, 100.0, lo_open=True, unit="m/s"),
+        eps_m_per_s=p.number("eps_m_per_s", 0.0, 0.1, lo_open=True, default=1e-4, unit="m/s"),
+        source=p.text("source", ""), description=p.text("description", ""),
+    )

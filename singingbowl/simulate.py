@@ -1,0 +1,175 @@
+"""``simulate``: run one bowl and its puja for a given time and collect the results."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .engine import BowlEngine
+from .layout import DIAG_NAMES, N_DIAG, STATUS_OK
+from .model import Bowl, Listener, Puja
+from .presets import load_bowl, load_puja
+
+
+@dataclass
+class SimulationResult:
+    """Audio and diagnostics of a run, at the output rate.
+
+    Attributes
+    ----------
+    sample_rate : float
+        Output rate, Hz.
+    t : np.ndarray [shape=(n,)]
+        Time at the end of each output sample, s.
+    listener : np.ndarray [shape=(channels, n)]
+        What each listener hears: radial rim velocity at its azimuth, weighted
+        per mode, m/s.
+    diagnostics : dict[str, np.ndarray]
+        Per-sample quantities named in :data:`singingbowl.layout.DIAG_NAMES`
+        (velocities m/s, forces N, powers W, energies J, positions m).
+    parameters : dict
+        Everything the run used (bowl, puja, side, force, speed, steps ...).
+    state : np.ndarray
+        Final state vector (can be given back to ``simulate`` to resume).
+    unstable : bool
+        True when the voice went unstable and was muted and reset.
+    """
+
+    sample_rate: float
+    t: np.ndarray
+    listener: np.ndarray
+    diagnostics: dict = field(default_factory=dict)
+    parameters: dict = field(default_factory=dict)
+    state: np.ndarray = None
+    unstable: bool = False
+
+    def __getitem__(self, name):
+        return self.diagnostics[name]
+
+    def energy_residual(self) -> np.ndarray:
+        """Energy balance residual per sample, J.
+
+        ``(E_modal + E_puja)[i] - (E_modal + E_puja)[i-1]`` minus the works
+        of friction, push and moving load less the modal and contact damping
+        losses over sample ``i`` (powers times the sample period). The first
+        sample is compared with the initial energy ``0`` when the run started
+        from rest.
+        """
+        d = self.diagnostics
+        e = d["energy_modal"] + d["energy_puja"]
+        e0 = self.parameters.get("initial_energy_j", 0.0)
+        de = np.diff(np.concatenate([[e0], e]))
+        net = d["power_friction"] + d["power_push"] + d["power_moving_load"] \
+            - d["power_modal_damping"] - d["power_contact_damping"]
+        return de - net / self.sample_rate
+
+
+def _per_sample(name, value, n):
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{name}: expected a number or {n} values (one per output sample), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: values must be finite")
+    return arr
+
+
+def simulate(bowl="inacio-bowl2", puja="soft", *, side="external", force=3.0, speed=0.3,
+             duration=1.0, sample_rate=48000.0, dt=None, substeps=None, scheme="implicit",
+             convective=True, listener=None, strike=None, state=None, block_size=None,
+             diagnostics=True, progress=None) -> SimulationResult:
+    """Rub or strike a bowl and return what a listener hears and what the model did.
+
+    Parameters
+    ----------
+    bowl : Bowl or str
+        A :class:`Bowl` or a preset name / path.
+    puja : Puja or str
+        A :class:`Puja` or a preset name / path.
+    side : {"external", "internal"}
+        Rub outside the rim (puja pushes in) or inside (puja pushes out).
+    force : float or np.ndarray
+        Player's normal force F_N, N (>= 0); one value or one per output sample.
+    speed : float or np.ndarray
+        Puja tangential speed v_T, m/s; its sign is the direction of travel.
+        The contact angle integrates Omega = v_T / R.
+    duration : float
+        Length of the run, s.
+    sample_rate : float
+        Output sample rate, Hz.
+    dt, substeps : float or int, optional
+        Sub-step in s (rounded to a whole number per sample) or sub-steps per
+        output sample. Default: 4 sub-steps per sample.
+    scheme : {"implicit", "explicit"}
+        ``"explicit"`` holds the forces from the start of each sub-step (the
+        paper's scheme, use with dt = 1e-6 s); ``"implicit"`` solves them with
+        the step (the live setting).
+    convective : bool
+        Include the convective terms of Eq. 11.
+    listener : Listener or sequence of float, optional
+        Listener azimuths in degrees (default stereo at -22.5 and +22.5).
+    strike : float, optional
+        Launch the puja at the rim with this speed, m/s (a strike; with
+        ``force > 0`` the rub starts from the strike). Without it, the puja
+        starts at rest on the rim and the push starts at t = 0.
+    state : np.ndarray, optional
+        State to resume from (``SimulationResult.state``).
+    block_size : int, optional
+        Samples per kernel call (the result does not depend on it).
+    diagnostics : bool
+        Collect the diagnostics (a little slower).
+    progress : callable, optional
+        Called as ``progress(done_samples, total_samples)`` after each block.
+
+    Returns
+    -------
+    SimulationResult
+    """
+    bowl = bowl if isinstance(bowl, Bowl) else load_bowl(bowl)
+    puja = puja if isinstance(puja, Puja) else load_puja(puja)
+    if listener is not None and not isinstance(listener, Listener):
+        listener = Listener(azimuths_deg=tuple(float(a) for a in np.atleast_1d(listener)))
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration: must be > 0 s, got {duration!r}")
+    engine = BowlEngine(bowl, puja, sample_rate, substeps=substeps, dt=dt, side=side, scheme=scheme,
+                        convective=convective, listener=listener)
+    n = int(round(duration * sample_rate))
+    force = _per_sample("force", force, n)
+    speed = _per_sample("speed", speed, n)
+    if np.any(force < 0):
+        raise ValueError("force: the normal force F_N must be >= 0 N (use side to choose the direction)")
+    if state is not None:
+        engine.set_state(state)
+    if strike is not None:
+        engine.launch(float(strike))
+    e0 = engine.energy()
+    out = np.empty((engine.n_channels, n))
+    diag = np.empty((N_DIAG, n if diagnostics else 0))
+    block = n if block_size is None else int(block_size)
+    if block < 1:
+        raise ValueError(f"block_size: must be >= 1, got {block_size!r}")
+    unstable = False
+    for start in range(0, n, block):
+        stop = min(n, start + block)
+        engine.run(force[start:stop], speed[start:stop], out[:, start:stop],
+                   diag[:, start:stop] if diagnostics else diag)
+        unstable |= engine.status != STATUS_OK
+        if progress is not None:
+            progress(stop, n)
+    t = np.arange(1, n + 1) / sample_rate
+    params = {
+        "bowl": bowl.name, "puja": puja.name, "side": side, "scheme": scheme, "convective": convective,
+        "sample_rate_hz": float(sample_rate), "substeps": engine.substeps, "dt_s": engine.h,
+        "duration_s": n / sample_rate, "force_n": force, "speed_m_per_s": speed,
+        "strike_m_per_s": float("nan") if strike is None else float(strike),
+        "listener_azimuths_deg": np.asarray(engine.listener.azimuths_deg), "initial_energy_j": e0,
+        "radius_m": bowl.radius_m, "orders": np.asarray(bowl.orders),
+        "contact_stiffness_n_per_m": puja.contact_stiffness_n_per_m,
+        "contact_damping_n_s_per_m": puja.contact_damping_n_s_per_m, "puja_mass_kg": puja.mass_kg,
+        "mu_s": puja.mu_s, "mu_d": puja.mu_d, "v0_m_per_s": puja.v0_m_per_s, "eps_m_per_s": puja.eps_m_per_s,
+    }
+    diags = {name: diag[i] for i, name in enumerate(DIAG_NAMES)} if diagnostics else {}
+    return SimulationResult(sample_rate=float(sample_rate), t=t, listener=out, diagnostics=diags,
+                            parameters=params, state=engine.get_state(), unstable=unstable)

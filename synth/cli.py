@@ -1,0 +1,140 @@
+"""The ``singingbowl`` command line.
+
+``singingbowl render OUT.wav`` renders a bowl offline (no audio device needed).
+Every bad argument is reported in one line that names the option and the
+allowed range, with exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+DEFAULTS = {
+    "bowl": "inacio-bowl2", "puja": "soft", "side": "external", "force": 3.0, "speed": 0.3,
+    "seconds": 12.0, "sample_rate": 48000.0,
+}
+
+
+def _ranged(name, lo, hi, kind=float, lo_open=False):
+    def parse(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a {'whole number' if kind is int else 'number'}, got {text!r}")
+        if not (math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi):
+            raise argparse.ArgumentTypeError(
+                f"{name} must be {'>' if lo_open else '>='} {lo} and <= {hi}, got {text}")
+        return value
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="singingbowl", description="Physically modelled Tibetan singing bowl.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    r = sub.add_parser("render", help="render a bowl to a WAV/FLAC file (offline, no audio device)",
+                       description="Render a rubbed or struck bowl to a sound file.")
+    r.add_argument("out", metavar="OUT.wav", help="output file (.wav or .flac)")
+    r.add_argument("--bowl", default=DEFAULTS["bowl"], help="bowl preset name or .toml file (default %(default)s)")
+    r.add_argument("--puja", default=DEFAULTS["puja"], help="puja preset name or .toml file (default %(default)s)")
+    r.add_argument("--side", choices=["external", "internal"], default=DEFAULTS["side"],
+                   help="rub outside (sings) or inside the rim (default %(default)s)")
+    r.add_argument("--force", type=_ranged("--force (N)", 0.0, 100.0), default=None,
+                   help="normal force F_N, N (default 3; 0 with --strike alone)")
+    r.add_argument("--speed", type=_ranged("--speed (m/s)", -5.0, 5.0), default=None,
+                   help="puja speed along the rim, m/s, signed (default 0.3; 0 with --strike alone)")
+    r.add_argument("--seconds", type=_ranged("--seconds", 0.0, 3600.0, lo_open=True),
+                   default=DEFAULTS["seconds"], help="duration, s (default %(default)s)")
+    r.add_argument("--sample-rate", type=_ranged("--sample-rate (Hz)", 8000, 384000, int),
+                   default=48000, help="output rate, Hz (default %(default)s)")
+    step = r.add_mutually_exclusive_group()
+    step.add_argument("--dt", type=_ranged("--dt (s)", 1e-8, 1e-3), help="sub-step, s (rounded to a whole number per sample)")
+    step.add_argument("--substeps", type=_ranged("--substeps", 1, 1000, int), help="sub-steps per output sample (default 4)")
+    r.add_argument("--scheme", choices=["implicit", "explicit"], default="implicit",
+                   help="contact/friction time stepping (default %(default)s; explicit is the paper's, use --dt 1e-6)")
+    r.add_argument("--no-convective", action="store_true", help="leave out the convective terms of Eq. 11")
+    r.add_argument("--strike", type=_ranged("--strike (m/s)", 0.0, 10.0), default=None,
+                   help="launch the puja at the rim at this speed, m/s (with --force the rub starts from the strike)")
+    r.add_argument("--listener", type=_ranged("--listener (deg)", -360.0, 360.0), nargs="+", metavar="DEG",
+                   help="listener azimuths, degrees (default -22.5 22.5: stereo)")
+    r.add_argument("--format", choices=["float", "pcm24", "pcm16"], default="float",
+                   help="sample format (default %(default)s)")
+    r.add_argument("--gain-db", type=_ranged("--gain-db", -120.0, 120.0), default=0.0,
+                   help="file full scale per m/s of rim velocity, dB (default 0: 1.0 = 1 m/s)")
+    r.add_argument("--normalize", action="store_true", help="scale the peak to -1 dBFS instead of --gain-db")
+    r.add_argument("--diagnostics", metavar="FILE.npz", help="also save velocities, forces, powers, energies")
+    prog = r.add_mutually_exclusive_group()
+    prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
+    prog.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
+    return parser
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr."""
+
+    def __init__(self, stream=sys.stderr, width=30):
+        self.stream, self.width, self.t0, self.last = stream, width, time.monotonic(), -1
+
+    def __call__(self, done, total):
+        pct = int(100 * done / max(total, 1))
+        if pct == self.last:
+            return
+        self.last = pct
+        fill = int(self.width * done / max(total, 1))
+        elapsed = time.monotonic() - self.t0
+        self.stream.write(f"\rrendering [{'#' * fill}{'.' * (self.width - fill)}] {pct:3d}%  {elapsed:5.1f} s")
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _render(args, parser) -> int:
+    from singingbowl import PresetError, simulate
+    from synth.render import RenderError, write_audio, write_diagnostics
+
+    if not args.out.lower().endswith((".wav", ".flac")):
+        parser.error(f"OUT must end in .wav or .flac, got {args.out!r}")
+    strike_only = args.strike is not None and args.force is None
+    force = args.force if args.force is not None else (0.0 if strike_only else DEFAULTS["force"])
+    speed = args.speed if args.speed is not None else (0.0 if strike_only else DEFAULTS["speed"])
+    if args.dt is not None and args.dt * args.sample_rate > 1:
+        parser.error(f"--dt must be <= 1/--sample-rate = {1 / args.sample_rate:.3g} s, got {args.dt}")
+    show = args.progress if args.progress is not None else (sys.stderr.isatty() and args.seconds > 2)
+    try:
+        result = simulate(
+            args.bowl, args.puja, side=args.side, force=force, speed=speed, duration=args.seconds,
+            sample_rate=float(args.sample_rate), dt=args.dt, substeps=args.substeps, scheme=args.scheme,
+            convective=not args.no_convective, listener=args.listener, strike=args.strike,
+            block_size=4800, diagnostics=args.diagnostics is not None,
+            progress=ProgressBar() if show else None,
+        )
+    except PresetError as exc:
+        print(f"singingbowl: error: {exc}", file=sys.stderr)
+        return 2
+    if result.unstable:
+        print("singingbowl: warning: the simulation went unstable and was muted; try more --substeps",
+              file=sys.stderr)
+    try:
+        gain = write_audio(args.out, result.listener, result.sample_rate, fmt=args.format,
+                           gain_db=args.gain_db, normalize=args.normalize)
+        if args.diagnostics:
+            write_diagnostics(args.diagnostics, result)
+    except RenderError as exc:
+        print(f"singingbowl: error: {exc}", file=sys.stderr)
+        return 2
+    peak = float(abs(result.listener).max()) * gain
+    print(f"wrote {args.out}: {result.t.size / result.sample_rate:.2f} s, {result.listener.shape[0]} channels, "
+          f"{result.sample_rate:.0f} Hz, gain {20 * math.log10(gain):+.1f} dB (full scale per m/s), "
+          f"peak {20 * math.log10(peak) if peak > 0 else -math.inf:.1f} dBFS")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == "render":
+        return _render(args, parser)
+    parser.print_help(sys.stderr)
+    return 2

@@ -1,0 +1,96 @@
+"""Offline rendering: a simulation to a WAV/FLAC file and a diagnostics archive.
+
+Gain convention (documented, no silent normalisation): a file sample is
+``10**(gain_db / 20) * listener`` with the listener signal in m/s, so at the
+default 0 dB full scale (1.0) is a weighted radial rim velocity of 1 m/s. A
+singing Bowl 2 peaks near 0.5 m/s. ``normalize=True`` instead scales the peak to
+-1 dBFS and says so.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+FORMATS = {"float": "FLOAT", "pcm24": "PCM_24", "pcm16": "PCM_16"}
+
+
+class RenderError(RuntimeError):
+    """A render that cannot be written; the message says why."""
+
+
+def to_file_samples(listener: np.ndarray, gain_db: float = 0.0, normalize: bool = False):
+    """Scale listener signals (m/s) to file samples.
+
+    Returns
+    -------
+    (np.ndarray [shape=(n, channels)], float)
+        Samples and the linear gain applied (full scale per m/s).
+    """
+    x = np.nan_to_num(np.asarray(listener, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0)
+    if normalize:
+        peak = float(np.max(np.abs(x))) if x.size else 0.0
+        gain = 10 ** (-1 / 20) / peak if peak > 0 else 1.0
+    else:
+        gain = 10 ** (gain_db / 20)
+    return (gain * x).T.copy(), gain
+
+
+def write_audio(path, listener, sample_rate, *, fmt="float", gain_db=0.0, normalize=False, log=sys.stderr):
+    """Write listener signals (m/s) to ``path`` (WAV or FLAC by extension).
+
+    Parameters
+    ----------
+    path : str or Path
+    listener : np.ndarray [shape=(channels, n)]
+    sample_rate : float
+        Hz; must be an integer number of Hz for the file header.
+    fmt : {"float", "pcm24", "pcm16"}
+        Sample format (FLAC supports only the PCM formats).
+    gain_db : float
+        File full scale per m/s, dB (ignored with ``normalize``).
+    normalize : bool
+        Scale the peak to -1 dBFS.
+
+    Returns
+    -------
+    float
+        The linear gain applied.
+    """
+    import soundfile as sf
+
+    if fmt not in FORMATS:
+        raise RenderError(f"format: must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    path = str(path)
+    subtype = FORMATS[fmt]
+    if path.lower().endswith(".flac") and subtype == "FLOAT":
+        subtype = "PCM_24"
+    samples, gain = to_file_samples(listener, gain_db, normalize)
+    peak = float(np.max(np.abs(samples))) if samples.size else 0.0
+    if subtype != "FLOAT" and peak > 1.0:
+        print(f"warning: peak {20 * np.log10(peak):.1f} dBFS clips in {fmt}; lower --gain-db or use --normalize",
+              file=log)
+        samples = np.clip(samples, -1.0, 1.0)
+    try:
+        sf.write(path, samples, int(round(sample_rate)), subtype=subtype)
+    except (RuntimeError, OSError, sf.LibsndfileError) as exc:
+        raise RenderError(f"{path}: cannot write audio: {exc}") from None
+    return gain
+
+
+def write_diagnostics(path, result) -> None:
+    """Save a :class:`singingbowl.SimulationResult` as a ``.npz`` archive.
+
+    Holds ``t`` (s), ``listener`` (channels x samples, m/s), every diagnostic
+    row (names and units in :data:`singingbowl.layout.DIAG_NAMES`), and the
+    parameters of the run as ``param_<name>``.
+    """
+    arrays = {"t": result.t, "listener": result.listener, "sample_rate": np.float64(result.sample_rate)}
+    arrays.update(result.diagnostics)
+    for key, value in result.parameters.items():
+        arrays[f"param_{key}"] = np.asarray(value)
+    try:
+        np.savez_compressed(path, **arrays)
+    except OSError as exc:
+        raise RenderError(f"{path}: cannot write diagnostics: {exc.strerror}") from None
