@@ -22,10 +22,14 @@ from .layout import (
     P_EPS,
     P_H,
     P_KC,
+    P_KAPPA,
+    P_INV_H,
+    P_HH2M,
     P_MASS,
     P_MAX_ENERGY,
     P_MUD,
     P_MUS,
+    P_MU_A,
     P_RADIUS,
     P_SCHEME,
     P_SIDE,
@@ -45,7 +49,7 @@ SIDES = {"external": 1.0, "internal": -1.0}
 SCHEMES = {"explicit": SCHEME_EXPLICIT, "implicit": SCHEME_IMPLICIT}
 
 #: Sub-steps per output sample of the live (implicit) setting.
-DEFAULT_SUBSTEPS = 4
+DEFAULT_SUBSTEPS = 2
 #: Energy (J) above which a voice is declared unstable, muted and reset.
 DEFAULT_MAX_ENERGY = 50.0
 
@@ -133,12 +137,16 @@ class BowlEngine:
         p[P_SCHEME] = SCHEMES[scheme]
         p[P_SUBSTEPS] = self.substeps
         p[P_MAX_ENERGY] = max_energy
+        p[P_KAPPA] = 0.5 * p[P_KC] + p[P_CC] / self.h
+        p[P_INV_H] = 1.0 / self.h
+        p[P_HH2M] = 0.5 * self.h**2 / puja.mass_kg
+        p[P_MU_A] = puja.mu_d + (puja.mu_s - puja.mu_d) * np.exp(-puja.eps_m_per_s / puja.v0_m_per_s)
         self.lis_c, self.lis_s = self.listener.weights(bowl, self.sample_rate)
         self.work = np.zeros((N_WORK_ROWS, n))
         self.work[W_N] = self.orders
         self.work[W_INV_N] = 1.0 / self.orders
         self.state = np.zeros(state_size(n))
-        self.status = STATUS_OK
+        self.reset()
 
     # -- state ------------------------------------------------------------
     @property
@@ -150,8 +158,9 @@ class BowlEngine:
         return self.lis_c.shape[0]
 
     def reset(self):
-        """Bowl at rest, puja at rest touching the rim (no penetration)."""
+        """Bowl at rest, puja at rest touching the rim (no penetration), contact angle 0."""
         self.state[:] = 0.0
+        self.state[z_index(self.bowl.n_modes) + 2] = 1.0  # cos(theta_c)
         self.status = STATUS_OK
 
     def launch(self, speed_m_per_s: float):
@@ -166,9 +175,20 @@ class BowlEngine:
     def rim_displacement_at_contact(self) -> float:
         """Radial rim displacement Y^R at the current contact angle, m."""
         n = self.bowl.n_modes
-        theta = self.state[4 * n + 2]
-        ang = self.orders * theta
+        ang = self.orders * self.contact_angle
         return float(self.state[:n] @ np.cos(ang) + self.state[2 * n:3 * n] @ np.sin(ang))
+
+    @property
+    def contact_angle(self) -> float:
+        """Contact angle theta_c, rad, in (-pi, pi]."""
+        iz = z_index(self.bowl.n_modes)
+        return float(np.arctan2(self.state[iz + 3], self.state[iz + 2]))
+
+    @contact_angle.setter
+    def contact_angle(self, theta: float):
+        iz = z_index(self.bowl.n_modes)
+        self.state[iz + 2] = np.cos(theta)
+        self.state[iz + 3] = np.sin(theta)
 
     def energy(self) -> float:
         """Bowl modal energy plus puja kinetic and contact-spring energy, J."""

@@ -20,7 +20,7 @@ from numba import njit
 from .numba_flags import FASTMATH
 
 
-@njit(cache=True, fastmath=FASTMATH, inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def mu_dynamic(speed, mu_s, mu_d, v0):
     """Sliding friction coefficient ``mu_D + (mu_S - mu_D) exp(-|w|/v0)`` (Eq. 13).
 
@@ -36,69 +36,121 @@ def mu_dynamic(speed, mu_s, mu_d, v0):
     return mu_d + (mu_s - mu_d) * math.exp(-speed / v0)
 
 
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def friction_force(w, normal, mu_s, mu_d, v0, eps):
-    """Tangential friction force on the bowl, N.
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def friction_coefficient(w, mu_a, mu_s, mu_d, inv_v0, eps):
+    """Signed friction coefficient ``f^T / |f^R|`` at slip ``w`` (m/s).
 
-    Parameters
-    ----------
-    w : float
-        Relative velocity of the puja with respect to the rim, m/s.
-    normal : float
-        Contact force magnitude ``|f^R| >= 0``, N.
-    mu_s, mu_d, v0, eps : float
-        Friction law: coefficients (1), decay speed (m/s), regularisation (m/s).
+    ``mu_a w / eps`` in pseudo-adherence, ``sign(w) mu_d(|w|)`` in sliding;
+    ``mu_a = mu_d(eps)`` makes the two meet at ``|w| = eps``; ``inv_v0 = 1/v0`` (s/m).
     """
     aw = abs(w)
     if aw < eps:
-        return mu_dynamic(eps, mu_s, mu_d, v0) * normal * w / eps
-    mu = mu_dynamic(aw, mu_s, mu_d, v0)
-    return mu * normal if w > 0.0 else -mu * normal
+        return mu_a * w / eps
+    mu = mu_d + (mu_s - mu_d) * math.exp(-aw * inv_v0)
+    return mu if w > 0.0 else -mu
 
 
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def solve_implicit_friction(a, b, normal, mu_s, mu_d, v0, eps):
-    """Solve ``w + b F(w) = a`` for the slip ``w`` and return ``(w, F(w))``.
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def friction_force(w, normal, mu_a, mu_s, mu_d, inv_v0, eps):
+    """Tangential friction force on the bowl, N, for slip ``w`` (m/s) and ``|f^R| = normal`` (N).
 
-    This is the friction half of the implicit step: the end-of-step slip
-    ``w`` depends linearly on the friction force through the bowl's
-    tangential compliance ``b`` (s/kg, > 0). ``w + b F(w)`` is increasing as
-    long as ``b * normal * (mu_S - mu_D) / v0 < 1`` (true by orders of
-    magnitude for bowls: about 1e-4), so the root is unique.
+    ``inv_v0`` is ``1 / v0`` (s/m); ``mu_a = mu_d(eps)``.
+    """
+    return friction_coefficient(w, mu_a, mu_s, mu_d, inv_v0, eps) * normal
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps):
+    """Solve the implicit step's contact and friction forces together.
+
+    The end-of-step slip and the contact force are affine in the friction
+    force ``f^T`` (because the modal step is exact with the forces held)::
+
+        w   = a_w - b_w f^T                (b_w > 0, (m/s)/N)
+        f_c = alpha + beta f^T             (contact force magnitude, N)
+        f^T = m(w) f_c                     (m: signed friction coefficient)
+
+    so ``f^T = m alpha / (1 - m beta)`` and one scalar equation in ``w`` is
+    left, ``r(w) = w + b_w m(w) alpha / (1 - m(w) beta) - a_w = 0``, with ``r``
+    increasing (by orders of magnitude of margin for bowls), so its root is
+    unique. The branch is decided first from ``r(+-eps)``; pseudo-adherence
+    is then (nearly) linear; sliding is solved by Newton on
+    ``(u - |a_w|)(1 - m beta') + b_w alpha m = 0`` (no division inside ``r``),
+    from the no-friction slip: two iterations and one ``exp`` in practice.
 
     Parameters
     ----------
-    a : float
-        Slip the rim would see with no friction force this step, m/s.
-    b : float
-        Compliance of the slip to the friction force, (m/s)/N.
-    normal : float
-        Contact force magnitude, N.
+    a_w, b_w : float
+        Slip with no friction force (m/s) and its compliance ((m/s)/N).
+    alpha, beta : float
+        Contact force with no friction force (N) and its slope (1).
+    mu_a, mu_s, mu_d : float
+        Adherence coefficient ``mu_d(eps)``, static and dynamic coefficients.
+    inv_v0 : float
+        1 / v0, s/m.
+    eps : float
+        Regularisation speed, m/s.
+
+    Returns
+    -------
+    (float, float, float)
+        Slip ``w`` (m/s), friction force ``f^T`` (N) and contact force
+        ``f_c`` (N, >= 0) on the bowl.
     """
-    if normal <= 0.0:
-        return a, 0.0
-    mu_a = mu_dynamic(eps, mu_s, mu_d, v0)
-    w_lin = a / (1.0 + b * mu_a * normal / eps)
-    if abs(w_lin) < eps:
-        return w_lin, mu_a * normal * w_lin / eps
-    target = abs(a)
-    u = target
-    dmu = (mu_s - mu_d) / v0
-    for _ in range(30):
-        ex = math.exp(-u / v0)
-        mu = mu_d + (mu_s - mu_d) * ex
-        g = u + b * normal * mu - target
-        dg = 1.0 - b * normal * dmu * ex
-        if dg < 0.5:
-            dg = 0.5
-        du = g / dg
-        u -= du
-        if u < eps:
-            u = eps
-        if abs(du) <= 1e-14 * u:
-            # first-order update of mu to the new u saves one exp()
-            mu += dmu * ex * du
-            break
-    if a > 0.0:
-        return u, mu * normal
-    return -u, -mu * normal
+    if alpha <= 0.0:
+        return a_w, 0.0, 0.0
+    sgn = 1.0 if a_w > 0.0 else -1.0
+    beta_s = beta * sgn
+    den_eps = 1.0 - mu_a * beta_s
+    if (sgn * a_w - eps) * den_eps > b_w * mu_a * alpha:
+        # sliding, u = |w| > eps. One exp() at the no-friction slip; the
+        # Newton corrections d = target - u are tiny (b_w alpha mu, about
+        # 1e-4 of u), so exp(-u/v0) = e_t exp(d/v0) with a 5-term series
+        # (error < (d/v0)^5/120); a full exp() when d/v0 is not small.
+        target = sgn * a_w
+        u = target
+        dmu = (mu_s - mu_d) * inv_v0
+        b_alpha = b_w * alpha
+        e_t = math.exp(-target * inv_v0)
+        m = mu_d
+        for _ in range(30):
+            x = (target - u) * inv_v0
+            if x < 1e-3:
+                ex = e_t * (1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0)))))
+            else:
+                ex = math.exp(-u * inv_v0)
+            m = mu_d + (mu_s - mu_d) * ex
+            dm = -dmu * ex
+            x = u - target
+            f = x * (1.0 - m * beta_s) + b_alpha * m
+            df = (1.0 - m * beta_s) - x * dm * beta_s + b_alpha * dm
+            if df < 0.5:
+                df = 0.5
+            du = f / df
+            u -= du
+            if u < eps:
+                u = eps
+            if abs(du) <= 1e-9 * u:
+                # quadratic convergence: the next correction would be ~(1e-9)^2
+                # relative; update m to first order instead of iterating again
+                m -= dm * du
+                break
+        w = sgn * u
+        m = sgn * m
+    else:
+        # pseudo-adherence, m = k_a w: r(w) = w + b_w k_a w alpha / (1 - k_a w beta)
+        k_a = mu_a / eps
+        w = a_w / (1.0 + b_w * k_a * alpha)
+        if beta != 0.0:
+            for _ in range(8):
+                den = 1.0 - k_a * w * beta
+                dw = (w + b_w * k_a * w * alpha / den - a_w) / (1.0 + b_w * k_a * alpha / (den * den))
+                w -= dw
+                if abs(dw) <= 1e-12 * (abs(w) + eps):
+                    break
+        m = k_a * w
+    ft = m * alpha / (1.0 - m * beta)
+    fc = alpha + beta * ft
+    if fc <= 0.0:
+        return a_w, 0.0, 0.0
+    return w, ft, fc

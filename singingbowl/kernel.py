@@ -40,7 +40,7 @@ import math
 
 from numba import njit
 
-from .friction import friction_force, solve_implicit_friction
+from .friction import friction_force, solve_contact_friction
 from .layout import (
     C_A,
     C_AP,
@@ -73,10 +73,14 @@ from .layout import (
     P_EPS,
     P_H,
     P_KC,
+    P_KAPPA,
+    P_INV_H,
+    P_HH2M,
     P_MASS,
     P_MAX_ENERGY,
     P_MUD,
     P_MUS,
+    P_MU_A,
     P_RADIUS,
     P_SCHEME,
     P_SIDE,
@@ -99,20 +103,23 @@ from .layout import (
 )
 from .numba_flags import FASTMATH
 
-TWO_PI = 2.0 * math.pi
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _rotation(dtheta):
+    """``(cos dtheta, sin dtheta)``; a Taylor series (error < 1e-20) for the
+    small angles of a sub-step, the library otherwise."""
+    if abs(dtheta) < 1e-2:
+        x2 = dtheta * dtheta
+        c = 1.0 - x2 * (0.5 - x2 * (1.0 / 24.0 - x2 * (1.0 / 720.0)))
+        s = dtheta * (1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0 - x2 * (1.0 / 5040.0))))
+        return c, s
+    return math.cos(dtheta), math.sin(dtheta)
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _angles(theta, dtheta, orders, work):
-    """Fill cos/sin of ``n theta`` (rows C0, S0) and ``n dtheta`` (CD, SD).
-
-    Multiples by the angle-addition recurrence: 4 library calls per sample,
-    whatever the number of modes.
-    """
-    ct = math.cos(theta)
-    st = math.sin(theta)
-    cd = math.cos(dtheta)
-    sd = math.sin(dtheta)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _angles(ct, st, cd, sd, orders, work):
+    """Fill cos/sin of ``n theta`` (rows C0, S0) and of ``n dtheta`` (CD, SD)
+    from the phasors ``(ct, st)`` and ``(cd, sd)`` by angle addition."""
     cn, sn, cdn, sdn = 1.0, 0.0, 1.0, 0.0
     idx = 0
     n_modes = orders.shape[0]
@@ -129,7 +136,7 @@ def _angles(theta, dtheta, orders, work):
             idx += 1
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _damping_power(state, coef, n_modes):
     """Instantaneous modal damping loss ``sum c_n v_n^2``, W."""
     p = 0.0
@@ -140,21 +147,16 @@ def _damping_power(state, coef, n_modes):
     return p
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _substep_explicit(state, coef, work, n_modes, par, force_n, v_t, omega):
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _substep_explicit(state, coef, work, n_modes, pk, force_n, v_t, omega, want_diag):
     """One sub-step with contact and friction forces from the start state.
 
     Returns ``(f_R, f_T, w, W_f, W_push, W_ml, W_cd, pd1)``: forces on the
     bowl (N), slip (m/s), works over the step (J) and the damping power at the
-    end of the step (W).
+    end of the step (W). The works are computed only with ``want_diag``.
     """
     n = n_modes
-    h = par[P_H]
-    side = par[P_SIDE]
-    kc = par[P_KC]
-    cc = par[P_CC]
-    mp = par[P_MASS]
-    conv = par[P_CONVECTIVE]
+    h, side, kc, cc, inv_mp, conv, hh2m, inv_h, kappa, mu_a, mu_s, mu_d, inv_v0, eps = pk
     iz = 4 * n
     z0 = state[iz]
     zd0 = state[iz + 1]
@@ -171,6 +173,8 @@ def _substep_explicit(state, coef, work, n_modes, par, force_n, v_t, omega):
         vb = state[3 * n + i]
         c0 = work[W_C0, i]
         s0 = work[W_S0, i]
+        work[W_C1, i] = c0 * work[W_CD, i] - s0 * work[W_SD, i]
+        work[W_S1, i] = s0 * work[W_CD, i] + c0 * work[W_SD, i]
         inv = work[W_INV_N, i]
         yr0 += qa * c0 + qb * s0
         yt0 += (qb * c0 - qa * s0) * inv
@@ -186,7 +190,7 @@ def _substep_explicit(state, coef, work, n_modes, par, force_n, v_t, omega):
         if fc < 0.0:
             fc = 0.0
     w = v_t - (yt0v + conv * omega * yt0th)
-    ft = friction_force(w, fc, par[P_MUS], par[P_MUD], par[P_V0], par[P_EPS])
+    ft = friction_force(w, fc, mu_a, mu_s, mu_d, inv_v0, eps)
     fr = -side * fc
     yr1 = 0.0
     yr1p = 0.0
@@ -210,14 +214,19 @@ def _substep_explicit(state, coef, work, n_modes, par, force_n, v_t, omega):
         state[n + i] = va1
         state[2 * n + i] = qb1
         state[3 * n + i] = vb1
-        yr1p += qa1 * c0 + qb1 * s0
-        yt1p += (qb1 * c0 - qa1 * s0) * inv
-        yr1 += qa1 * work[W_C1, i] + qb1 * work[W_S1, i]
-        pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
+        c1 = work[W_C1, i]
+        s1 = work[W_S1, i]
+        work[W_C0, i] = c1
+        work[W_S0, i] = s1
+        if want_diag:
+            yr1p += qa1 * c0 + qb1 * s0
+            yt1p += (qb1 * c0 - qa1 * s0) * inv
+            yr1 += qa1 * c1 + qb1 * s1
+            pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
     f_puja = -side * force_n - fr
-    z1 = z0 + h * zd0 + 0.5 * h * h * f_puja / mp
+    z1 = z0 + h * zd0 + hh2m * f_puja
     state[iz] = z1
-    state[iz + 1] = zd0 + h * f_puja / mp
+    state[iz + 1] = zd0 + h * f_puja * inv_mp
     delta1 = side * (yr1 - z1)
     w_f = ft * (yt1p - yt0)
     w_push = -side * force_n * (z1 - z0)
@@ -228,19 +237,14 @@ def _substep_explicit(state, coef, work, n_modes, par, force_n, v_t, omega):
     return fr, ft, w, w_f, w_push, w_ml, w_cd, pd1
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _substep_implicit(state, coef, work, n_modes, par, force_n, v_t):
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _substep_implicit(state, coef, work, n_modes, pk, force_n, v_t, want_diag):
     """One sub-step with contact and friction solved together with the step.
 
     Same return values as :func:`_substep_explicit`.
     """
     n = n_modes
-    h = par[P_H]
-    side = par[P_SIDE]
-    kc = par[P_KC]
-    cc = par[P_CC]
-    mp = par[P_MASS]
-    conv = par[P_CONVECTIVE]
+    h, side, kc, cc, inv_mp, conv, hh2m, inv_h, kappa, mu_a, mu_s, mu_d, inv_v0, eps = pk
     iz = 4 * n
     z0 = state[iz]
     zd0 = state[iz + 1]
@@ -260,17 +264,15 @@ def _substep_implicit(state, coef, work, n_modes, par, force_n, v_t):
         vb = state[3 * n + i]
         c0 = work[W_C0, i]
         s0 = work[W_S0, i]
-        c1 = work[W_C1, i]
-        s1 = work[W_S1, i]
+        c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
+        s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
         inv = work[W_INV_N, i]
         ga = coef[0, C_G, i]
         gb = coef[1, C_G, i]
+        # free step (no force); this loop only reads memory, so that it can be
+        # vectorised; the update loop below recomputes it the same way
         hqa = coef[0, C_A, i] * qa + coef[0, C_B, i] * va
         hqb = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb
-        work[W_HQA, i] = hqa
-        work[W_HQB, i] = hqb
-        work[W_HVA, i] = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va
-        work[W_HVB, i] = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb
         yr0 += qa * c0 + qb * s0
         yt0 += (qb * c0 - qa * s0) * inv
         yr0p += qa * c1 + qb * s1
@@ -280,7 +282,6 @@ def _substep_implicit(state, coef, work, n_modes, par, force_n, v_t):
         srr += ga * c1 * c1 + gb * s1 * s1
         stt += (ga * s1 * s1 + gb * c1 * c1) * inv * inv
         srt += (gb - ga) * s1 * c1 * inv
-    hh2m = 0.5 * h * h / mp
     zhat1 = z0 + h * zd0 - hh2m * side * force_n
     delta0 = side * (yr0 - z0)
     if conv != 0.0:
@@ -290,51 +291,57 @@ def _substep_implicit(state, coef, work, n_modes, par, force_n, v_t):
         delta0r = side * (yr0p - z0)
         yt0r = yt0p
     dhat1 = side * (hyr1 - zhat1)
-    w_hat = v_t - (hyt1 - yt0r) / h
+    w_hat = v_t - (hyt1 - yt0r) * inv_h
     fc = 0.0
     ft = 0.0
     w = w_hat
     if delta0 + dhat1 > 0.0:
-        c_r = srr + hh2m
-        kappa = 0.5 * kc + cc / h
-        p0 = 0.5 * kc * (delta0 + dhat1) + cc * (dhat1 - delta0r) / h
-        b = stt / h
-        for _ in range(8):
-            fc_new = (p0 + kappa * side * srt * ft) / (1.0 + kappa * c_r)
-            if fc_new < 0.0:
-                fc_new = 0.0
-            w, ft = solve_implicit_friction(
-                w_hat + side * srt * fc_new / h, b, fc_new,
-                par[P_MUS], par[P_MUD], par[P_V0], par[P_EPS],
-            )
-            done = srt == 0.0 or abs(fc_new - fc) <= 1e-13 * (abs(fc_new) + 1e-9)
-            fc = fc_new
-            if done:
-                break
+        # contact force at the midpoint, affine in f_c and f^T:
+        #   f_c = p0 - kappa c_r f_c + kappa side srt f^T
+        # slip at the end of the step, affine in f_c and f^T:
+        #   w = w_hat + side srt f_c / h - stt f^T / h
+        p0 = 0.5 * kc * (delta0 + dhat1) + cc * (dhat1 - delta0r) * inv_h
+        gain = 1.0 / (1.0 + kappa * (srr + hh2m))
+        alpha = p0 * gain
+        beta = kappa * side * srt * gain
+        a_w = w_hat + side * srt * alpha * inv_h
+        b_w = (stt - side * srt * beta) * inv_h
+        w, ft, fc = solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
+        if fc == 0.0:
+            w = w_hat
     fr = -side * fc
     yr1 = 0.0
     yt1 = 0.0
     pd1 = 0.0
     for i in range(n):
-        c1 = work[W_C1, i]
-        s1 = work[W_S1, i]
+        c0 = work[W_C0, i]
+        s0 = work[W_S0, i]
+        c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
+        s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
+        work[W_C0, i] = c1
+        work[W_S0, i] = s1
         inv = work[W_INV_N, i]
         fa = fr * c1 - ft * s1 * inv
         fb = fr * s1 + ft * c1 * inv
-        qa1 = work[W_HQA, i] + coef[0, C_G, i] * fa
-        qb1 = work[W_HQB, i] + coef[1, C_G, i] * fb
-        va1 = work[W_HVA, i] + coef[0, C_GV, i] * fa
-        vb1 = work[W_HVB, i] + coef[1, C_GV, i] * fb
+        qa = state[i]
+        va = state[n + i]
+        qb = state[2 * n + i]
+        vb = state[3 * n + i]
+        qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
+        qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
+        va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
+        vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
         state[i] = qa1
         state[n + i] = va1
         state[2 * n + i] = qb1
         state[3 * n + i] = vb1
-        yr1 += qa1 * c1 + qb1 * s1
-        yt1 += (qb1 * c1 - qa1 * s1) * inv
-        pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
+        if want_diag:
+            yr1 += qa1 * c1 + qb1 * s1
+            yt1 += (qb1 * c1 - qa1 * s1) * inv
+            pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
     z1 = zhat1 - hh2m * fr
     state[iz] = z1
-    state[iz + 1] = zd0 + h * (-side * force_n - fr) / mp
+    state[iz + 1] = zd0 + h * inv_mp * (-side * force_n - fr)
     delta1 = side * (yr1 - z1)
     w_f = ft * (yt1 - yt0p)
     w_push = -side * force_n * (z1 - z0)
@@ -345,13 +352,13 @@ def _substep_implicit(state, coef, work, n_modes, par, force_n, v_t):
     return fr, ft, w, w_f, w_push, w_ml, w_cd, pd1
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag, work):
     """Advance one bowl over ``force.shape[0]`` output samples.
 
     Parameters
     ----------
-    state : np.ndarray [shape=(4N+3,)]
+    state : np.ndarray [shape=(4N+4,)]
         Bowl and puja state (layout in :mod:`singingbowl.layout`); updated.
     coef : np.ndarray [shape=(2, 9, N)]
         Per family (A, B) the exact-step coefficients and m, c, k per mode.
@@ -392,22 +399,24 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
     radius = par[P_RADIUS]
     conv = par[P_CONVECTIVE]
     implicit = par[P_SCHEME] != 0.0
+    max_energy = par[P_MAX_ENERGY]
+    # scalars for the sub-steps: a tuple lives in registers, so nothing is
+    # re-read from memory that the state stores might alias
+    pk = (h, side, kc, par[P_CC], 1.0 / mp, conv, par[P_HH2M], par[P_INV_H], par[P_KAPPA],
+          par[P_MU_A], par[P_MUS], par[P_MUD], 1.0 / par[P_V0], par[P_EPS])
     status = STATUS_OK
     for j in range(n_samples):
         if status != STATUS_OK:
-            for ch in range(n_ch):
-                out[ch, j] = 0.0
-            if want_diag:
-                for r in range(diag.shape[0]):
-                    diag[r, j] = 0.0
+            _silence(out, diag, j, want_diag)
             continue
         force_n = force[j]
         v_t = speed[j]
         omega = v_t / radius
-        dtheta = omega * h
-        theta = state[iz + 2]
-        _angles(theta, dtheta, orders, work)
-        pd0 = _damping_power(state, coef, n)
+        cd, sd = _rotation(omega * h)
+        ct = state[iz + 2]
+        st = state[iz + 3]
+        _angles(ct, st, cd, sd, orders, work)
+        pd0 = _damping_power(state, coef, n) if want_diag else 0.0
         sum_fr = 0.0
         sum_ft = 0.0
         sum_w = 0.0
@@ -418,42 +427,36 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         w_ml = 0.0
         n_contact = 0
         for _ in range(m_sub):
-            for i in range(n):
-                c0 = work[W_C0, i]
-                s0 = work[W_S0, i]
-                cd = work[W_CD, i]
-                sd = work[W_SD, i]
-                work[W_C1, i] = c0 * cd - s0 * sd
-                work[W_S1, i] = s0 * cd + c0 * sd
             if implicit:
                 fr, ft, w, dwf, dwp, dwml, dwcd, pd1 = _substep_implicit(
-                    state, coef, work, n, par, force_n, v_t
+                    state, coef, work, n, pk, force_n, v_t, want_diag
                 )
             else:
                 fr, ft, w, dwf, dwp, dwml, dwcd, pd1 = _substep_explicit(
-                    state, coef, work, n, par, force_n, v_t, omega
+                    state, coef, work, n, pk, force_n, v_t, omega, want_diag
                 )
-            sum_fr += fr
-            sum_ft += ft
-            sum_w += w
-            w_f += dwf
-            w_push += dwp
-            w_ml += dwml
-            w_cd += dwcd
-            w_md += 0.5 * h * (pd0 + pd1)
-            pd0 = pd1
-            if fr != 0.0:
-                n_contact += 1
+            if want_diag:
+                sum_fr += fr
+                sum_ft += ft
+                sum_w += w
+                w_f += dwf
+                w_push += dwp
+                w_ml += dwml
+                w_cd += dwcd
+                w_md += 0.5 * h * (pd0 + pd1)
+                pd0 = pd1
+                if fr != 0.0:
+                    n_contact += 1
+            ct, st = ct * cd - st * sd, st * cd + ct * sd
+        norm = 1.0 / math.sqrt(ct * ct + st * st)
+        state[iz + 2] = ct * norm
+        state[iz + 3] = st * norm
+        # sample-end quantities; rows C0/S0 hold cos/sin(n theta) at the end
+        for ch in range(n_ch):
+            acc = 0.0
             for i in range(n):
-                work[W_C0, i] = work[W_C1, i]
-                work[W_S0, i] = work[W_S1, i]
-        theta += m_sub * dtheta
-        if theta >= math.pi:
-            theta -= TWO_PI
-        elif theta < -math.pi:
-            theta += TWO_PI
-        state[iz + 2] = theta
-        # sample-end quantities, with cos/sin at the end angle in rows C0/S0
+                acc += lis_c[ch, i] * state[n + i] + lis_s[ch, i] * state[3 * n + i]
+            out[ch, j] = acc
         e_modal = 0.0
         yr = 0.0
         vr = 0.0
@@ -465,38 +468,30 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
             va = state[n + i]
             qb = state[2 * n + i]
             vb = state[3 * n + i]
-            e_modal += 0.5 * (
+            e_modal += (
                 coef[0, C_MASS, i] * va * va + coef[0, C_STIFF, i] * qa * qa
                 + coef[1, C_MASS, i] * vb * vb + coef[1, C_STIFF, i] * qb * qb
             )
             c = work[W_C0, i]
             s = work[W_S0, i]
-            inv = work[W_INV_N, i]
             yr += qa * c + qb * s
-            vr += va * c + vb * s
-            vt += (vb * c - va * s) * inv
-            vr_th += (qb * c - qa * s) * work[W_N, i]
-            vt_th -= qa * c + qb * s
-        for ch in range(n_ch):
-            acc = 0.0
-            for i in range(n):
-                acc += lis_c[ch, i] * state[n + i] + lis_s[ch, i] * state[3 * n + i]
-            out[ch, j] = acc
+            if want_diag:
+                inv = work[W_INV_N, i]
+                vr += va * c + vb * s
+                vt += (vb * c - va * s) * inv
+                vr_th += (qb * c - qa * s) * work[W_N, i]
+                vt_th -= qa * c + qb * s
+        e_modal *= 0.5
         z = state[iz]
         zd = state[iz + 1]
         delta = side * (yr - z)
         e_puja = 0.5 * mp * zd * zd
         if delta > 0.0:
             e_puja += 0.5 * kc * delta * delta
-        if not (e_modal + e_puja < par[P_MAX_ENERGY]):
-            for i in range(state.shape[0]):
-                state[i] = 0.0
+        if not (e_modal + e_puja < max_energy):
+            _reset(state, iz)
             status = STATUS_RESET
-            for ch in range(n_ch):
-                out[ch, j] = 0.0
-            if want_diag:
-                for r in range(diag.shape[0]):
-                    diag[r, j] = 0.0
+            _silence(out, diag, j, want_diag)
             continue
         if want_diag:
             inv_t = 1.0 / (m_sub * h)
@@ -518,3 +513,23 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
             diag[D_SLIP, j] = sum_w / m_sub
             diag[D_CONTACT, j] = n_contact / m_sub
     return status
+
+
+@njit(cache=True, error_model="numpy")
+def _silence(out, diag, j, want_diag):
+    for ch in range(out.shape[0]):
+        out[ch, j] = 0.0
+    if want_diag:
+        for r in range(diag.shape[0]):
+            diag[r, j] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _reset(state, iz):
+    """Bowl and puja at rest, contact angle kept."""
+    ct = state[iz + 2]
+    st = state[iz + 3]
+    for i in range(state.shape[0]):
+        state[i] = 0.0
+    state[iz + 2] = ct
+    state[iz + 3] = st

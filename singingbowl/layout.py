@@ -3,14 +3,16 @@
 Everything the kernel needs is in float64 arrays, so that the state of a bowl
 can be saved, copied, changed between blocks and resumed exactly.
 
-State vector of one bowl with ``N`` mode pairs (length ``4 N + 3``)::
+State vector of one bowl with ``N`` mode pairs (length ``4 N + 4``)::
 
-    [q_A (N) | v_A (N) | q_B (N) | v_B (N) | Z | dZ/dt | theta_c]
+    [q_A (N) | v_A (N) | q_B (N) | v_B (N) | Z | dZ/dt | cos theta_c | sin theta_c]
 
 ``q`` in m (modal amplitudes are scaled so that the radial rim displacement
 of a unit amplitude is 1 m), ``v`` in m/s, ``Z`` in m (radial position of the
 puja's contact surface, positive outward from the undeformed rim), ``dZ/dt``
-in m/s, ``theta_c`` in rad (contact angle, kept in [-pi, pi)).
+in m/s. The contact angle ``theta_c`` is carried as its phasor
+``(cos theta_c, sin theta_c)``: it is turned by ``Omega h`` each sub-step and
+renormalised each sample, so no trigonometric call is needed in the loop.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from __future__ import annotations
 
 def state_size(n_modes: int) -> int:
     """Length of one bowl's state vector."""
-    return 4 * n_modes + 3
+    return 4 * n_modes + 4
 
 
 def z_index(n_modes: int) -> int:
@@ -47,7 +49,11 @@ P_CONVECTIVE = 10  # 1.0: convective terms of Eq. 11 on, 0.0 off
 P_SCHEME = 11  # 0.0: explicit (paper), 1.0: implicit contact/friction solve
 P_SUBSTEPS = 12  # sub-steps per output sample (integer-valued)
 P_MAX_ENERGY = 13  # bowl + puja energy beyond this (J) marks the voice unstable
-N_PARAMS = 14
+P_MU_A = 14  # pseudo-adherence coefficient mu_d(eps), derived from the friction law
+P_KAPPA = 15  # K_c/2 + C_c/h, derived, N/m
+P_INV_H = 16  # 1/h, derived, 1/s
+P_HH2M = 17  # h^2 / (2 m), derived, s^2/kg
+N_PARAMS = 18
 
 SCHEME_EXPLICIT = 0
 SCHEME_IMPLICIT = 1

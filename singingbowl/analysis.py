@@ -1,0 +1,106 @@
+"""Analysis of simulated signals: envelopes, growth rates, spectra, beating."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rms_envelope(x, sample_rate, window_s=0.02):
+    """RMS of ``x`` over consecutive windows.
+
+    Returns
+    -------
+    (np.ndarray, np.ndarray)
+        Window centre times (s) and RMS values (units of ``x``).
+    """
+    m = max(1, int(round(window_s * sample_rate)))
+    k = len(x) // m
+    frames = np.asarray(x[: k * m], dtype=np.float64).reshape(k, m)
+    t = (np.arange(k) + 0.5) * m / sample_rate
+    return t, np.sqrt(np.mean(frames**2, axis=1))
+
+
+def fit_rate(t, env, t_start, t_stop):
+    """Least-squares slope of ``log(env)`` over ``[t_start, t_stop]``, 1/s."""
+    sel = (t >= t_start) & (t <= t_stop) & (env > 0)
+    if sel.sum() < 3:
+        raise ValueError("fit_rate: fewer than 3 points in the window")
+    slope, _ = np.polyfit(t[sel], np.log(env[sel]), 1)
+    return float(slope)
+
+
+def growth_rate(x, sample_rate, *, window_s=0.02, t_start=None, t_stop=None, lo=3.0, hi=0.2):
+    """Exponential growth (or decay) rate of the amplitude of ``x``, 1/s.
+
+    With ``t_start``/``t_stop`` the fit is over that window. Otherwise, for a
+    signal that grows, the fit runs from when the envelope first exceeds
+    ``lo`` times its smallest value after the first 0.2 s (the floor left by
+    the touch-down transient), to when it first reaches ``hi`` times its
+    maximum: the exponential phase between the
+    start-up transient and saturation.
+    """
+    if t_start is None or t_stop is None:
+        t_start, t_stop = growth_window(x, sample_rate, window_s=window_s, lo=lo, hi=hi)
+    t, env = rms_envelope(x, sample_rate, window_s)
+    return fit_rate(t, env, t_start, t_stop)
+
+
+def growth_window(x, sample_rate, *, window_s=0.02, lo=3.0, hi=0.2):
+    """The ``(t_start, t_stop)`` window that :func:`growth_rate` fits, s."""
+    t, env = rms_envelope(x, sample_rate, window_s)
+    late = t > 0.2
+    floor = env[late].min()
+    i_floor = int(np.argmax(late & (env <= floor)))
+    idx = np.arange(len(env))
+    i_lo = int(np.argmax((idx > i_floor) & (env > lo * floor)))
+    i_hi = int(np.argmax((idx > i_lo) & (env >= hi * env.max())))
+    if i_hi <= i_lo + 3:
+        raise ValueError("growth_rate: no exponential growth phase found")
+    return float(t[i_lo]), float(t[i_hi])
+
+
+def saturation_time(x, sample_rate, fraction=0.9, window_s=0.02):
+    """First time (s) at which the RMS envelope reaches ``fraction`` of its final level
+    (the mean over the last 10 % of the signal)."""
+    t, env = rms_envelope(x, sample_rate, window_s)
+    final = env[-max(1, len(env) // 10):].mean()
+    idx = np.argmax(env >= fraction * final)
+    return float(t[idx])
+
+
+def dominant_frequency(x, sample_rate, f_lo=20.0):
+    """Frequency (Hz) of the largest spectral peak above ``f_lo``, refined by
+    parabolic interpolation of the log magnitude of a Hann-windowed FFT."""
+    x = np.asarray(x, dtype=np.float64)
+    n = len(x)
+    spec = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(n)))
+    f = np.fft.rfftfreq(n, 1 / sample_rate)
+    spec[f < f_lo] = 0
+    k = int(np.argmax(spec))
+    if 0 < k < len(spec) - 1:
+        a, b, c = np.log(spec[k - 1:k + 2] + 1e-300)
+        k = k + 0.5 * (a - c) / (a - 2 * b + c)
+    return float(k * sample_rate / n)
+
+
+def beat_frequency(x, sample_rate, carrier_hz, f_max=20.0):
+    """Frequency (Hz) of the amplitude modulation of ``x`` around ``carrier_hz``.
+
+    The envelope is the magnitude of the analytic signal after a band-pass
+    round the carrier (FFT mask +-30 %); its dominant frequency is returned.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n = len(x)
+    spec = np.fft.fft(x)
+    f = np.fft.fftfreq(n, 1 / sample_rate)
+    mask = (f > 0.7 * carrier_hz) & (f < 1.3 * carrier_hz)
+    analytic = np.fft.ifft(np.where(mask, 2 * spec, 0))
+    env = np.abs(analytic)
+    env_spec = np.abs(np.fft.rfft((env - env.mean()) * np.hanning(n)))
+    fe = np.fft.rfftfreq(n, 1 / sample_rate)
+    env_spec[(fe < 0.2) | (fe > f_max)] = 0
+    k = int(np.argmax(env_spec))
+    if 0 < k < len(env_spec) - 1:
+        a, b, c = np.log(env_spec[k - 1:k + 2] + 1e-300)
+        k = k + 0.5 * (a - c) / (a - 2 * b + c)
+    return float(k * sample_rate / n)

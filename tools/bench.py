@@ -1,0 +1,98 @@
+"""Kernel speed: wall time per simulated second, and compile/cache start-up time.
+
+Usage: python tools/bench.py [--seconds S] [--out bench.json]
+
+Reports, in one run, for one bowl (inacio-bowl2, soft puja, external rub):
+- the reference step (explicit, dt = 1e-6 s, output at 50 kHz, 20 sub-steps),
+- the default live setting (implicit, 48 kHz, the default sub-steps),
+as seconds of wall time per simulated second, the speed-up over real time and
+nanoseconds per sub-step; and the start-up time of a fresh process (import and
+first call: compile, or load from Numba's cache).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from singingbowl import BowlEngine, load_bowl, load_puja  # noqa: E402
+from singingbowl.engine import DEFAULT_SUBSTEPS  # noqa: E402
+from singingbowl.layout import N_DIAG  # noqa: E402
+
+STARTUP = """
+import time; t0 = time.perf_counter()
+import numpy as np
+from singingbowl import BowlEngine, load_bowl, load_puja
+e = BowlEngine(load_bowl(), load_puja(), 48000.0)
+e.run(np.full(16, 3.0), np.full(16, 0.3))
+print(time.perf_counter() - t0)
+"""
+
+
+def time_setting(name, sample_rate, substeps, scheme, seconds, diagnostics, repeats=3):
+    engine = BowlEngine(load_bowl(), load_puja(), sample_rate, substeps=substeps, scheme=scheme)
+    n = int(seconds * sample_rate)
+    force, speed = np.full(n, 3.0), np.full(n, 0.3)
+    out = np.empty((engine.n_channels, n))
+    diag = np.empty((N_DIAG, n if diagnostics else 0))
+    engine.run(force[:64], speed[:64], out[:, :64], diag[:, :64] if diagnostics else diag)  # warm
+    best = float("inf")
+    for _ in range(repeats):
+        engine.reset()
+        t0 = time.perf_counter()
+        engine.run(force, speed, out, diag)
+        best = min(best, time.perf_counter() - t0)
+    per_sim_s = best / seconds
+    return {
+        "setting": name, "scheme": scheme, "sample_rate_hz": sample_rate, "substeps": substeps,
+        "dt_s": 1 / (sample_rate * substeps), "diagnostics": diagnostics,
+        "wall_s_per_simulated_s": per_sim_s, "times_real_time": 1 / per_sim_s,
+        "ns_per_substep": 1e9 * best / (n * substeps),
+    }
+
+
+def startup_time(cold: bool) -> float:
+    env = dict(os.environ)
+    if cold:
+        env["NUMBA_CACHE_DIR"] = os.path.join("/tmp", f"sb-bench-cold-{os.getpid()}-{time.time_ns()}")
+    root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+    env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
+    out = subprocess.run([sys.executable, "-c", STARTUP], env=env, capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per timing")
+    parser.add_argument("--out", default="bench.json", help="JSON report path")
+    args = parser.parse_args(argv)
+    rows = [
+        time_setting("reference", 50000.0, 20, "explicit", args.seconds, True),
+        time_setting("reference (no diagnostics)", 50000.0, 20, "explicit", args.seconds, False),
+        time_setting("live default", 48000.0, DEFAULT_SUBSTEPS, "implicit", args.seconds, False),
+        time_setting("live default + diagnostics", 48000.0, DEFAULT_SUBSTEPS, "implicit", args.seconds, True),
+        time_setting("implicit at dt=1e-6", 50000.0, 20, "implicit", args.seconds, False),
+    ]
+    startup = {"cold_compile_s": startup_time(True), "warm_cache_s": startup_time(False)}
+    report = {"bowl": "inacio-bowl2 (7 pairs)", "puja": "soft", "cpu_count": os.cpu_count(),
+              "settings": rows, "startup": startup,
+              "targets": {"reference_times_real_time": 12, "live_times_real_time": 100}}
+    for r in rows:
+        print(f"{r['setting']:28s} {r['times_real_time']:7.1f}x real time  {r['ns_per_substep']:6.1f} ns/sub-step  "
+              f"(M={r['substeps']}, {r['scheme']})")
+    print(f"start-up: cold compile {startup['cold_compile_s']:.2f} s, from cache {startup['warm_cache_s']:.2f} s")
+    with open(args.out, "w") as fh:
+        json.dump(report, fh, indent=2)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
