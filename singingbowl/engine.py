@@ -203,6 +203,12 @@ class BowlEngine:
             e += 0.5 * self.puja.contact_stiffness_n_per_m * delta**2
         return float(e)
 
+    def set_max_energy(self, joules: float) -> None:
+        """Energy (J) above which the voice is declared unstable, muted and reset."""
+        if not joules > 0:
+            raise ValueError(f"max_energy: must be > 0 J, got {joules!r}")
+        self.params[P_MAX_ENERGY] = joules
+
     def get_state(self) -> np.ndarray:
         return self.state.copy()
 

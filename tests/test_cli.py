@@ -1,0 +1,74 @@
+"""The command line: renders with the defaults, and refuses bad input clearly."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import soundfile as sf
+
+from synth.cli import main
+
+
+def test_render_with_defaults_writes_a_stereo_wav(tmp_path, capsys):
+    out = tmp_path / "bowl.wav"
+    assert main(["render", str(out), "--seconds", "0.5"]) == 0
+    data, rate = sf.read(out)
+    assert rate == 48000 and data.shape == (24000, 2)
+    assert np.all(np.isfinite(data)) and np.abs(data).max() > 0
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_diagnostics_archive_holds_the_documented_arrays(tmp_path):
+    npz = tmp_path / "d.npz"
+    assert main(["render", str(tmp_path / "b.wav"), "--seconds", "0.2", "--diagnostics", str(npz)]) == 0
+    d = np.load(npz)
+    for key in ("t", "radial_velocity_contact", "tangential_velocity_contact", "radial_force", "friction_force",
+                "listener", "power_friction", "power_modal_damping", "power_contact_damping", "energy_modal",
+                "param_bowl", "param_dt_s", "param_force_n"):
+        assert key in d.files, key
+    assert d["listener"].shape == (2, 9600)
+    assert str(d["param_bowl"]) == "inacio-bowl2"
+
+
+def test_strike_pcm24_and_gain(tmp_path):
+    out = tmp_path / "s.wav"
+    assert main(["render", str(out), "--strike", "1.0", "--seconds", "0.3", "--format", "pcm24",
+                 "--gain-db", "-6", "--puja", "rigid", "--listener", "0"]) == 0
+    info = sf.info(out)
+    assert info.subtype == "PCM_24" and info.channels == 1
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["--force", "-1"], "--force (N) must be >= 0.0"),
+    (["--speed", "fast"], "--speed (m/s) must be a number"),
+    (["--seconds", "0"], "--seconds must be > 0.0"),
+    (["--substeps", "0"], "--substeps must be >= 1"),
+    (["--dt", "1e-6", "--substeps", "4"], "not allowed with argument"),
+    (["--side", "top"], "invalid choice: 'top'"),
+    (["--sample-rate", "100"], "--sample-rate (Hz) must be >= 8000"),
+])
+def test_bad_arguments_exit_2_with_a_clear_message(tmp_path, capsys, args, fragment):
+    with pytest.raises(SystemExit) as info:
+        main(["render", str(tmp_path / "x.wav"), *args])
+    assert info.value.code == 2
+    assert fragment in capsys.readouterr().err
+
+
+def test_unknown_preset_is_one_line_not_a_traceback(tmp_path, capsys):
+    assert main(["render", str(tmp_path / "x.wav"), "--bowl", "nope"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown bowl preset 'nope'" in err and "Traceback" not in err
+
+
+def test_bad_output_path_is_reported(tmp_path, capsys):
+    assert main(["render", str(tmp_path / "no" / "dir" / "x.wav"), "--seconds", "0.05"]) == 2
+    assert "cannot write audio" in capsys.readouterr().err
+
+
+def test_python_dash_m_runs_the_cli(tmp_path):
+    out = tmp_path / "m.wav"
+    proc = subprocess.run([sys.executable, "-m", "singingbowl", "render", str(out), "--seconds", "0.1"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert out.exists()

@@ -1,0 +1,49 @@
+"""Stiff contacts at audio-rate steps, and unstable voices muted and reset."""
+
+import numpy as np
+import pytest
+
+import singingbowl as sb
+
+from helpers import damped, run_engine
+
+HARD = sb.Puja("very-hard", 0.02, 1e9, 50.0, 0.4, 0.2, 0.1)
+
+
+def test_implicit_step_holds_a_very_stiff_puja_at_one_substep(bowl2):
+    """sqrt(K_c/m) h = 4.6 at 48 kHz: far beyond an explicit step's limit of 2."""
+    _, _, diag = run_engine(damped(bowl2), HARD, 0.3, speed=0.0, substeps=1, scheme="implicit")
+    assert diag[14, -1] == pytest.approx(3.0 / 1e9, rel=1e-3)
+    assert np.all(diag[16, -4800:] == 1.0)
+
+
+def test_explicit_step_chatters_on_the_same_puja(bowl2):
+    _, _, diag = run_engine(damped(bowl2), HARD, 0.3, speed=0.0, substeps=1, scheme="explicit")
+    settled = abs(diag[14, -1] / (3.0 / 1e9) - 1) < 1e-2 and np.all(diag[16, -4800:] == 1.0)
+    assert not settled
+
+
+def test_non_finite_state_is_detected_muted_and_reset(bowl2):
+    engine = sb.BowlEngine(bowl2, sb.load_puja("soft"), 48000.0)
+    engine.run(np.full(480, 3.0), np.full(480, 0.3))
+    engine.state[3] = np.nan
+    out, diag = engine.run(np.full(480, 3.0), np.full(480, 0.3))
+    assert engine.status != 0
+    assert np.all(np.isfinite(out)) and np.all(out == 0)
+    assert np.all(np.isfinite(engine.state))
+    assert np.all(np.isfinite(diag))
+
+
+def test_energy_limit_mutes_then_the_voice_plays_again(bowl2):
+    engine = sb.BowlEngine(bowl2, sb.load_puja("soft"), 48000.0, max_energy=1e-9)
+    out, _ = engine.run(np.full(480, 3.0), np.full(480, 0.3))
+    assert engine.status != 0 and np.all(out[:, -10:] == 0)
+    engine.set_max_energy(50.0)
+    engine.reset()
+    out, _ = engine.run(np.full(480, 3.0), np.full(480, 0.3))
+    assert engine.status == 0 and np.abs(out).max() > 0
+
+
+def test_simulate_reports_instability(bowl2):
+    r = sb.simulate(bowl2, "soft", duration=0.05, state=np.full(4 * bowl2.n_modes + 4, np.nan))
+    assert r.unstable and np.all(r.listener == 0)
