@@ -28,3 +28,21 @@ def test_turning_frame_frequency_is_near_the_mode(bowl2, soft):
     lin = sb.steady_sliding_stability(bowl2, soft, "external")
     f2 = 0.5 * (bowl2.frequency_a_hz[0] + bowl2.frequency_b_hz[0])
     assert lin.frequency_hz == pytest.approx(f2, rel=0.03)
+
+
+def test_verdicts_depend_on_contact_damping_and_modal_mass_as_documented(bowl2, soft, rigid):
+    """docs/sensitivity.md: internal rubbing is stable only with enough contact
+    damping and modal masses near the shell estimate."""
+    from dataclasses import replace
+
+    def g(bowl, puja, side="internal"):
+        return sb.steady_sliding_stability(bowl, puja, side).growth_rate
+
+    undamped = replace(rigid, contact_damping_n_s_per_m=0.0)
+    assert g(bowl2, undamped) > 0, "without contact damping the rigid puja sings inside too"
+    assert g(bowl2, replace(soft, contact_damping_n_s_per_m=0.0)) > 0
+    light = replace(bowl2, mass_a_kg=bowl2.mass_a_kg / 4, mass_b_kg=bowl2.mass_b_kg / 4)
+    assert g(light, soft) > 0, "a bowl four times lighter sings inside"
+    heavy = replace(bowl2, mass_a_kg=bowl2.mass_a_kg * 2, mass_b_kg=bowl2.mass_b_kg * 2)
+    assert g(heavy, replace(rigid, contact_damping_n_s_per_m=25.0)) > 0
+    assert g(heavy, rigid, "external") > 0 and g(light, rigid, "external") > 0
