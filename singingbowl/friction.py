@@ -76,7 +76,7 @@ def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
     unique. The branch is decided first from ``r(+-eps)``; pseudo-adherence
     is then (nearly) linear; sliding is solved by Newton on
     ``(u - |a_w|)(1 - m beta') + b_w alpha m = 0`` (no division inside ``r``),
-    from the no-friction slip: two iterations and one ``exp`` in practice.
+    from the no-friction slip: one iteration and one ``exp`` in practice.
 
     Parameters
     ----------
@@ -130,9 +130,11 @@ def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
             u -= du
             if u < eps:
                 u = eps
-            if abs(du) <= 1e-9 * u:
-                # quadratic convergence: the next correction would be ~(1e-9)^2
-                # relative; update m to first order instead of iterating again
+            # Newton's next correction is about f'' du^2 / (2 f'), with
+            # f'' ~ b_w alpha m'' = b_w alpha dmu ex / v0: stop when it is
+            # below 1e-14 of u (usually after the first iteration) and update
+            # m to first order instead of iterating again
+            if 0.5 * b_alpha * dmu * inv_v0 * ex * du * du <= 1e-14 * u * df and abs(du) <= 1e-6 * u:
                 m -= dm * du
                 break
         w = sgn * u

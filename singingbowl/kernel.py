@@ -32,6 +32,12 @@ the scheme evaluates the force at (start of the step for explicit, end for
 implicit). The convective terms (Eq. 11) enter through the penetration rate and
 the slip, which use the change of the rim displacement *at the moving contact*
 (on) or at a fixed angle (off).
+
+Code layout: every loop over the modes is written out in :func:`advance_bowl`
+itself, and the physics between the loops is in helpers that take scalars
+only. A helper that takes an array costs a reference-count increment and
+decrement (atomic operations) per array per call even when inlined: about
+40 ns per sub-step with three arrays.
 """
 
 from __future__ import annotations
@@ -89,16 +95,10 @@ from .layout import (
     STATUS_OK,
     STATUS_RESET,
     W_C0,
-    W_C1,
     W_CD,
-    W_HQA,
-    W_HQB,
-    W_HVA,
-    W_HVB,
     W_INV_N,
     W_N,
     W_S0,
-    W_S1,
     W_SD,
 )
 from .numba_flags import FASTMATH
@@ -117,171 +117,49 @@ def _rotation(dtheta):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _angles(ct, st, cd, sd, orders, work):
-    """Fill cos/sin of ``n theta`` (rows C0, S0) and of ``n dtheta`` (CD, SD)
-    from the phasors ``(ct, st)`` and ``(cd, sd)`` by angle addition."""
-    cn, sn, cdn, sdn = 1.0, 0.0, 1.0, 0.0
-    idx = 0
-    n_modes = orders.shape[0]
-    order = 0
-    while idx < n_modes:
-        order += 1
-        cn, sn = cn * ct - sn * st, sn * ct + cn * st
-        cdn, sdn = cdn * cd - sdn * sd, sdn * cd + cdn * sd
-        if order == orders[idx]:
-            work[W_C0, idx] = cn
-            work[W_S0, idx] = sn
-            work[W_CD, idx] = cdn
-            work[W_SD, idx] = sdn
-            idx += 1
+def _explicit_forces(yr0, yt0, yr0v, yt0v, yr0th, yt0th, z0, zd0, omega, v_t, pk):
+    """Contact and friction forces from the state at the start of the step.
 
+    Parameters are the rim displacement, velocity and angular slope at the
+    contact (radial ``r``, tangential ``t``), the puja's ``Z, dZ/dt``, and the
+    scalar tuple ``pk`` of :func:`advance_bowl`.
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _damping_power(state, coef, n_modes):
-    """Instantaneous modal damping loss ``sum c_n v_n^2``, W."""
-    p = 0.0
-    for i in range(n_modes):
-        va = state[n_modes + i]
-        vb = state[3 * n_modes + i]
-        p += coef[0, C_DAMP, i] * va * va + coef[1, C_DAMP, i] * vb * vb
-    return p
-
-
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _substep_explicit(state, coef, work, n_modes, pk, force_n, v_t, omega, want_diag):
-    """One sub-step with contact and friction forces from the start state.
-
-    Returns ``(f_R, f_T, w, W_f, W_push, W_ml, W_cd, pd1)``: forces on the
-    bowl (N), slip (m/s), works over the step (J) and the damping power at the
-    end of the step (W). The works are computed only with ``want_diag``.
+    Returns
+    -------
+    (f_R, f_T, w, f_c, delta_0)
+        Forces on the bowl (N), slip (m/s), contact force magnitude (N),
+        penetration (m).
     """
-    n = n_modes
-    h, side, kc, cc, inv_mp, conv, hh2m, inv_h, kappa, mu_a, mu_s, mu_d, inv_v0, eps = pk
-    iz = 4 * n
-    z0 = state[iz]
-    zd0 = state[iz + 1]
-    yr0 = 0.0
-    yt0 = 0.0
-    yr0v = 0.0
-    yt0v = 0.0
-    yr0th = 0.0
-    yt0th = 0.0
-    for i in range(n):
-        qa = state[i]
-        va = state[n + i]
-        qb = state[2 * n + i]
-        vb = state[3 * n + i]
-        c0 = work[W_C0, i]
-        s0 = work[W_S0, i]
-        work[W_C1, i] = c0 * work[W_CD, i] - s0 * work[W_SD, i]
-        work[W_S1, i] = s0 * work[W_CD, i] + c0 * work[W_SD, i]
-        inv = work[W_INV_N, i]
-        yr0 += qa * c0 + qb * s0
-        yt0 += (qb * c0 - qa * s0) * inv
-        yr0v += va * c0 + vb * s0
-        yt0v += (vb * c0 - va * s0) * inv
-        yr0th += (qb * c0 - qa * s0) * work[W_N, i]
-        yt0th -= qa * c0 + qb * s0
+    h, side, kc, cc, inv_mp, conv, hh2m, inv_h, kappa, mu_a, mu_s, mu_d, inv_v0, eps, split, srr_c, stt_c = pk
     delta0 = side * (yr0 - z0)
     fc = 0.0
     if delta0 > 0.0:
-        ddelta0 = side * (yr0v + conv * omega * yr0th - zd0)
-        fc = kc * delta0 + cc * ddelta0
+        fc = kc * delta0 + cc * side * (yr0v + conv * omega * yr0th - zd0)
         if fc < 0.0:
             fc = 0.0
     w = v_t - (yt0v + conv * omega * yt0th)
     ft = friction_force(w, fc, mu_a, mu_s, mu_d, inv_v0, eps)
-    fr = -side * fc
-    yr1 = 0.0
-    yr1p = 0.0
-    yt1p = 0.0
-    pd1 = 0.0
-    for i in range(n):
-        c0 = work[W_C0, i]
-        s0 = work[W_S0, i]
-        inv = work[W_INV_N, i]
-        fa = fr * c0 - ft * s0 * inv
-        fb = fr * s0 + ft * c0 * inv
-        qa = state[i]
-        va = state[n + i]
-        qb = state[2 * n + i]
-        vb = state[3 * n + i]
-        qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
-        va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
-        qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
-        vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
-        state[i] = qa1
-        state[n + i] = va1
-        state[2 * n + i] = qb1
-        state[3 * n + i] = vb1
-        c1 = work[W_C1, i]
-        s1 = work[W_S1, i]
-        work[W_C0, i] = c1
-        work[W_S0, i] = s1
-        if want_diag:
-            yr1p += qa1 * c0 + qb1 * s0
-            yt1p += (qb1 * c0 - qa1 * s0) * inv
-            yr1 += qa1 * c1 + qb1 * s1
-            pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
-    f_puja = -side * force_n - fr
-    z1 = z0 + h * zd0 + hh2m * f_puja
-    state[iz] = z1
-    state[iz + 1] = zd0 + h * f_puja * inv_mp
-    delta1 = side * (yr1 - z1)
-    w_f = ft * (yt1p - yt0)
-    w_push = -side * force_n * (z1 - z0)
-    w_ml = -fr * (yr1 - yr1p)
-    w_cd = 0.0
-    if fc > 0.0:
-        w_cd = (fc - kc * delta0) * (delta1 - delta0)
-    return fr, ft, w, w_f, w_push, w_ml, w_cd, pd1
+    return -side * fc, ft, w, fc, delta0
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _substep_implicit(state, coef, work, n_modes, pk, force_n, v_t, want_diag):
-    """One sub-step with contact and friction solved together with the step.
+def _implicit_forces(yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, force_n, v_t, pk):
+    """Contact and friction forces solved together with the step.
 
-    Same return values as :func:`_substep_explicit`.
+    ``yr0, yt0``: rim displacement at the contact at the start; ``yr0p, yt0p``:
+    the start state seen at the end angle; ``hyr1, hyt1``: the free (zero
+    force) step at the end angle; ``srr, stt, srt``: compliances of the end
+    rim displacement to the forces (m/N). The end-of-step state is affine in
+    the forces, so the midpoint contact force and the end slip reduce to one
+    scalar equation (:func:`singingbowl.friction.solve_contact_friction`).
+
+    Returns
+    -------
+    (f_R, f_T, w, f_c, delta_0, zhat_1)
+        Forces on the bowl (N), slip (m/s), contact force magnitude (N),
+        start penetration (m) and the puja's free-step position (m).
     """
-    n = n_modes
-    h, side, kc, cc, inv_mp, conv, hh2m, inv_h, kappa, mu_a, mu_s, mu_d, inv_v0, eps = pk
-    iz = 4 * n
-    z0 = state[iz]
-    zd0 = state[iz + 1]
-    yr0 = 0.0  # Y^R(theta_0, q_0)
-    yt0 = 0.0
-    yr0p = 0.0  # Y^R(theta_1, q_0)
-    yt0p = 0.0
-    hyr1 = 0.0  # Y^R(theta_1, free step)
-    hyt1 = 0.0
-    srr = 0.0  # compliances of Y^R, Y^T at theta_1 to f^R, f^T, m/N
-    stt = 0.0
-    srt = 0.0
-    for i in range(n):
-        qa = state[i]
-        va = state[n + i]
-        qb = state[2 * n + i]
-        vb = state[3 * n + i]
-        c0 = work[W_C0, i]
-        s0 = work[W_S0, i]
-        c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
-        s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
-        inv = work[W_INV_N, i]
-        ga = coef[0, C_G, i]
-        gb = coef[1, C_G, i]
-        # free step (no force); this loop only reads memory, so that it can be
-        # vectorised; the update loop below recomputes it the same way
-        hqa = coef[0, C_A, i] * qa + coef[0, C_B, i] * va
-        hqb = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb
-        yr0 += qa * c0 + qb * s0
-        yt0 += (qb * c0 - qa * s0) * inv
-        yr0p += qa * c1 + qb * s1
-        yt0p += (qb * c1 - qa * s1) * inv
-        hyr1 += hqa * c1 + hqb * s1
-        hyt1 += (hqb * c1 - hqa * s1) * inv
-        srr += ga * c1 * c1 + gb * s1 * s1
-        stt += (ga * s1 * s1 + gb * c1 * c1) * inv * inv
-        srt += (gb - ga) * s1 * c1 * inv
+    h, side, kc, cc, inv_mp, conv, hh2m, inv_h, kappa, mu_a, mu_s, mu_d, inv_v0, eps, split, srr_c, stt_c = pk
     zhat1 = z0 + h * zd0 - hh2m * side * force_n
     delta0 = side * (yr0 - z0)
     if conv != 0.0:
@@ -309,47 +187,7 @@ def _substep_implicit(state, coef, work, n_modes, pk, force_n, v_t, want_diag):
         w, ft, fc = solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
         if fc == 0.0:
             w = w_hat
-    fr = -side * fc
-    yr1 = 0.0
-    yt1 = 0.0
-    pd1 = 0.0
-    for i in range(n):
-        c0 = work[W_C0, i]
-        s0 = work[W_S0, i]
-        c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
-        s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
-        work[W_C0, i] = c1
-        work[W_S0, i] = s1
-        inv = work[W_INV_N, i]
-        fa = fr * c1 - ft * s1 * inv
-        fb = fr * s1 + ft * c1 * inv
-        qa = state[i]
-        va = state[n + i]
-        qb = state[2 * n + i]
-        vb = state[3 * n + i]
-        qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
-        qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
-        va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
-        vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
-        state[i] = qa1
-        state[n + i] = va1
-        state[2 * n + i] = qb1
-        state[3 * n + i] = vb1
-        if want_diag:
-            yr1 += qa1 * c1 + qb1 * s1
-            yt1 += (qb1 * c1 - qa1 * s1) * inv
-            pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
-    z1 = zhat1 - hh2m * fr
-    state[iz] = z1
-    state[iz + 1] = zd0 + h * inv_mp * (-side * force_n - fr)
-    delta1 = side * (yr1 - z1)
-    w_f = ft * (yt1 - yt0p)
-    w_push = -side * force_n * (z1 - z0)
-    w_ml = -fr * (yr0p - yr0)
-    w_cd = 0.0
-    if fc > 0.0:
-        w_cd = (fc - 0.5 * kc * (delta0 + delta1)) * (delta1 - delta0)
-    return fr, ft, w, w_f, w_push, w_ml, w_cd, pd1
+    return -side * fc, ft, w, fc, delta0, zhat1
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -377,7 +215,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
     diag : np.ndarray [shape=(N_DIAG, n_samples)] or [shape=(N_DIAG, 0)]
         Diagnostics (rows in ``DIAG_NAMES``); written when it has columns.
     work : np.ndarray [shape=(N_WORK_ROWS, N)]
-        Scratch space; row ``W_INV_N`` must hold ``1/n`` on entry.
+        Scratch space; rows ``W_INV_N`` and ``W_N`` must hold ``1/n`` and ``n``.
 
     Returns
     -------
@@ -400,23 +238,63 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
     conv = par[P_CONVECTIVE]
     implicit = par[P_SCHEME] != 0.0
     max_energy = par[P_MAX_ENERGY]
-    # scalars for the sub-steps: a tuple lives in registers, so nothing is
+    inv_mp = 1.0 / mp
+    hh2m = par[P_HH2M]
+    split = False
+    srr_c = 0.0
+    stt_c = 0.0
+    for i in range(n):
+        split = split or coef[0, C_G, i] != coef[1, C_G, i]
+        srr_c += coef[0, C_G, i]
+        stt_c += coef[0, C_G, i] * work[W_INV_N, i] * work[W_INV_N, i]
+    # scalars for the force helpers: a tuple lives in registers, so nothing is
     # re-read from memory that the state stores might alias
-    pk = (h, side, kc, par[P_CC], 1.0 / mp, conv, par[P_HH2M], par[P_INV_H], par[P_KAPPA],
-          par[P_MU_A], par[P_MUS], par[P_MUD], 1.0 / par[P_V0], par[P_EPS])
+    pk = (h, side, kc, par[P_CC], inv_mp, conv, hh2m, par[P_INV_H], par[P_KAPPA],
+          par[P_MU_A], par[P_MUS], par[P_MUD], 1.0 / par[P_V0], par[P_EPS], split, srr_c, stt_c)
+    need_fixed = conv == 0.0 or want_diag
     status = STATUS_OK
+    last_dtheta = math.nan
     for j in range(n_samples):
         if status != STATUS_OK:
-            _silence(out, diag, j, want_diag)
+            for ch in range(n_ch):
+                out[ch, j] = 0.0
+            if want_diag:
+                for r in range(diag.shape[0]):
+                    diag[r, j] = 0.0
             continue
         force_n = force[j]
         v_t = speed[j]
         omega = v_t / radius
-        cd, sd = _rotation(omega * h)
+        dtheta = omega * h
+        cd, sd = _rotation(dtheta)
         ct = state[iz + 2]
         st = state[iz + 3]
-        _angles(ct, st, cd, sd, orders, work)
-        pd0 = _damping_power(state, coef, n) if want_diag else 0.0
+        # cos/sin(n theta) by angle addition; the per-mode rotation cos/sin(n
+        # Omega h) only when the speed changes (same values either way, so
+        # blocks stay bit-identical)
+        cn, sn, cdn, sdn = 1.0, 0.0, 1.0, 0.0
+        update_rot = dtheta != last_dtheta
+        last_dtheta = dtheta
+        idx = 0
+        order = 0
+        while idx < n:
+            order += 1
+            cn, sn = cn * ct - sn * st, sn * ct + cn * st
+            if update_rot:
+                cdn, sdn = cdn * cd - sdn * sd, sdn * cd + cdn * sd
+            if order == orders[idx]:
+                work[W_C0, idx] = cn
+                work[W_S0, idx] = sn
+                if update_rot:
+                    work[W_CD, idx] = cdn
+                    work[W_SD, idx] = sdn
+                idx += 1
+        pd0 = 0.0
+        if want_diag:
+            for i in range(n):
+                va = state[n + i]
+                vb = state[3 * n + i]
+                pd0 += coef[0, C_DAMP, i] * va * va + coef[1, C_DAMP, i] * vb * vb
         sum_fr = 0.0
         sum_ft = 0.0
         sum_w = 0.0
@@ -427,22 +305,156 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         w_ml = 0.0
         n_contact = 0
         for _ in range(m_sub):
+            z0 = state[iz]
+            zd0 = state[iz + 1]
+            yr1 = 0.0
+            yt1 = 0.0
+            yr1p = 0.0
+            yt1p = 0.0
+            pd1 = 0.0
             if implicit:
-                fr, ft, w, dwf, dwp, dwml, dwcd, pd1 = _substep_implicit(
-                    state, coef, work, n, pk, force_n, v_t, want_diag
-                )
+                yr0 = 0.0  # Y^R(theta_0, q_0)
+                yt0 = 0.0
+                yr0p = 0.0  # Y^R(theta_1, q_0)
+                yt0p = 0.0
+                hyr1 = 0.0  # Y^R(theta_1, free step)
+                hyt1 = 0.0
+                srr = 0.0  # compliances at theta_1, m/N
+                stt = 0.0
+                srt = 0.0
+                # reads only, so that it can be vectorised; the update loop
+                # below recomputes the free step the same way
+                for i in range(n):
+                    qa = state[i]
+                    va = state[n + i]
+                    qb = state[2 * n + i]
+                    vb = state[3 * n + i]
+                    c0 = work[W_C0, i]
+                    s0 = work[W_S0, i]
+                    c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
+                    s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
+                    inv = work[W_INV_N, i]
+                    hqa = coef[0, C_A, i] * qa + coef[0, C_B, i] * va
+                    hqb = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb
+                    yr0 += qa * c0 + qb * s0
+                    yt0 += (qb * c0 - qa * s0) * inv
+                    hyr1 += hqa * c1 + hqb * s1
+                    hyt1 += (hqb * c1 - hqa * s1) * inv
+                    if need_fixed:
+                        yr0p += qa * c1 + qb * s1
+                        yt0p += (qb * c1 - qa * s1) * inv
+                    if split:
+                        ga = coef[0, C_G, i]
+                        gb = coef[1, C_G, i]
+                        srr += ga * c1 * c1 + gb * s1 * s1
+                        stt += (ga * s1 * s1 + gb * c1 * c1) * inv * inv
+                        srt += (gb - ga) * s1 * c1 * inv
+                if not split:
+                    # A and B alike: the compliances do not depend on the angle
+                    srr = srr_c
+                    stt = stt_c
+                fr, ft, w, fc, delta0, zhat1 = _implicit_forces(
+                    yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, force_n, v_t, pk)
+                for i in range(n):
+                    c0 = work[W_C0, i]
+                    s0 = work[W_S0, i]
+                    c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
+                    s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
+                    work[W_C0, i] = c1
+                    work[W_S0, i] = s1
+                    inv = work[W_INV_N, i]
+                    fa = fr * c1 - ft * s1 * inv
+                    fb = fr * s1 + ft * c1 * inv
+                    qa = state[i]
+                    va = state[n + i]
+                    qb = state[2 * n + i]
+                    vb = state[3 * n + i]
+                    qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
+                    qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
+                    va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
+                    vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
+                    state[i] = qa1
+                    state[n + i] = va1
+                    state[2 * n + i] = qb1
+                    state[3 * n + i] = vb1
+                    if want_diag:
+                        yr1 += qa1 * c1 + qb1 * s1
+                        yt1 += (qb1 * c1 - qa1 * s1) * inv
+                        pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
+                z1 = zhat1 - hh2m * fr
+                state[iz] = z1
+                state[iz + 1] = zd0 + h * inv_mp * (-side * force_n - fr)
+                if want_diag:
+                    delta1 = side * (yr1 - z1)
+                    w_f += ft * (yt1 - yt0p)
+                    w_ml += -fr * (yr0p - yr0)
+                    if fc > 0.0:
+                        w_cd += (fc - 0.5 * kc * (delta0 + delta1)) * (delta1 - delta0)
             else:
-                fr, ft, w, dwf, dwp, dwml, dwcd, pd1 = _substep_explicit(
-                    state, coef, work, n, pk, force_n, v_t, omega, want_diag
-                )
+                yr0 = 0.0
+                yt0 = 0.0
+                yr0v = 0.0
+                yt0v = 0.0
+                yr0th = 0.0
+                yt0th = 0.0
+                for i in range(n):
+                    qa = state[i]
+                    va = state[n + i]
+                    qb = state[2 * n + i]
+                    vb = state[3 * n + i]
+                    c0 = work[W_C0, i]
+                    s0 = work[W_S0, i]
+                    inv = work[W_INV_N, i]
+                    yr0 += qa * c0 + qb * s0
+                    yt0 += (qb * c0 - qa * s0) * inv
+                    yr0v += va * c0 + vb * s0
+                    yt0v += (vb * c0 - va * s0) * inv
+                    yr0th += (qb * c0 - qa * s0) * work[W_N, i]
+                    yt0th -= qa * c0 + qb * s0
+                fr, ft, w, fc, delta0 = _explicit_forces(yr0, yt0, yr0v, yt0v, yr0th, yt0th, z0, zd0,
+                                                         omega, v_t, pk)
+                for i in range(n):
+                    c0 = work[W_C0, i]
+                    s0 = work[W_S0, i]
+                    c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
+                    s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
+                    work[W_C0, i] = c1
+                    work[W_S0, i] = s1
+                    inv = work[W_INV_N, i]
+                    fa = fr * c0 - ft * s0 * inv
+                    fb = fr * s0 + ft * c0 * inv
+                    qa = state[i]
+                    va = state[n + i]
+                    qb = state[2 * n + i]
+                    vb = state[3 * n + i]
+                    qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
+                    va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
+                    qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
+                    vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
+                    state[i] = qa1
+                    state[n + i] = va1
+                    state[2 * n + i] = qb1
+                    state[3 * n + i] = vb1
+                    if want_diag:
+                        yr1p += qa1 * c0 + qb1 * s0
+                        yt1p += (qb1 * c0 - qa1 * s0) * inv
+                        yr1 += qa1 * c1 + qb1 * s1
+                        pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
+                f_puja = -side * force_n - fr
+                z1 = z0 + h * zd0 + hh2m * f_puja
+                state[iz] = z1
+                state[iz + 1] = zd0 + h * f_puja * inv_mp
+                if want_diag:
+                    delta1 = side * (yr1 - z1)
+                    w_f += ft * (yt1p - yt0)
+                    w_ml += -fr * (yr1 - yr1p)
+                    if fc > 0.0:
+                        w_cd += (fc - kc * delta0) * (delta1 - delta0)
             if want_diag:
                 sum_fr += fr
                 sum_ft += ft
                 sum_w += w
-                w_f += dwf
-                w_push += dwp
-                w_ml += dwml
-                w_cd += dwcd
+                w_push += -side * force_n * (z1 - z0)
                 w_md += 0.5 * h * (pd0 + pd1)
                 pd0 = pd1
                 if fr != 0.0:
@@ -489,9 +501,15 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         if delta > 0.0:
             e_puja += 0.5 * kc * delta * delta
         if not (e_modal + e_puja < max_energy):
-            _reset(state, iz)
+            # unstable or not finite: mute, and reset to rest (contact angle kept)
+            for i in range(iz + 2):
+                state[i] = 0.0
             status = STATUS_RESET
-            _silence(out, diag, j, want_diag)
+            for ch in range(n_ch):
+                out[ch, j] = 0.0
+            if want_diag:
+                for r in range(diag.shape[0]):
+                    diag[r, j] = 0.0
             continue
         if want_diag:
             inv_t = 1.0 / (m_sub * h)
@@ -513,23 +531,3 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
             diag[D_SLIP, j] = sum_w / m_sub
             diag[D_CONTACT, j] = n_contact / m_sub
     return status
-
-
-@njit(cache=True, error_model="numpy")
-def _silence(out, diag, j, want_diag):
-    for ch in range(out.shape[0]):
-        out[ch, j] = 0.0
-    if want_diag:
-        for r in range(diag.shape[0]):
-            diag[r, j] = 0.0
-
-
-@njit(cache=True, error_model="numpy")
-def _reset(state, iz):
-    """Bowl and puja at rest, contact angle kept."""
-    ct = state[iz + 2]
-    st = state[iz + 3]
-    for i in range(state.shape[0]):
-        state[i] = 0.0
-    state[iz + 2] = ct
-    state[iz + 3] = st

@@ -141,7 +141,6 @@ def fig5(result, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fs = result.sample_rate
     t_end = result.t[-1]
     sel = (result.t > t_end - 0.02)
     t = result.t[sel] - result.t[sel][0]
