@@ -17,7 +17,6 @@ import os
 import sys
 from dataclasses import replace
 
-import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
