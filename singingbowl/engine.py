@@ -40,6 +40,7 @@ from .layout import (
     STATUS_OK,
     W_INV_N,
     W_N,
+    phasor_index,
     state_size,
     z_index,
 )
@@ -49,7 +50,7 @@ SIDES = {"external": 1.0, "internal": -1.0}
 SCHEMES = {"explicit": SCHEME_EXPLICIT, "implicit": SCHEME_IMPLICIT}
 
 #: Sub-steps per output sample of the live (implicit) setting.
-DEFAULT_SUBSTEPS = 2
+DEFAULT_SUBSTEPS = 1
 #: Energy (J) above which a voice is declared unstable, muted and reset.
 DEFAULT_MAX_ENERGY = 50.0
 
@@ -160,7 +161,7 @@ class BowlEngine:
     def reset(self):
         """Bowl at rest, puja at rest touching the rim (no penetration), contact angle 0."""
         self.state[:] = 0.0
-        self.state[z_index(self.bowl.n_modes) + 2] = 1.0  # cos(theta_c)
+        self.contact_angle = 0.0
         self.status = STATUS_OK
 
     def launch(self, speed_m_per_s: float):
@@ -175,8 +176,9 @@ class BowlEngine:
     def rim_displacement_at_contact(self) -> float:
         """Radial rim displacement Y^R at the current contact angle, m."""
         n = self.bowl.n_modes
-        ang = self.orders * self.contact_angle
-        return float(self.state[:n] @ np.cos(ang) + self.state[2 * n:3 * n] @ np.sin(ang))
+        ip = phasor_index(n)
+        st = self.state
+        return float(np.sum(st[:n] * st[ip:ip + n]) + np.sum(st[2 * n:3 * n] * st[ip + n:ip + 2 * n]))
 
     @property
     def contact_angle(self) -> float:
@@ -186,9 +188,13 @@ class BowlEngine:
 
     @contact_angle.setter
     def contact_angle(self, theta: float):
-        iz = z_index(self.bowl.n_modes)
+        n = self.bowl.n_modes
+        iz = z_index(n)
         self.state[iz + 2] = np.cos(theta)
         self.state[iz + 3] = np.sin(theta)
+        ip = phasor_index(n)
+        self.state[ip:ip + n] = np.cos(self.orders * theta)
+        self.state[ip + n:ip + 2 * n] = np.sin(self.orders * theta)
 
     def energy(self) -> float:
         """Bowl modal energy plus puja kinetic and contact-spring energy, J."""

@@ -46,8 +46,12 @@ import math
 
 from numba import njit
 
-from .friction import friction_force, solve_contact_friction
-from .layout import (
+from .cache_guard import ensure_fresh_cache
+
+ensure_fresh_cache()
+
+from .friction import friction_force, solve_contact_friction  # noqa: E402
+from .layout import (  # noqa: E402
     C_A,
     C_AP,
     C_B,
@@ -94,14 +98,12 @@ from .layout import (
     P_V0,
     STATUS_OK,
     STATUS_RESET,
-    W_C0,
     W_CD,
     W_INV_N,
     W_N,
-    W_S0,
     W_SD,
 )
-from .numba_flags import FASTMATH
+from .numba_flags import FASTMATH  # noqa: E402
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -114,6 +116,26 @@ def _rotation(dtheta):
         s = dtheta * (1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0 - x2 * (1.0 / 5040.0))))
         return c, s
     return math.cos(dtheta), math.sin(dtheta)
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _contact_loss(fc, delta_spring, delta0, delta1, kc):
+    """Energy lost in the contact over a step, J.
+
+    While the contact pushes (``fc > 0``), the work of its damper part,
+    ``(f_c - K_c delta_spring) (delta_1 - delta_0)``, where ``delta_spring`` is
+    the penetration the scheme used for the spring force. While it is clamped
+    at zero force with penetration left, the stored energy
+    ``K_c max(delta, 0)^2 / 2`` that the released spring gives up does no work:
+    it is lost too.
+    """
+    if fc > 0.0:
+        return (fc - kc * delta_spring) * (delta1 - delta0)
+    if delta0 > 0.0 or delta1 > 0.0:
+        v0 = delta0 * delta0 if delta0 > 0.0 else 0.0
+        v1 = delta1 * delta1 if delta1 > 0.0 else 0.0
+        return 0.5 * kc * (v0 - v1)
+    return 0.0
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -215,7 +237,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
     diag : np.ndarray [shape=(N_DIAG, n_samples)] or [shape=(N_DIAG, 0)]
         Diagnostics (rows in ``DIAG_NAMES``); written when it has columns.
     work : np.ndarray [shape=(N_WORK_ROWS, N)]
-        Scratch space; rows ``W_INV_N`` and ``W_N`` must hold ``1/n`` and ``n``.
+        Scratch space; rows ``W_INV_N`` and ``W_N`` must hold ``1/n`` and ``n``;
+        rows ``W_CD``/``W_SD`` cache the per-mode rotation for the last speed.
 
     Returns
     -------
@@ -229,6 +252,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
     n_ch = out.shape[0]
     want_diag = diag.shape[1] > 0
     iz = 4 * n
+    ic = iz + 4  # cos(n theta_c) per order, then sin(n theta_c)
+    is_ = ic + n
     m_sub = int(par[P_SUBSTEPS])
     h = par[P_H]
     side = par[P_SIDE]
@@ -269,26 +294,20 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         cd, sd = _rotation(dtheta)
         ct = state[iz + 2]
         st = state[iz + 3]
-        # cos/sin(n theta) by angle addition; the per-mode rotation cos/sin(n
-        # Omega h) only when the speed changes (same values either way, so
-        # blocks stay bit-identical)
-        cn, sn, cdn, sdn = 1.0, 0.0, 1.0, 0.0
-        update_rot = dtheta != last_dtheta
-        last_dtheta = dtheta
-        idx = 0
-        order = 0
-        while idx < n:
-            order += 1
-            cn, sn = cn * ct - sn * st, sn * ct + cn * st
-            if update_rot:
+        if dtheta != last_dtheta:
+            # per-mode rotation cos/sin(n Omega h) by angle addition, only when
+            # the speed changes (same values either way: blocks stay identical)
+            last_dtheta = dtheta
+            cdn, sdn = 1.0, 0.0
+            idx = 0
+            order = 0
+            while idx < n:
+                order += 1
                 cdn, sdn = cdn * cd - sdn * sd, sdn * cd + cdn * sd
-            if order == orders[idx]:
-                work[W_C0, idx] = cn
-                work[W_S0, idx] = sn
-                if update_rot:
+                if order == orders[idx]:
                     work[W_CD, idx] = cdn
                     work[W_SD, idx] = sdn
-                idx += 1
+                    idx += 1
         pd0 = 0.0
         if want_diag:
             for i in range(n):
@@ -329,8 +348,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     va = state[n + i]
                     qb = state[2 * n + i]
                     vb = state[3 * n + i]
-                    c0 = work[W_C0, i]
-                    s0 = work[W_S0, i]
+                    c0 = state[ic + i]
+                    s0 = state[is_ + i]
                     c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
                     s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
                     inv = work[W_INV_N, i]
@@ -356,12 +375,12 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 fr, ft, w, fc, delta0, zhat1 = _implicit_forces(
                     yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, force_n, v_t, pk)
                 for i in range(n):
-                    c0 = work[W_C0, i]
-                    s0 = work[W_S0, i]
+                    c0 = state[ic + i]
+                    s0 = state[is_ + i]
                     c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
                     s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
-                    work[W_C0, i] = c1
-                    work[W_S0, i] = s1
+                    state[ic + i] = c1
+                    state[is_ + i] = s1
                     inv = work[W_INV_N, i]
                     fa = fr * c1 - ft * s1 * inv
                     fb = fr * s1 + ft * c1 * inv
@@ -388,8 +407,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     delta1 = side * (yr1 - z1)
                     w_f += ft * (yt1 - yt0p)
                     w_ml += -fr * (yr0p - yr0)
-                    if fc > 0.0:
-                        w_cd += (fc - 0.5 * kc * (delta0 + delta1)) * (delta1 - delta0)
+                    w_cd += _contact_loss(fc, 0.5 * (delta0 + delta1), delta0, delta1, kc)
             else:
                 yr0 = 0.0
                 yt0 = 0.0
@@ -402,8 +420,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     va = state[n + i]
                     qb = state[2 * n + i]
                     vb = state[3 * n + i]
-                    c0 = work[W_C0, i]
-                    s0 = work[W_S0, i]
+                    c0 = state[ic + i]
+                    s0 = state[is_ + i]
                     inv = work[W_INV_N, i]
                     yr0 += qa * c0 + qb * s0
                     yt0 += (qb * c0 - qa * s0) * inv
@@ -414,12 +432,12 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 fr, ft, w, fc, delta0 = _explicit_forces(yr0, yt0, yr0v, yt0v, yr0th, yt0th, z0, zd0,
                                                          omega, v_t, pk)
                 for i in range(n):
-                    c0 = work[W_C0, i]
-                    s0 = work[W_S0, i]
+                    c0 = state[ic + i]
+                    s0 = state[is_ + i]
                     c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
                     s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
-                    work[W_C0, i] = c1
-                    work[W_S0, i] = s1
+                    state[ic + i] = c1
+                    state[is_ + i] = s1
                     inv = work[W_INV_N, i]
                     fa = fr * c0 - ft * s0 * inv
                     fb = fr * s0 + ft * c0 * inv
@@ -448,8 +466,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     delta1 = side * (yr1 - z1)
                     w_f += ft * (yt1p - yt0)
                     w_ml += -fr * (yr1 - yr1p)
-                    if fc > 0.0:
-                        w_cd += (fc - kc * delta0) * (delta1 - delta0)
+                    w_cd += _contact_loss(fc, delta0, delta0, delta1, kc)
             if want_diag:
                 sum_fr += fr
                 sum_ft += ft
@@ -463,7 +480,14 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         norm = 1.0 / math.sqrt(ct * ct + st * st)
         state[iz + 2] = ct * norm
         state[iz + 3] = st * norm
-        # sample-end quantities; rows C0/S0 hold cos/sin(n theta) at the end
+        for i in range(n):
+            # one Newton step towards unit length: |z|^2 = 1 + e -> 1 + O(e^2)
+            c = state[ic + i]
+            s = state[is_ + i]
+            fix = 1.5 - 0.5 * (c * c + s * s)
+            state[ic + i] = c * fix
+            state[is_ + i] = s * fix
+        # sample-end quantities
         for ch in range(n_ch):
             acc = 0.0
             for i in range(n):
@@ -484,8 +508,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 coef[0, C_MASS, i] * va * va + coef[0, C_STIFF, i] * qa * qa
                 + coef[1, C_MASS, i] * vb * vb + coef[1, C_STIFF, i] * qb * qb
             )
-            c = work[W_C0, i]
-            s = work[W_S0, i]
+            c = state[ic + i]
+            s = state[is_ + i]
             yr += qa * c + qb * s
             if want_diag:
                 inv = work[W_INV_N, i]
@@ -501,9 +525,12 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         if delta > 0.0:
             e_puja += 0.5 * kc * delta * delta
         if not (e_modal + e_puja < max_energy):
-            # unstable or not finite: mute, and reset to rest (contact angle kept)
-            for i in range(iz + 2):
+            # unstable or not finite: mute, and reset to rest at contact angle 0
+            for i in range(state.shape[0]):
                 state[i] = 0.0
+            state[iz + 2] = 1.0
+            for i in range(n):
+                state[ic + i] = 1.0
             status = STATUS_RESET
             for ch in range(n_ch):
                 out[ch, j] = 0.0

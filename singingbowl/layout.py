@@ -3,16 +3,19 @@
 Everything the kernel needs is in float64 arrays, so that the state of a bowl
 can be saved, copied, changed between blocks and resumed exactly.
 
-State vector of one bowl with ``N`` mode pairs (length ``4 N + 4``)::
+State vector of one bowl with ``N`` mode pairs (length ``6 N + 4``)::
 
-    [q_A (N) | v_A (N) | q_B (N) | v_B (N) | Z | dZ/dt | cos theta_c | sin theta_c]
+    [q_A (N) | v_A (N) | q_B (N) | v_B (N) | Z | dZ/dt | cos theta_c | sin theta_c
+     | cos n theta_c (N) | sin n theta_c (N)]
 
 ``q`` in m (modal amplitudes are scaled so that the radial rim displacement
 of a unit amplitude is 1 m), ``v`` in m/s, ``Z`` in m (radial position of the
 puja's contact surface, positive outward from the undeformed rim), ``dZ/dt``
 in m/s. The contact angle ``theta_c`` is carried as its phasor
-``(cos theta_c, sin theta_c)``: it is turned by ``Omega h`` each sub-step and
-renormalised each sample, so no trigonometric call is needed in the loop.
+``(cos theta_c, sin theta_c)`` and, for the mode shapes, as one phasor per
+order ``(cos n theta_c, sin n theta_c)``: each is turned by ``n Omega h`` every
+sub-step and renormalised every sample, so the loop needs no trigonometric
+call and no recurrence over the orders.
 """
 
 from __future__ import annotations
@@ -22,6 +25,11 @@ from __future__ import annotations
 
 def state_size(n_modes: int) -> int:
     """Length of one bowl's state vector."""
+    return 6 * n_modes + 4
+
+
+def phasor_index(n_modes: int) -> int:
+    """Index of ``cos n theta_c`` of the first order; ``sin`` follows N later."""
     return 4 * n_modes + 4
 
 
@@ -60,20 +68,12 @@ SCHEME_IMPLICIT = 1
 
 # --- scratch rows: work[row, mode] ----------------------------------------
 (
-    W_C0,  # cos(n theta) at the start of the sub-step
-    W_S0,
-    W_C1,  # cos(n theta) at the end of the sub-step
-    W_S1,
-    W_CD,  # cos(n Omega h): rotation per sub-step
+    W_CD,  # cos(n Omega h): rotation per sub-step, cached for the last speed
     W_SD,
-    W_HQA,  # free-step (zero force) modal state
-    W_HQB,
-    W_HVA,
-    W_HVB,
     W_INV_N,  # 1/n, filled by the caller
     W_N,  # n, filled by the caller
-) = range(12)
-N_WORK_ROWS = 12
+) = range(4)
+N_WORK_ROWS = 4
 
 # --- diagnostics: diag[row, sample] -----------------------------------------
 DIAG_NAMES = (

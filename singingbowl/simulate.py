@@ -101,7 +101,7 @@ def simulate(bowl="inacio-bowl2", puja="soft", *, side="external", force=3.0, sp
         Output sample rate, Hz.
     dt, substeps : float or int, optional
         Sub-step in s (rounded to a whole number per sample) or sub-steps per
-        output sample. Default: 2 sub-steps per sample (the live setting).
+        output sample. Default: 1 sub-step per sample (the live setting).
     scheme : {"implicit", "explicit"}
         ``"explicit"`` holds the forces from the start of each sub-step (the
         paper's scheme, use with dt = 1e-6 s); ``"implicit"`` solves them with

@@ -51,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
                    default=48000, help="output rate, Hz (default %(default)s)")
     step = r.add_mutually_exclusive_group()
     step.add_argument("--dt", type=_ranged("--dt (s)", 1e-8, 1e-3), help="sub-step, s (rounded to a whole number per sample)")
-    step.add_argument("--substeps", type=_ranged("--substeps", 1, 1000, int), help="sub-steps per output sample (default 2)")
+    step.add_argument("--substeps", type=_ranged("--substeps", 1, 1000, int), help="sub-steps per output sample (default 1)")
     r.add_argument("--scheme", choices=["implicit", "explicit"], default="implicit",
                    help="contact/friction time stepping (default %(default)s; explicit is the paper's, use --dt 1e-6)")
     r.add_argument("--no-convective", action="store_true", help="leave out the convective terms of Eq. 11")

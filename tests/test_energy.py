@@ -33,10 +33,10 @@ def test_balance_closes_through_a_strike(bowl2, rigid):
     r = sb.simulate(bowl2, rigid, force=0.0, speed=0.0, duration=0.3, strike=1.0)
     e0 = 0.5 * rigid.mass_kg * 1.0**2
     assert r.parameters["initial_energy_j"] == pytest.approx(e0)
-    assert abs(r.energy_residual().sum()) < 1e-3 * e0
+    assert abs(r.energy_residual().sum()) < 1e-5 * e0
     total = r["energy_modal"][-1] + r["energy_puja"][-1]
     lost = np.sum(r["power_contact_damping"] + r["power_modal_damping"]) / r.sample_rate
-    assert total + lost == pytest.approx(e0, rel=1e-3)
+    assert total + lost == pytest.approx(e0, rel=1e-5)
 
 
 def test_damping_powers_are_losses(bowl2):

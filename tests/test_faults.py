@@ -45,5 +45,5 @@ def test_energy_limit_mutes_then_the_voice_plays_again(bowl2):
 
 
 def test_simulate_reports_instability(bowl2):
-    r = sb.simulate(bowl2, "soft", duration=0.05, state=np.full(4 * bowl2.n_modes + 4, np.nan))
+    r = sb.simulate(bowl2, "soft", duration=0.05, state=np.full(6 * bowl2.n_modes + 4, np.nan))
     assert r.unstable and np.all(r.listener == 0)

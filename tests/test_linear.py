@@ -11,7 +11,7 @@ def test_time_domain_growth_equals_least_stable_eigenvalue(bowl2, soft, side):
     bowl = bowl2.symmetric()
     lin = sb.steady_sliding_stability(bowl, soft, side, force_n=3.0, speed_m_per_s=0.3)
     r = sb.simulate(bowl, soft, side=side, duration=2.6 if side == "external" else 5.0, substeps=4)
-    x = r["radial_velocity_contact"]
+    x = r["tangential_velocity_contact"]
     t0, t1 = growth_window(x, r.sample_rate) if side == "external" else (1.5, 5.0)
     g = fit_rate(*rms_envelope(x, r.sample_rate), t0, t1)
     assert g == pytest.approx(lin.growth_rate, rel=0.01)

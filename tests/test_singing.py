@@ -42,9 +42,9 @@ def test_live_setting_matches_the_paper_reference_step(bowl2, side, window):
     kw = dict(side=side, duration=4.0 if side == "internal" else 2.6)
     ref = sb.simulate(bowl2, "soft", sample_rate=50000.0, dt=1e-6, scheme="explicit", **kw)
     live = sb.simulate(bowl2, "soft", **kw)
-    x_ref = ref["radial_velocity_contact"]
+    x_ref = ref["tangential_velocity_contact"]
     t0, t1 = window or growth_window(x_ref, ref.sample_rate)
     g_ref = fit_rate(*rms_envelope(x_ref, ref.sample_rate), t0, t1)
-    g_live = fit_rate(*rms_envelope(live["radial_velocity_contact"], live.sample_rate), t0, t1)
+    g_live = fit_rate(*rms_envelope(live["tangential_velocity_contact"], live.sample_rate), t0, t1)
     assert np.sign(g_ref) == (1 if side == "external" else -1)
     assert g_live == pytest.approx(g_ref, rel=0.02)

@@ -28,6 +28,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import singingbowl as sb  # noqa: E402
+from singingbowl.engine import DEFAULT_SUBSTEPS  # noqa: E402
 from singingbowl.analysis import (  # noqa: E402
     beat_frequency,
     dominant_frequency,
@@ -41,16 +42,16 @@ CASES = [("soft", "external"), ("rigid", "external"), ("soft", "internal"), ("ri
 FORCE, SPEED = 3.0, 0.3
 REF = dict(sample_rate=50000.0, dt=1e-6, scheme="explicit")
 HALF = dict(sample_rate=50000.0, dt=5e-7, scheme="explicit")
-LIVE = dict(sample_rate=48000.0, substeps=2, scheme="implicit")
+LIVE = dict(sample_rate=48000.0, substeps=DEFAULT_SUBSTEPS, scheme="implicit")
 
 
 def rate(result, window):
-    x = result["radial_velocity_contact"]
+    x = result["tangential_velocity_contact"]
     return fit_rate(*rms_envelope(x, result.sample_rate), *window)
 
 
 def window_for(result, side, seconds):
-    x = result["radial_velocity_contact"]
+    x = result["tangential_velocity_contact"]
     if side == "external":
         return growth_window(x, result.sample_rate)
     # a decay: after the touch-down transient, and before the envelope reaches
@@ -177,8 +178,8 @@ def report(rows, conv, seconds, out_dir):
         "",
         f"Made by `tools/reproduce_paper.py` (Bowl 2, 7 mode pairs, 20 g puja, F_N = {FORCE} N, "
         f"v_T = {SPEED} m/s, {seconds:g} s). Reference: explicit step, dt = 1e-6 s, as in the paper. "
-        "Live: implicit step, 2 sub-steps per sample at 48 kHz (dt = 1.04e-5 s). Growth rates are fitted to "
-        "the RMS envelope (20 ms windows) of the radial velocity at the contact, over the same window for "
+        f"Live: implicit step, {DEFAULT_SUBSTEPS} sub-step(s) per sample at 48 kHz (dt = {1 / 48000 / DEFAULT_SUBSTEPS:.3g} s). Growth rates are fitted to "
+        "the RMS envelope (20 ms windows) of the tangential velocity at the contact, over the same window for "
         "both settings: the exponential phase for external rubbing, 1.5 s to 5 s for internal rubbing, where "
         "the rate is negative (a decay).",
         "",

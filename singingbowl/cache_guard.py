@@ -1,0 +1,48 @@
+"""Keep Numba's on-disk cache of the kernels in step with their sources.
+
+Numba invalidates a cached function when *its own* source file changes, but it
+freezes module-level constants imported from other modules (the array layout
+in :mod:`singingbowl.layout`) and inlines functions from other files
+(:mod:`singingbowl.friction`). Editing one of those files alone would leave a
+stale kernel that indexes the arrays with old offsets. This guard hashes all
+the sources the kernels are built from and, when the hash changes, removes
+the cached kernels before Numba loads them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+_PACKAGE = Path(__file__).resolve().parent
+SOURCES = ("layout.py", "friction.py", "numba_flags.py", "kernel.py")
+CACHED_MODULES = ("kernel", "friction")
+
+
+def sources_hash() -> str:
+    """SHA-256 of the kernel's source files."""
+    digest = hashlib.sha256()
+    for name in SOURCES:
+        digest.update((_PACKAGE / name).read_bytes())
+    return digest.hexdigest()
+
+
+def ensure_fresh_cache() -> None:
+    """Remove the cached kernels if their sources changed since they were cached."""
+    cache = _PACKAGE / "__pycache__"
+    stamp = cache / "singingbowl-kernel-sources.sha256"
+    current = sources_hash()
+    try:
+        if stamp.read_text() == current:
+            return
+    except OSError:
+        pass
+    try:
+        for module in CACHED_MODULES:
+            for path in cache.glob(f"{module}.*.nb[ic]"):
+                path.unlink()
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(current)
+    except OSError:
+        # read-only install: Numba then caches elsewhere, keyed on reinstalled files
+        pass
