@@ -15,30 +15,32 @@ import hashlib
 from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
-SOURCES = ("layout.py", "friction.py", "numba_flags.py", "kernel.py")
-CACHED_MODULES = ("kernel", "friction")
+#: the files the physics kernel is compiled from
+KERNEL_SOURCES = tuple(_PACKAGE / name for name in ("layout.py", "friction.py", "numba_flags.py", "kernel.py"))
 
 
-def sources_hash() -> str:
-    """SHA-256 of the kernel's source files."""
+def sources_hash(sources) -> str:
+    """SHA-256 of the given source files."""
     digest = hashlib.sha256()
-    for name in SOURCES:
-        digest.update((_PACKAGE / name).read_bytes())
+    for path in sources:
+        digest.update(Path(path).read_bytes())
     return digest.hexdigest()
 
 
-def ensure_fresh_cache() -> None:
-    """Remove the cached kernels if their sources changed since they were cached."""
-    cache = _PACKAGE / "__pycache__"
-    stamp = cache / "singingbowl-kernel-sources.sha256"
-    current = sources_hash()
+def ensure_fresh_cache(package_dir=_PACKAGE, modules=("kernel", "friction"), sources=KERNEL_SOURCES,
+                       tag="singingbowl-kernel") -> None:
+    """Remove the cached Numba functions of ``modules`` (in ``package_dir``) if any
+    of ``sources`` changed since they were cached."""
+    cache = Path(package_dir) / "__pycache__"
+    stamp = cache / f"{tag}-sources.sha256"
+    current = sources_hash(sources)
     try:
         if stamp.read_text() == current:
             return
     except OSError:
         pass
     try:
-        for module in CACHED_MODULES:
+        for module in modules:
             for path in cache.glob(f"{module}.*.nb[ic]"):
                 path.unlink()
         cache.mkdir(exist_ok=True)

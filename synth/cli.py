@@ -65,6 +65,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="file full scale per m/s of rim velocity, dB (default 0: 1.0 = 1 m/s)")
     r.add_argument("--normalize", action="store_true", help="scale the peak to -1 dBFS instead of --gain-db")
     r.add_argument("--diagnostics", metavar="FILE.npz", help="also save velocities, forces, powers, energies")
+    src = r.add_mutually_exclusive_group()
+    src.add_argument("--score", metavar="FILE.toml", help="render a score of timed control events (see README)")
+    src.add_argument("--midi", metavar="FILE.mid", help="render a MIDI file through the instrument's MIDI map")
+    r.add_argument("--voices", type=_ranged("--voices", 1, 64, int), default=None,
+                   help="voices for --score/--midi (default: the score's, or 8 for MIDI)")
     prog = r.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
     prog.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
@@ -90,12 +95,64 @@ class ProgressBar:
         self.stream.flush()
 
 
+def _render_instrument(args, parser) -> int:
+    """--score / --midi: the polyphonic instrument, offline."""
+    from singingbowl import PresetError
+    from synth.processor import Processor
+    from synth.render import RenderError, write_audio
+
+    if args.diagnostics:
+        parser.error("--diagnostics is for single-bowl renders, not with --score/--midi")
+    show = args.progress if args.progress is not None else sys.stderr.isatty()
+    try:
+        if args.score:
+            from synth.score import ScoreError, load_score, render_score
+
+            try:
+                score = load_score(args.score)
+            except ScoreError as exc:
+                print(f"singingbowl: error: {exc}", file=sys.stderr)
+                return 2
+            proc = Processor(voices=args.voices or score.voices, bowl=score.bowl or args.bowl,
+                             puja=score.puja or args.puja, listener=args.listener, substeps=args.substeps)
+            proc.prepare(float(args.sample_rate), 4800)
+            audio = render_score(proc, score, ProgressBar() if show else None)
+        else:
+            from synth.midi import MidiFileError, render_midi_file
+
+            proc = Processor(voices=args.voices or 8, bowl=args.bowl, puja=args.puja, listener=args.listener,
+                             substeps=args.substeps)
+            proc.prepare(float(args.sample_rate), 4800)
+            try:
+                audio = render_midi_file(proc, args.midi, tail_s=args.seconds if args.seconds != DEFAULTS["seconds"] else 4.0,
+                                         progress=ProgressBar() if show else None)
+            except MidiFileError as exc:
+                print(f"singingbowl: error: {exc}", file=sys.stderr)
+                return 2
+    except PresetError as exc:
+        print(f"singingbowl: error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        gain = write_audio(args.out, audio, float(args.sample_rate), fmt=args.format, gain_db=args.gain_db,
+                           normalize=args.normalize)
+    except RenderError as exc:
+        print(f"singingbowl: error: {exc}", file=sys.stderr)
+        return 2
+    stats = proc.pool.stats
+    print(f"wrote {args.out}: {audio.shape[1] / float(args.sample_rate):.2f} s, {audio.shape[0]} channels, "
+          f"{proc.n_voices} voices, gain {20 * math.log10(gain):+.1f} dB; clipped samples {int(stats[4])}, "
+          f"voices reset {int(stats[3])}")
+    return 0
+
+
 def _render(args, parser) -> int:
     from singingbowl import PresetError, simulate
     from synth.render import RenderError, write_audio, write_diagnostics
 
     if not args.out.lower().endswith((".wav", ".flac")):
         parser.error(f"OUT must end in .wav or .flac, got {args.out!r}")
+    if args.score or args.midi:
+        return _render_instrument(args, parser)
     strike_only = args.strike is not None and args.force is None
     force = args.force if args.force is not None else (0.0 if strike_only else DEFAULTS["force"])
     speed = args.speed if args.speed is not None else (0.0 if strike_only else DEFAULTS["speed"])

@@ -1,0 +1,189 @@
+"""The control vocabulary (the OSC address space), validated in one place.
+
+Addresses (``<i>`` is a voice number or ``*`` for every voice)::
+
+    /bowl/<i>/force  f        normal force, N (0 to 20)
+    /bowl/<i>/speed  f        puja speed, m/s, signed (-2 to 2)
+    /bowl/<i>/side   s|f      "external" / "internal" (or +1 / -1)
+    /bowl/<i>/press           put the puja on the rim and push
+    /bowl/<i>/lift            ease off and lift the puja
+    /bowl/<i>/strike f        strike at this speed, m/s (0 to 5)
+    /bowl/<i>/preset s [s]    bowl preset name, optional puja preset name
+    /bowl/<i>/puja   s        puja preset name (same bowl)
+    /listener f f             listener azimuths, degrees (-180 to 180)
+    /gain f                   output gain, dB (-80 to 24)
+    /panic                    every voice: fade out, lift, reset
+
+:func:`parse` turns an address and its arguments into actions or raises
+:class:`ControlError` with a message naming the address and the allowed
+values. The live OSC server logs and ignores such messages; a score file
+reports them with its line.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import commands as C
+from .params import BY_ID
+
+
+class ControlError(ValueError):
+    """A control message that cannot be applied; the message says why."""
+
+
+@dataclass(frozen=True)
+class Command:
+    """A command for the audio block."""
+
+    code: int
+    voice: int = -1
+    value: float = 0.0
+
+
+@dataclass(frozen=True)
+class LoadPreset:
+    """Load a bowl and/or puja preset on a voice (``None``: keep the current one)."""
+
+    voice: int
+    bowl: str | None
+    puja: str | None
+
+
+@dataclass(frozen=True)
+class SetListener:
+    azimuths_deg: tuple
+
+
+def _number(address, args, index=0, name="value"):
+    if len(args) <= index:
+        raise ControlError(f"{address}: missing argument {name}")
+    value = args[index]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ControlError(f"{address}: {name} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ControlError(f"{address}: {name} must be finite, got {value!r}")
+    return value
+
+
+def _ranged(address, args, pid):
+    info = BY_ID[pid]
+    value = _number(address, args, 0, info.name.lower())
+    if not info.in_range(value):
+        raise ControlError(f"{address}: {value:g} is out of range: allowed {info.range_text()}")
+    return value
+
+
+def _text(address, args, index, name):
+    if len(args) <= index:
+        raise ControlError(f"{address}: missing argument {name}")
+    value = args[index]
+    if not isinstance(value, str) or not value:
+        raise ControlError(f"{address}: {name} must be a non-empty string, got {value!r}")
+    return value
+
+
+def _voices(address, token, n_voices):
+    if token == "*":
+        return list(range(n_voices))
+    try:
+        v = int(token)
+    except ValueError:
+        raise ControlError(f"{address}: voice must be a number 0 to {n_voices - 1} or '*', got {token!r}") from None
+    if not 0 <= v < n_voices or str(v) != token:
+        raise ControlError(f"{address}: voice must be 0 to {n_voices - 1} or '*', got {token!r}")
+    return [v]
+
+
+def parse(address: str, args, n_voices: int) -> list:
+    """Actions for a control message.
+
+    Parameters
+    ----------
+    address : str
+        OSC-style address, e.g. ``"/bowl/0/force"``.
+    args : sequence
+        Its arguments.
+    n_voices : int
+        Voices of the instrument (valid ``<i>`` are 0 .. n_voices-1).
+
+    Returns
+    -------
+    list of Command, LoadPreset or SetListener
+    """
+    args = tuple(args)
+    parts = address.split("/")
+    if address == "/panic":
+        return [Command(C.CMD_PANIC)]
+    if address == "/gain":
+        db = _ranged(address, args, "gain")
+        return [Command(C.CMD_GAIN, -1, 10 ** (db / 20))]
+    if address == "/listener":
+        if len(args) != 2:
+            raise ControlError(f"{address}: needs two azimuths in degrees (-180 to 180), got {len(args)} arguments")
+        az = tuple(_number(address, args, i, f"azimuth {i + 1}") for i in range(2))
+        if any(not -180 <= a <= 180 for a in az):
+            raise ControlError(f"{address}: azimuths must be -180 to 180 deg, got {az}")
+        return [SetListener(az)]
+    if len(parts) != 4 or parts[0] != "" or parts[1] != "bowl":
+        raise ControlError(f"{address}: unknown address (known: /bowl/<i>/force|speed|side|press|lift|strike|"
+                           "preset|puja, /listener, /gain, /panic)")
+    voices = _voices(address, parts[2], n_voices)
+    what = parts[3]
+    if what == "force":
+        value = _ranged(address, args, "force")
+        return [Command(C.CMD_FORCE, v, value) for v in voices]
+    if what == "speed":
+        value = _ranged(address, args, "speed")
+        return [Command(C.CMD_SPEED, v, value) for v in voices]
+    if what == "side":
+        if not args:
+            raise ControlError(f"{address}: missing argument side (external or internal)")
+        raw = args[0]
+        if isinstance(raw, str):
+            if raw not in ("external", "internal"):
+                raise ControlError(f"{address}: side must be external or internal, got {raw!r}")
+            sign = 1.0 if raw == "external" else -1.0
+        else:
+            value = _number(address, args, 0, "side")
+            if value not in (1.0, -1.0):
+                raise ControlError(f"{address}: side must be external or internal (or +1 / -1), got {value:g}")
+            sign = value
+        return [Command(C.CMD_SIDE, v, sign) for v in voices]
+    if what in ("press", "lift"):
+        if args:
+            raise ControlError(f"{address}: takes no arguments, got {len(args)}")
+        code = C.CMD_PRESS if what == "press" else C.CMD_LIFT
+        return [Command(code, v) for v in voices]
+    if what == "strike":
+        value = _ranged(address, args, "strike")
+        return [Command(C.CMD_STRIKE, v, value) for v in voices]
+    if what == "preset":
+        bowl = _text(address, args, 0, "bowl preset")
+        puja = _text(address, args, 1, "puja preset") if len(args) > 1 else None
+        return [LoadPreset(v, bowl, puja) for v in voices]
+    if what == "puja":
+        puja = _text(address, args, 0, "puja preset")
+        return [LoadPreset(v, None, puja) for v in voices]
+    raise ControlError(f"{address}: unknown control {what!r} (known: force, speed, side, press, lift, strike, "
+                       "preset, puja)")
+
+
+def apply(pool, actions) -> None:
+    """Carry out parsed actions on a :class:`synth.pool.VoicePool`.
+
+    Preset names are resolved here (a bad name raises
+    :class:`singingbowl.PresetError`); the audio block only ever sees arrays.
+    """
+    from singingbowl import Listener
+
+    for action in actions:
+        if isinstance(action, Command):
+            pool.post(action.code, action.voice, action.value)
+        elif isinstance(action, LoadPreset):
+            bowl, puja = pool.presets[action.voice]
+            pool.load_preset(action.voice, action.bowl or bowl, action.puja or puja)
+        elif isinstance(action, SetListener):
+            pool.set_listener(Listener(azimuths_deg=action.azimuths_deg))

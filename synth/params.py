@@ -1,0 +1,91 @@
+"""The instrument's declared parameters, in the manner of JUCE's AudioParameterFloat / CLAP's param info.
+
+Every parameter has a stable id, a unit, a range, a default, a taper (how a
+0..1 control maps onto the range) and a smoothing time. Values outside the
+range are clamped by :meth:`ParamInfo.clamp` (the live path clamps and logs;
+offline scores and files get an error that names the range instead).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class ParamInfo:
+    """Description of one parameter.
+
+    Attributes
+    ----------
+    id : str
+        Stable identifier (used in saved states, OSC and scores).
+    name : str
+        Human-readable name.
+    unit : str
+        Unit label ("N", "m/s", "dB", "deg", "").
+    minimum, maximum, default : float
+        Range and default, in the unit.
+    taper : str
+        "linear", "log" (for ranges > 0), "choice" or "toggle".
+    smoothing_s : float
+        One-pole smoothing time applied in the audio block, s (0: none).
+    per_voice : bool
+        One value per voice (True) or one for the instrument.
+    choices : tuple
+        Allowed values of a "choice" parameter.
+    """
+
+    id: str
+    name: str
+    unit: str
+    minimum: float = 0.0
+    maximum: float = 1.0
+    default: float = 0.0
+    taper: str = "linear"
+    smoothing_s: float = 0.0
+    per_voice: bool = True
+    choices: tuple = field(default=())
+
+    def clamp(self, value: float) -> float:
+        """``value`` limited to [minimum, maximum]."""
+        return min(self.maximum, max(self.minimum, float(value)))
+
+    def in_range(self, value: float) -> bool:
+        return math.isfinite(value) and self.minimum <= value <= self.maximum
+
+    def from_normalized(self, x: float) -> float:
+        """Map a 0..1 control onto the range with the taper."""
+        x = min(1.0, max(0.0, float(x)))
+        if self.taper == "log":
+            return self.minimum * (self.maximum / self.minimum) ** x
+        return self.minimum + x * (self.maximum - self.minimum)
+
+    def to_normalized(self, value: float) -> float:
+        value = self.clamp(value)
+        if self.taper == "log":
+            return math.log(value / self.minimum) / math.log(self.maximum / self.minimum)
+        span = self.maximum - self.minimum
+        return 0.0 if span == 0 else (value - self.minimum) / span
+
+    def range_text(self) -> str:
+        if self.taper == "choice":
+            return "one of " + ", ".join(map(str, self.choices))
+        u = f" {self.unit}" if self.unit else ""
+        return f"{self.minimum:g} to {self.maximum:g}{u}"
+
+
+PARAMETERS = (
+    ParamInfo("force", "Normal force", "N", 0.0, 20.0, 3.0, "linear", 0.010),
+    ParamInfo("speed", "Puja speed (signed: direction)", "m/s", -2.0, 2.0, 0.3, "linear", 0.030),
+    ParamInfo("side", "Rubbing side", "", -1.0, 1.0, 1.0, "choice", 0.0, choices=("external", "internal")),
+    ParamInfo("contact", "Puja on the rim", "", 0.0, 1.0, 0.0, "toggle", 0.050),
+    ParamInfo("strike", "Strike speed", "m/s", 0.0, 5.0, 1.0, "linear", 0.0),
+    ParamInfo("bowl", "Bowl preset", "", taper="choice"),
+    ParamInfo("puja", "Puja preset", "", taper="choice"),
+    ParamInfo("listener_left", "Left listener azimuth", "deg", -180.0, 180.0, -22.5, "linear", 0.0, False),
+    ParamInfo("listener_right", "Right listener azimuth", "deg", -180.0, 180.0, 22.5, "linear", 0.0, False),
+    ParamInfo("gain", "Output gain (full scale per m/s of rim velocity)", "dB", -80.0, 24.0, -12.0,
+              "linear", 0.010, False),
+)
+BY_ID = {p.id: p for p in PARAMETERS}

@@ -1,0 +1,225 @@
+"""A plugin-style processor: prepare, process any block, reset, save and restore.
+
+:class:`Processor` follows the contract of JUCE's AudioProcessor:
+``prepare(sample_rate, max_block)`` allocates and compiles, ``process(out)``
+accepts any block length (zero included) and applies events at their sample
+offsets inside the block, ``reset()`` silences every voice, and
+``get_state()`` / ``set_state()`` save and restore the whole instrument
+(presets and parameters, as a plain dict that TOML or JSON can hold).
+Because events are applied at their sample positions and every smoothing and
+sequence runs per sample, an offline render does not depend on the block size.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from singingbowl import Listener
+
+from . import commands as C
+from .control import ControlError, apply, parse
+from .params import BY_ID, PARAMETERS
+from .pool import VoicePool
+
+STATE_VERSION = 1
+
+
+class Processor:
+    """The polyphonic singing-bowl instrument.
+
+    Parameters
+    ----------
+    voices : int
+        Number of bowls that can sound at once.
+    bowl, puja : str
+        Preset of every voice at start.
+    listener : sequence of float, optional
+        Listener azimuths, degrees (the output channels; default stereo).
+    substeps : int, optional
+        Physics sub-steps per sample.
+    max_modes : int
+        Most mode pairs a preset may have.
+    """
+
+    parameters = PARAMETERS
+
+    def __init__(self, voices=8, bowl="inacio-bowl2", puja="soft", listener=None, substeps=None, max_modes=10):
+        self.n_voices = int(voices)
+        self.bowl, self.puja = bowl, puja
+        self.listener = Listener(azimuths_deg=tuple(listener)) if listener is not None else Listener()
+        self.substeps = substeps
+        self.max_modes = max_modes
+        self.pool = None
+        self.sample_rate = None
+        self.max_block = None
+        self._values = {}
+
+    # -- lifecycle ---------------------------------------------------------
+    def prepare(self, sample_rate: float, max_block: int) -> None:
+        """Allocate the voices for ``sample_rate`` (Hz) and blocks up to
+        ``max_block`` samples, and compile and warm the block (once per process;
+        later calls load it from the cache)."""
+        self.sample_rate, self.max_block = float(sample_rate), int(max_block)
+        self.pool = VoicePool(self.sample_rate, self.n_voices, self.max_block, self.max_modes, self.listener,
+                              self.substeps, self.bowl, self.puja)
+        self._values = {(p.id, v): p.default for p in PARAMETERS if p.per_voice for v in range(self.n_voices)}
+        self._values.update({(p.id, None): p.default for p in PARAMETERS if not p.per_voice})
+        for v in range(self.n_voices):
+            self._values[("bowl", v)] = self.pool.presets[v][0].name
+            self._values[("puja", v)] = self.pool.presets[v][1].name
+        self.pool.post(C.CMD_GAIN, -1, 10 ** (BY_ID["gain"].default / 20))
+        self.pool.glob[C.G_GAIN] = 10 ** (BY_ID["gain"].default / 20)
+        self.pool.render(0)  # compile / load and apply the gain
+
+    def reset(self) -> None:
+        """Every voice at rest with the puja lifted; presets and parameters kept."""
+        self._require()
+        state = self.get_state()
+        self.prepare(self.sample_rate, self.max_block)
+        self.set_state(state, apply_now=True)
+        for v in range(self.n_voices):
+            self.pool.ctrl[v, C.K_PRESSED] = 0.0
+            self._values[("contact", v)] = 0.0
+
+    @property
+    def n_channels(self) -> int:
+        return self.pool.n_channels if self.pool else len(self.listener.azimuths_deg)
+
+    def _require(self):
+        if self.pool is None:
+            raise RuntimeError("call prepare(sample_rate, max_block) first")
+
+    # -- processing --------------------------------------------------------
+    def process(self, out: np.ndarray, events=()) -> np.ndarray:
+        """Fill ``out`` (frames x channels, float32) with the next ``len(out)`` samples.
+
+        Parameters
+        ----------
+        out : np.ndarray [shape=(frames, channels), dtype=float32]
+            Any number of frames, 0 included (longer than ``max_block`` is split).
+        events : iterable of (int, str, tuple)
+            ``(offset, address, args)``: control messages (see
+            :mod:`synth.control`) applied at sample ``offset`` of this block
+            (0 <= offset <= frames).
+        """
+        self._require()
+        frames = out.shape[0]
+        if out.ndim != 2 or out.shape[1] != self.n_channels or out.dtype != np.float32:
+            raise ValueError(f"out: expected float32 array of shape (frames, {self.n_channels})")
+        pos = 0
+        for offset, address, args in sorted(events, key=lambda e: e[0]):
+            if not 0 <= offset <= frames:
+                raise ValueError(f"event offset {offset} outside the block (0 to {frames})")
+            self._render(out, pos, offset)
+            pos = offset
+            self.send(address, *args)
+        self._render(out, pos, frames)
+        return out
+
+    def _render(self, out, start, stop):
+        while start < stop:
+            n = min(self.max_block, stop - start)
+            self.pool.render(n, out[start:start + n])
+            start += n
+
+    # -- control -----------------------------------------------------------
+    def send(self, address: str, *args) -> None:
+        """Apply a control message now (at the next sample to be rendered).
+        Raises :class:`synth.control.ControlError` for a bad message."""
+        self._require()
+        actions = parse(address, args, self.n_voices)
+        apply(self.pool, actions)
+        self._remember(address, args)
+
+    def _remember(self, address, args):
+        parts = address.split("/")
+        if address == "/gain":
+            self._values[("gain", None)] = float(args[0])
+            return
+        if address == "/listener":
+            self._values[("listener_left", None)], self._values[("listener_right", None)] = map(float, args)
+            return
+        if len(parts) != 4:
+            return
+        voices = range(self.n_voices) if parts[2] == "*" else [int(parts[2])]
+        key = {"force": "force", "speed": "speed", "strike": "strike"}.get(parts[3])
+        for v in voices:
+            if key:
+                self._values[(key, v)] = float(args[0])
+            elif parts[3] == "side":
+                side = args[0]
+                self._values[("side", v)] = (1.0 if side == "external" else -1.0) if isinstance(side, str) else float(side)
+            elif parts[3] in ("press", "lift"):
+                self._values[("contact", v)] = 1.0 if parts[3] == "press" else 0.0
+            elif parts[3] == "preset":
+                self._values[("bowl", v)] = args[0]
+                if len(args) > 1:
+                    self._values[("puja", v)] = args[1]
+            elif parts[3] == "puja":
+                self._values[("puja", v)] = args[0]
+
+    def set_parameter(self, pid: str, value, voice: int | None = None) -> None:
+        """Set a declared parameter (see :data:`synth.params.PARAMETERS`).
+
+        Numbers outside the range raise :class:`ControlError` naming the range.
+        ``voice=None`` sets a per-voice parameter on every voice.
+        """
+        if pid not in BY_ID:
+            raise ControlError(f"unknown parameter {pid!r} (known: {', '.join(BY_ID)})")
+        info = BY_ID[pid]
+        target = "*" if voice is None else str(voice)
+        if pid == "gain":
+            self.send("/gain", value)
+        elif pid in ("listener_left", "listener_right"):
+            left = value if pid == "listener_left" else self._values[("listener_left", None)]
+            right = value if pid == "listener_right" else self._values[("listener_right", None)]
+            self.send("/listener", left, right)
+        elif pid == "contact":
+            self.send(f"/bowl/{target}/{'press' if value else 'lift'}")
+        elif pid == "side":
+            self.send(f"/bowl/{target}/side", value if isinstance(value, str) else float(value))
+        elif pid in ("bowl", "puja"):
+            self.send(f"/bowl/{target}/{'preset' if pid == 'bowl' else 'puja'}", value)
+        else:
+            del info
+            self.send(f"/bowl/{target}/{pid}", float(value))
+
+    def get_parameter(self, pid: str, voice: int | None = None):
+        info = BY_ID[pid]
+        return self._values[(pid, voice if info.per_voice else None)]
+
+    # -- state -------------------------------------------------------------
+    def get_state(self) -> dict:
+        """The whole instrument as a plain dict (presets and parameter values)."""
+        self._require()
+        voices = []
+        for v in range(self.n_voices):
+            voices.append({p.id: self._values[(p.id, v)] for p in PARAMETERS if p.per_voice})
+            voices[-1]["side"] = "external" if voices[-1]["side"] > 0 else "internal"
+        glob = {p.id: self._values[(p.id, None)] for p in PARAMETERS if not p.per_voice}
+        return {"state_version": STATE_VERSION, "voices": voices, **glob}
+
+    def set_state(self, state: dict, apply_now: bool = False) -> None:
+        """Restore :meth:`get_state`'s dict. Presets load with a short fade."""
+        self._require()
+        if state.get("state_version") != STATE_VERSION:
+            raise ValueError(f"state_version: expected {STATE_VERSION}, got {state.get('state_version')!r}")
+        voices = state.get("voices", [])
+        if len(voices) != self.n_voices:
+            raise ValueError(f"voices: the state has {len(voices)}, this processor {self.n_voices}")
+        self.send("/gain", float(state["gain"]))
+        self.send("/listener", float(state["listener_left"]), float(state["listener_right"]))
+        for v, vs in enumerate(voices):
+            if (vs["bowl"], vs["puja"]) != (self._values[("bowl", v)], self._values[("puja", v)]):
+                self.send(f"/bowl/{v}/preset", vs["bowl"], vs["puja"])
+            self.send(f"/bowl/{v}/force", float(vs["force"]))
+            self.send(f"/bowl/{v}/speed", float(vs["speed"]))
+            self.send(f"/bowl/{v}/side", vs["side"])
+            self.send(f"/bowl/{v}/{'press' if vs['contact'] else 'lift'}")
+            self._values[("strike", v)] = float(vs["strike"])
+        if apply_now:
+            self.pool.render(0)
+            # a restored state starts settled: no fades or ramps from the defaults
+            p = self.pool
+            p.glob[C.G_GAIN] = p.glob[C.G_GAIN_T]
+            p.ctrl[:, C.K_SPEED] = p.ctrl[:, C.K_SPEED_T]

@@ -1,0 +1,76 @@
+"""Scores: timed control events rendered offline; bad scores name line and field."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from synth.cli import main
+from synth.processor import Processor
+from synth.score import ScoreError, load_score, render_score
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "score.toml"
+
+
+def test_example_score_sings_then_stops_inside():
+    score = load_score(EXAMPLE)
+    assert score.duration_s == 30.0
+    p = Processor(voices=score.voices)
+    p.prepare(48000.0, 4800)
+    audio = render_score(p, score)
+    level = lambda a, b: np.abs(audio[:, int(a * 48000):int(b * 48000)]).max()
+    assert level(8, 12) > 0.1, "sings by 8 s"
+    assert level(18, 20) < 0.1 * level(8, 12), "inside it has stopped singing"
+
+
+def test_ramp_reaches_its_value():
+    text = """[score]
+duration_s = 1.0
+[[event]]
+time_s = 0.0
+address = "/bowl/0/speed"
+value = 0.5
+ramp_s = 0.5
+"""
+    p = Processor(voices=1)
+    p.prepare(48000.0, 512)
+    import synth.score as sc
+    score = sc.Score(1.0, 1, None, None, [(0.0, "/bowl/0/speed", (0.5,), 0.5)])
+    render_score(p, score)
+    assert p.pool.ctrl[0, 2] == pytest.approx(0.5)
+    del text
+
+
+@pytest.mark.parametrize("body,fragment", [
+    ('[score]\nduration_s = 5\n[[event]]\ntime_s = 1\naddress = "/bowl/0/force"\nvalue = -2\n',
+     "event 1 (line 3): field 'value': /bowl/0/force: -2 is out of range"),
+    ('[score]\nduration_s = 5\n[[event]]\ntime_s = 9\naddress = "/bowl/0/press"\n', "field 'time_s' = 9"),
+    ('[score]\nduration_s = 5\n[[event]]\ntime_s = 1\nadress = "/bowl/0/press"\n', "did you mean 'address'"),
+    ('[score]\nduration = 5\n', "did you mean 'duration_s'"),
+    ('[score]\nduration_s = 5\n[[event]]\ntime_s = 1\naddress = "/bowl/0/press"\nramp_s = 2\n',
+     "only force, speed and /gain can ramp"),
+    ('[scor]\n', "unknown table"),
+])
+def test_bad_scores_name_the_event_line_and_field(tmp_path, body, fragment):
+    path = tmp_path / "s.toml"
+    path.write_text(body)
+    with pytest.raises(ScoreError) as info:
+        load_score(path)
+    assert fragment in str(info.value) and str(path) in str(info.value)
+
+
+def test_cli_renders_a_score(tmp_path, capsys):
+    out = tmp_path / "s.wav"
+    score = tmp_path / "short.toml"
+    score.write_text(EXAMPLE.read_text().replace("duration_s = 30.0", "duration_s = 1.0")
+                     .replace("time_s = 12.0", "time_s = 0.5").replace("time_s = 20.0", "time_s = 0.9"))
+    assert main(["render", str(out), "--score", str(score)]) == 0
+    assert "1 voices" in capsys.readouterr().out
+
+
+def test_cli_bad_score_is_one_line(tmp_path, capsys):
+    score = tmp_path / "bad.toml"
+    score.write_text("[score]\nduration_s = -1\n")
+    assert main(["render", str(tmp_path / "x.wav"), "--score", str(score)]) == 2
+    err = capsys.readouterr().err
+    assert "duration_s" in err and "Traceback" not in err
