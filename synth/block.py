@@ -27,7 +27,7 @@ _HERE = Path(__file__).resolve().parent
 ensure_fresh_cache(_HERE, ("block",), KERNEL_SOURCES + (_HERE / "block.py", _HERE / "commands.py"), "synth-block")
 
 from singingbowl.kernel import advance_bowl  # noqa: E402
-from singingbowl.layout import P_SIDE, STATUS_OK  # noqa: E402
+from singingbowl.layout import C_MASS, C_STIFF, P_SIDE, STATUS_OK  # noqa: E402
 
 from .commands import (  # noqa: E402
     CMD_FORCE,
@@ -53,6 +53,7 @@ from .commands import (  # noqa: E402
     K_FORCE_T,
     K_ON_RIM,
     K_PHASE,
+    K_PEND_STRIKE,
     K_PHASE_LEFT,
     K_PRESSED,
     K_RESETS,
@@ -73,6 +74,7 @@ from .commands import (  # noqa: E402
 )
 
 PHASE_PANIC = 3.0  # fading out before a reset without a load
+SILENT_J = 1e-12  # below this modal energy a voice is inaudible (rim velocity ~ 1e-5 m/s)
 
 
 @njit(cache=True, error_model="numpy")
@@ -83,6 +85,16 @@ def _rim_displacement(state, n):
     for i in range(n):
         y += state[i] * state[ic + i] + state[2 * n + i] * state[ic + n + i]
     return y
+
+
+@njit(cache=True, error_model="numpy")
+def _voice_energy(state, coef, n):
+    """Modal energy of a voice's bowl, J."""
+    e = 0.0
+    for i in range(n):
+        e += (coef[0, C_MASS, i] * state[n + i] ** 2 + coef[0, C_STIFF, i] * state[i] ** 2
+              + coef[1, C_MASS, i] * state[3 * n + i] ** 2 + coef[1, C_STIFF, i] * state[2 * n + i] ** 2)
+    return 0.5 * e
 
 
 @njit(cache=True, error_model="numpy")
@@ -163,12 +175,18 @@ def _apply_command(code, v, value, states, coefs, orders, params, works, lis_c, 
                 _hold_off_rim(states[v], n, new_side, glob[G_GAP_M])
     elif code == CMD_STRIKE:
         if value > 0.0:
-            states[v, 4 * n] = _rim_displacement(states[v], n)
-            states[v, 4 * n + 1] = -side * value
+            if ctrl[v, K_PHASE] == PHASE_FADING:
+                ctrl[v, K_PEND_STRIKE] = value  # strike the new bowl, once loaded
+            else:
+                states[v, 4 * n] = _rim_displacement(states[v], n)
+                states[v, 4 * n + 1] = -side * value
     elif code == CMD_LOAD:
         ctrl[v, K_VGAIN_T] = 0.0
         ctrl[v, K_PHASE] = PHASE_FADING
-        ctrl[v, K_PHASE_LEFT] = glob[G_FADE_SAMPLES]
+        # a silent voice loads at once (the note starts on its sample); a
+        # sounding one fades out first so that the change does not click
+        quiet = _voice_energy(states[v], coefs[v], n) < SILENT_J
+        ctrl[v, K_PHASE_LEFT] = 0.0 if quiet else glob[G_FADE_SAMPLES]
     else:
         stats[S_BAD_COMMANDS] += 1
 
@@ -215,6 +233,10 @@ def _end_phase(v, states, coefs, orders, params, works, lis_c, lis_s,
     else:
         _hold_off_rim(states[v], n, params[v, P_SIDE], glob[G_GAP_M])
         ctrl[v, K_ON_RIM] = 0.0
+    if ctrl[v, K_PEND_STRIKE] > 0.0:
+        states[v, 4 * n] = _rim_displacement(states[v], n)
+        states[v, 4 * n + 1] = -params[v, P_SIDE] * ctrl[v, K_PEND_STRIKE]
+        ctrl[v, K_PEND_STRIKE] = 0.0
 
 
 @njit(cache=True, error_model="numpy")

@@ -73,6 +73,32 @@ def build_parser() -> argparse.ArgumentParser:
     prog = r.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show progress")
     prog.add_argument("--no-progress", dest="progress", action="store_false", help="never show progress")
+
+    p = sub.add_parser("play", help="play live: audio out, MIDI and OSC in (until Ctrl-C)",
+                       description="Play the instrument live through PortAudio, controlled by MIDI and OSC.")
+    p.add_argument("--device", help="output device index or name (see 'singingbowl devices')")
+    p.add_argument("--sample-rate", type=_ranged("--sample-rate (Hz)", 8000, 384000, int), default=48000,
+                   help="Hz (default %(default)s)")
+    p.add_argument("--blocksize", type=_ranged("--blocksize", 16, 8192, int), default=128,
+                   help="frames per audio callback (default %(default)s)")
+    p.add_argument("--latency", default="low", help="suggested output latency: low, high or seconds (default low)")
+    p.add_argument("--voices", type=_ranged("--voices", 1, 64, int), default=8, help="voices (default 8)")
+    p.add_argument("--bowl", default=DEFAULTS["bowl"], help="bowl preset of every voice at start")
+    p.add_argument("--puja", default=DEFAULTS["puja"], help="puja preset of every voice at start")
+    p.add_argument("--gain-db", type=_ranged("--gain-db", -80.0, 24.0), default=-12.0,
+                   help="output gain, dB (default -12)")
+    p.add_argument("--osc-port", type=_ranged("--osc-port", 0, 65535, int), help="listen for OSC on this UDP port")
+    p.add_argument("--osc-host", default="127.0.0.1", help="OSC address to listen on (default 127.0.0.1)")
+    p.add_argument("--midi-port", metavar="NAME", help="open this MIDI input port (part of its name)")
+    p.add_argument("--midi-virtual", metavar="NAME", help="create a virtual MIDI input port with this name")
+    p.add_argument("--midi-api", choices=["auto", "jack", "alsa"], default="auto",
+                   help="rtmidi backend (default: auto; 'jack' where there is no ALSA sequencer)")
+    p.add_argument("--midi-map", metavar="FILE.toml", help="MIDI mapping file (default: the built-in map)")
+    p.add_argument("--seconds", type=_ranged("--seconds", 0.0, 1e7, lo_open=True), default=None,
+                   help="stop after this many seconds (default: run until Ctrl-C)")
+    p.add_argument("--quiet", action="store_true", help="do not print xruns and CPU load every second")
+
+    sub.add_parser("devices", help="list audio output devices and MIDI input ports")
     return parser
 
 
@@ -188,10 +214,107 @@ def _render(args, parser) -> int:
     return 0
 
 
+def _devices(args) -> int:
+    from synth.stream import AudioUnavailable, output_devices
+
+    try:
+        rows = output_devices()
+    except AudioUnavailable as exc:
+        print(f"singingbowl: {exc}", file=sys.stderr)
+        rows = None
+    if rows is not None:
+        print("audio output devices:" if rows else "audio output devices: none (start JACK or connect a sound card)")
+        for index, name, api, channels, rate in rows:
+            print(f"  {index:3d}  {name}  [{api}, {channels} out, {rate:.0f} Hz]")
+    try:
+        from synth.midi import input_port_names
+
+        names = input_port_names("auto")
+        print("MIDI input ports:" if names else "MIDI input ports: none")
+        for name in names:
+            print(f"  {name}")
+    except Exception as exc:  # noqa: BLE001 - report any MIDI backend trouble in one line
+        print(f"MIDI: unavailable: {exc}", file=sys.stderr)
+    return 0 if rows is not None else 2
+
+
+def _play(args, parser) -> int:
+    import logging
+    import signal
+
+    from singingbowl import PresetError
+    from synth import commands as C
+    from synth.pool import VoicePool
+    from synth.stream import AudioUnavailable, RealtimeStream
+
+    logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
+    latency = args.latency
+    if latency not in ("low", "high"):
+        try:
+            latency = float(latency)
+        except ValueError:
+            parser.error(f"--latency must be low, high or a number of seconds, got {args.latency!r}")
+    try:
+        pool = VoicePool(float(args.sample_rate), args.voices, max(args.blocksize, 1024), 10, None, None,
+                         args.bowl, args.puja)
+    except PresetError as exc:
+        print(f"singingbowl: error: {exc}", file=sys.stderr)
+        return 2
+    pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T] = 10 ** (args.gain_db / 20)
+    pool.render(0)  # compile and warm the block with the exact types the callback uses
+    osc = midi = None
+    try:
+        stream = RealtimeStream(pool, args.device, args.blocksize, latency)
+        if args.osc_port is not None:
+            from synth.osc import OscControl
+
+            osc = OscControl(pool, args.osc_host, args.osc_port).start()
+            print(f"OSC on {osc.host}:{osc.port}")
+        if args.midi_port or args.midi_virtual:
+            from synth.midi import MidiInput, load_midi_map
+
+            mapping = load_midi_map(args.midi_map)
+            midi = MidiInput(pool, mapping, port=args.midi_port, virtual=args.midi_virtual, api=args.midi_api).start()
+            print(f"MIDI in: {midi.port_name}")
+        stream.start()
+    except (AudioUnavailable, OSError, ValueError) as exc:
+        print(f"singingbowl: {exc}", file=sys.stderr)
+        if osc:
+            osc.stop()
+        return 2
+    print(f"playing: {args.voices} voices, {args.sample_rate} Hz, {args.blocksize} frames, "
+          f"latency {stream.output_latency() * 1e3:.1f} ms; Ctrl-C to stop")
+    stopping = []
+    signal.signal(signal.SIGINT, lambda *a: stopping.append(1))
+    t0 = time.monotonic()
+    try:
+        while not stopping and (args.seconds is None or time.monotonic() - t0 < args.seconds):
+            time.sleep(min(1.0, args.seconds or 1.0))
+            if not args.quiet:
+                extra = f"  osc {osc.applied} ok / {osc.ignored} ignored" if osc else ""
+                if midi:
+                    extra += f"  midi {midi.handled} / ignored {midi.ignored}"
+                print(f"t={time.monotonic() - t0:6.1f} s  xruns {stream.xruns}  cpu {100 * stream.cpu_load():5.1f} %"
+                      f"  resets {int(pool.stats[C.S_RESETS])}{extra}", flush=True)
+    finally:
+        stream.stop()
+        if osc:
+            osc.stop()
+        if midi:
+            midi.stop()
+    print(f"stopped: xruns {stream.xruns}, voices reset {int(pool.stats[C.S_RESETS])}, "
+          f"clipped samples {int(pool.stats[C.S_CLIPPED])}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command == "render":
         return _render(args, parser)
+    if args.command == "play":
+        return _play(args, parser)
+    if args.command == "devices":
+        return _devices(args)
     parser.print_help(sys.stderr)
     return 2

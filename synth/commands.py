@@ -34,8 +34,9 @@ RING_SIZE = 4096  # commands; a producer that finds it full drops and counts
     K_VGAIN,  # voice gain (fades), smoothed
     K_VGAIN_T,  # voice gain target
     K_RESETS,  # times this voice went unstable and was reset
-) = range(12)
-N_CTRL = 12
+    K_PEND_STRIKE,  # strike speed waiting for a preset load to finish, m/s
+) = range(13)
+N_CTRL = 13
 
 PHASE_PLAY = 0.0
 PHASE_LIFTING = 1.0  # force easing off before the puja leaves the rim

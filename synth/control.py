@@ -8,7 +8,8 @@ Addresses (``<i>`` is a voice number or ``*`` for every voice)::
     /bowl/<i>/press           put the puja on the rim and push
     /bowl/<i>/lift            ease off and lift the puja
     /bowl/<i>/strike f        strike at this speed, m/s (0 to 5)
-    /bowl/<i>/preset s [s]    bowl preset name, optional puja preset name
+    /bowl/<i>/preset s [s [f]] bowl preset name, optional puja preset name and
+                              transposition in semitones (-12 to 12)
     /bowl/<i>/puja   s        puja preset name (same bowl)
     /listener f f             listener azimuths, degrees (-180 to 180)
     /gain f                   output gain, dB (-80 to 24)
@@ -44,11 +45,13 @@ class Command:
 
 @dataclass(frozen=True)
 class LoadPreset:
-    """Load a bowl and/or puja preset on a voice (``None``: keep the current one)."""
+    """Load a bowl and/or puja preset on a voice (``None``: keep the current one),
+    the bowl transposed by ``transpose`` semitones."""
 
     voice: int
     bowl: str | None
     puja: str | None
+    transpose: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -163,12 +166,42 @@ def parse(address: str, args, n_voices: int) -> list:
     if what == "preset":
         bowl = _text(address, args, 0, "bowl preset")
         puja = _text(address, args, 1, "puja preset") if len(args) > 1 else None
-        return [LoadPreset(v, bowl, puja) for v in voices]
+        shift = _number(address, args, 2, "transposition") if len(args) > 2 else 0.0
+        if not -12.0 <= shift <= 12.0:
+            raise ControlError(f"{address}: transposition must be -12 to 12 semitones, got {shift:g}")
+        if len(args) > 3:
+            raise ControlError(f"{address}: at most 3 arguments (bowl, puja, semitones), got {len(args)}")
+        return [LoadPreset(v, bowl, puja, shift) for v in voices]
     if what == "puja":
         puja = _text(address, args, 0, "puja preset")
         return [LoadPreset(v, None, puja) for v in voices]
     raise ControlError(f"{address}: unknown control {what!r} (known: force, speed, side, press, lift, strike, "
                        "preset, puja)")
+
+
+_TRANSPOSED = {}
+
+
+def transposed(name: str, semitones: float):
+    """Bowl preset ``name`` with every frequency scaled by 2^(semitones/12).
+
+    A retune of the same bowl by a few semitones: frequencies scale, modal
+    masses and damping ratios stay (see issue 4's bank for other sizes).
+    Cached, so that a note played again does not rebuild its bowl.
+    """
+    from dataclasses import replace
+
+    from singingbowl import load_bowl
+
+    key = (name, round(float(semitones), 6))
+    if key not in _TRANSPOSED:
+        bowl = load_bowl(name)
+        if semitones:
+            k = 2.0 ** (semitones / 12.0)
+            bowl = replace(bowl, name=f"{bowl.name}{semitones:+.2f}st", frequency_a_hz=bowl.frequency_a_hz * k,
+                           frequency_b_hz=bowl.frequency_b_hz * k)
+        _TRANSPOSED[key] = bowl
+    return _TRANSPOSED[key]
 
 
 def apply(pool, actions) -> None:
@@ -184,6 +217,8 @@ def apply(pool, actions) -> None:
             pool.post(action.code, action.voice, action.value)
         elif isinstance(action, LoadPreset):
             bowl, puja = pool.presets[action.voice]
-            pool.load_preset(action.voice, action.bowl or bowl, action.puja or puja)
+            if action.bowl is not None:
+                bowl = transposed(action.bowl, action.transpose)
+            pool.load_preset(action.voice, bowl, action.puja or puja)
         elif isinstance(action, SetListener):
             pool.set_listener(Listener(azimuths_deg=action.azimuths_deg))

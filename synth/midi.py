@@ -1,0 +1,429 @@
+"""MIDI: a player's mapping onto the control vocabulary, live input and MIDI files.
+
+:class:`MidiMapper` turns MIDI messages into control messages of
+:mod:`synth.control` (the OSC address space), so that live input (python-rtmidi,
+any backend: ALSA, or JACK MIDI where there is no ALSA sequencer) and MIDI files
+rendered offline (mido, tempo changes at sample accuracy) share one mapping.
+
+Default map (``examples/midi-map.toml`` documents every key; a file given with
+``--midi-map`` changes any of them):
+
+- note on: a voice plays the bank bowl nearest to the note, retuned to it
+  (within ``max_shift_semitones``; notes farther from every bank bowl are
+  ignored). ``mode = "split"``: velocity >= ``split_velocity`` strikes (velocity
+  sets the strike speed), below it rubs (velocity sets the starting force).
+  ``"strike"`` or ``"rub"`` fix the mode. A note played again on a ringing bowl
+  reuses its voice: a strike adds to the motion.
+- note off lifts a rubbing puja (the bowl rings on), unless the sustain pedal
+  (CC 64) is down: then it lifts when the pedal is released.
+- CC 1 (mod wheel, 14-bit with CC 33), channel pressure and polyphonic
+  aftertouch set the force of the rubbing voices; CC 2 (with 34) sets the speed;
+  CC 4 >= 64 rubs inside, < 64 outside.
+- clock, active sensing and other real-time bytes are ignored; unknown or
+  malformed messages are ignored and counted.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import tomllib
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+from singingbowl import PresetError, load_bowl
+
+from .control import ControlError, apply, parse
+
+log = logging.getLogger("singingbowl.midi")
+
+
+class MidiFileError(ValueError):
+    """A MIDI file that cannot be read; the message names it."""
+
+
+@dataclass(frozen=True)
+class MidiMap:
+    """The MIDI mapping (units in the field names)."""
+
+    channel: int = 0  # 0: all channels, else 1..16
+    mode: str = "split"  # "split", "strike" or "rub"
+    split_velocity: int = 64
+    bank: tuple = ("inacio-bowl4", "inacio-bowl1", "inacio-bowl2", "inacio-bowl3")
+    puja: str = "soft"
+    strike_puja: str = "rigid"
+    max_shift_semitones: float = 4.0
+    strike_speed_min_m_per_s: float = 0.1
+    strike_speed_max_m_per_s: float = 2.0
+    force_min_n: float = 0.5
+    force_max_n: float = 8.0
+    speed_min_m_per_s: float = 0.05
+    speed_max_m_per_s: float = 1.0
+    rub_speed_m_per_s: float = 0.3
+    force_cc: int = 1
+    speed_cc: int = 2
+    side_cc: int = 4
+    sustain_cc: int = 64
+    aftertouch_force: bool = True
+
+    def validate(self, where="MIDI map"):
+        def bad(key, value, allowed):
+            raise ValueError(f"{where}: key '{key}' = {value!r}: allowed {allowed}")
+
+        if not (self.channel == 0 or 1 <= self.channel <= 16):
+            bad("channel", self.channel, "0 (all) or 1 to 16")
+        if self.mode not in ("split", "strike", "rub"):
+            bad("mode", self.mode, "split, strike or rub")
+        if not 1 <= self.split_velocity <= 127:
+            bad("split_velocity", self.split_velocity, "1 to 127")
+        for key in ("force_cc", "speed_cc", "side_cc", "sustain_cc"):
+            if not 0 <= getattr(self, key) <= 127:
+                bad(key, getattr(self, key), "0 to 127")
+        if not 0 <= self.max_shift_semitones <= 12:
+            bad("max_shift_semitones", self.max_shift_semitones, "0 to 12")
+        for lo, hi, top in (("force_min_n", "force_max_n", 20), ("speed_min_m_per_s", "speed_max_m_per_s", 2),
+                            ("strike_speed_min_m_per_s", "strike_speed_max_m_per_s", 5)):
+            a, b = getattr(self, lo), getattr(self, hi)
+            if not 0 <= a <= b <= top:
+                bad(f"{lo}/{hi}", (a, b), f"0 <= {lo} <= {hi} <= {top}")
+        if not self.bank:
+            bad("bank", self.bank, "at least one bowl preset")
+        return self
+
+
+def load_midi_map(path=None) -> MidiMap:
+    """The default map, or the default with the keys of a TOML file (table [midi])."""
+    mapping = MidiMap()
+    if path is None:
+        return mapping
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read the MIDI map: {exc}") from None
+    table = data.get("midi", {})
+    known = {f.name for f in fields(MidiMap)}
+    for key in table:
+        if key not in known:
+            import difflib
+
+            close = difflib.get_close_matches(key, sorted(known), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ValueError(f"{path}: unknown key 'midi.{key}'{hint}")
+    if "bank" in table:
+        table = dict(table, bank=tuple(table["bank"]))
+    return replace(mapping, **table).validate(str(path))
+
+
+def _note_hz(note: float) -> float:
+    return 440.0 * 2.0 ** ((note - 69) / 12)
+
+
+class MidiMapper:
+    """MIDI messages (mido) to control messages, with voice allocation.
+
+    Parameters
+    ----------
+    n_voices : int
+        Voices of the instrument.
+    mapping : MidiMap
+    """
+
+    def __init__(self, n_voices: int, mapping: MidiMap | None = None):
+        self.map = (mapping or MidiMap()).validate()
+        self.n_voices = n_voices
+        self.bank = []  # (name, (2,0) frequency in Hz, its MIDI note number)
+        for name in self.map.bank:
+            bowl = load_bowl(name)
+            f2 = 0.5 * (bowl.frequency_a_hz[0] + bowl.frequency_b_hz[0])
+            self.bank.append((name, f2, 69 + 12 * math.log2(f2 / 440.0)))
+        self.voice_note = [None] * n_voices  # note held (or ringing) on each voice
+        self.voice_preset = [None] * n_voices  # (bowl, puja, shift) loaded
+        self.voice_rubbing = [False] * n_voices
+        self.voice_age = [0] * n_voices
+        self.voice_released = [True] * n_voices  # note off received
+        self.sustain = False
+        self.clock = 0
+        self.msb = {}  # (channel, cc) -> last MSB for 14-bit pairs
+        self.force_value = None
+        self.speed_value = None
+        self.handled = 0
+        self.ignored = 0
+
+    # -- helpers -------------------------------------------------------------
+    def tune(self, note: int):
+        """``(bank bowl, semitones)`` for a note, or None when out of the bank's range."""
+        name, _, bowl_note = min(self.bank, key=lambda b: abs(note - b[2]))
+        shift = note - bowl_note
+        if abs(shift) > self.map.max_shift_semitones:
+            return None
+        return name, shift
+
+    def _allocate(self, note: int) -> int:
+        for v, held in enumerate(self.voice_note):
+            if held == note:
+                return v
+        free = [v for v in range(self.n_voices) if self.voice_released[v] and not self.voice_rubbing[v]]
+        pool = free or list(range(self.n_voices))
+        return min(pool, key=lambda v: self.voice_age[v])
+
+    def _scale(self, value, top, lo, hi):
+        return lo + (hi - lo) * value / top
+
+    def _accepts(self, msg) -> bool:
+        return self.map.channel == 0 or getattr(msg, "channel", 0) == self.map.channel - 1
+
+    # -- mapping -------------------------------------------------------------
+    def handle(self, msg) -> list:
+        """Control messages ``[(address, args), ...]`` for one mido message."""
+        t = msg.type
+        if t in ("clock", "active_sensing", "start", "stop", "continue", "songpos", "song_select",
+                 "quarter_frame", "tune_request", "reset"):
+            return []
+        if t in ("sysex",) or not self._accepts(msg):
+            return []
+        if t == "note_on" and msg.velocity > 0:
+            return self._note_on(msg.note, msg.velocity)
+        if t == "note_off" or (t == "note_on" and msg.velocity == 0):
+            return self._note_off(msg.note)
+        if t == "control_change":
+            return self._control(msg.channel, msg.control, msg.value)
+        if t == "aftertouch" and self.map.aftertouch_force:
+            return self._force_all(self._scale(msg.value, 127, self.map.force_min_n, self.map.force_max_n))
+        if t == "polytouch" and self.map.aftertouch_force:
+            force = self._scale(msg.value, 127, self.map.force_min_n, self.map.force_max_n)
+            return [(f"/bowl/{v}/force", (force,)) for v, n in enumerate(self.voice_note)
+                    if n == msg.note and self.voice_rubbing[v]]
+        if t in ("pitchwheel", "program_change"):
+            return []
+        self.ignored += 1
+        return []
+
+    def _note_on(self, note, velocity):
+        tuned = self.tune(note)
+        if tuned is None:
+            self.ignored += 1
+            log.warning("MIDI note %d is outside the bank's range (+-%g semitones of %s): ignored", note,
+                        self.map.max_shift_semitones, ", ".join(b[0] for b in self.bank))
+            return []
+        strike = self.map.mode == "strike" or (self.map.mode == "split" and velocity >= self.map.split_velocity)
+        v = self._allocate(note)
+        self.clock += 1
+        self.voice_age[v] = self.clock
+        self.voice_note[v] = note
+        self.voice_released[v] = False
+        puja = self.map.strike_puja if strike else self.map.puja
+        preset = (tuned[0], puja, round(tuned[1], 6))
+        out = []
+        if self.voice_preset[v] != preset:
+            out.append((f"/bowl/{v}/preset", (tuned[0], puja, float(tuned[1]))))
+            self.voice_preset[v] = preset
+        if strike:
+            if self.voice_rubbing[v]:
+                out.append((f"/bowl/{v}/lift", ()))
+                self.voice_rubbing[v] = False
+            speed = self._scale(velocity, 127, self.map.strike_speed_min_m_per_s, self.map.strike_speed_max_m_per_s)
+            out.append((f"/bowl/{v}/strike", (speed,)))
+        else:
+            force = self.force_value if self.force_value is not None else self._scale(
+                velocity, 127, self.map.force_min_n, self.map.force_max_n)
+            speed = self.speed_value if self.speed_value is not None else self.map.rub_speed_m_per_s
+            out += [(f"/bowl/{v}/force", (force,)), (f"/bowl/{v}/speed", (speed,)), (f"/bowl/{v}/press", ())]
+            self.voice_rubbing[v] = True
+        return out
+
+    def _note_off(self, note):
+        out = []
+        for v, held in enumerate(self.voice_note):
+            if held == note and not self.voice_released[v]:
+                self.voice_released[v] = True
+                if self.voice_rubbing[v] and not self.sustain:
+                    out.append((f"/bowl/{v}/lift", ()))
+                    self.voice_rubbing[v] = False
+        return out
+
+    def _value14(self, channel, cc, value):
+        """Controller value 0..1: 7-bit, or 14-bit when the LSB (cc + 32) follows."""
+        if cc < 32:
+            self.msb[(channel, cc)] = value
+            return value / 127.0
+        msb = self.msb.get((channel, cc - 32), 0)
+        return (msb * 128 + value) / 16383.0
+
+    def _control(self, channel, cc, value):
+        m = self.map
+        if cc == m.sustain_cc:
+            down = value >= 64
+            out = []
+            if self.sustain and not down:
+                for v in range(self.n_voices):
+                    if self.voice_released[v] and self.voice_rubbing[v]:
+                        out.append((f"/bowl/{v}/lift", ()))
+                        self.voice_rubbing[v] = False
+            self.sustain = down
+            return out
+        if cc in (m.force_cc, m.force_cc + 32):
+            x = self._value14(channel, cc, value)
+            self.force_value = m.force_min_n + x * (m.force_max_n - m.force_min_n)
+            return self._force_all(self.force_value)
+        if cc in (m.speed_cc, m.speed_cc + 32):
+            x = self._value14(channel, cc, value)
+            self.speed_value = m.speed_min_m_per_s + x * (m.speed_max_m_per_s - m.speed_min_m_per_s)
+            return [(f"/bowl/{v}/speed", (self.speed_value,)) for v in range(self.n_voices) if self.voice_rubbing[v]]
+        if cc == m.side_cc:
+            side = "internal" if value >= 64 else "external"
+            return [(f"/bowl/{v}/side", (side,)) for v in range(self.n_voices) if self.voice_rubbing[v]]
+        if cc < 32:
+            self.msb[(channel, cc)] = value
+        return []
+
+    def _force_all(self, force):
+        return [(f"/bowl/{v}/force", (force,)) for v in range(self.n_voices) if self.voice_rubbing[v]]
+
+
+def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None):
+    """Render a MIDI file offline through :class:`MidiMapper`.
+
+    Tempo changes are honoured (mido gives each message's delta in seconds);
+    every message acts at its sample ``round(t * sample_rate)``. The render
+    lasts to the last message plus ``tail_s`` seconds of ringing.
+
+    Returns
+    -------
+    np.ndarray [shape=(channels, samples)]
+    """
+    import mido
+    import numpy as np
+
+    path = Path(path)
+    try:
+        midi = mido.MidiFile(path)
+    except (OSError, EOFError, ValueError, KeyError, IndexError) as exc:
+        raise MidiFileError(f"{path}: not a readable MIDI file: {exc}") from None
+    mapper = MidiMapper(processor.n_voices, mapping)
+    fs = processor.sample_rate
+    t = 0.0
+    timed = []
+    for msg in midi:  # mido yields real-time deltas with tempo changes applied
+        t += msg.time
+        if msg.is_meta:
+            continue
+        mapper.handled += 1
+        for address, args in mapper.handle(msg):
+            timed.append((int(round(t * fs)), address, args))
+    total = int(round((t + tail_s) * fs))
+    out = np.zeros((total, processor.n_channels), dtype=np.float32)
+    block = processor.max_block
+    i = 0
+    for start in range(0, total, block):
+        stop = min(total, start + block)
+        events = []
+        while i < len(timed) and timed[i][0] < stop:
+            events.append((timed[i][0] - start, timed[i][1], timed[i][2]))
+            i += 1
+        processor.process(out[start:stop], events)
+        if progress is not None:
+            progress(stop, total)
+    return out.T
+
+
+# -- live input ---------------------------------------------------------------
+_APIS = {"jack": "UNIX_JACK", "alsa": "LINUX_ALSA"}
+
+
+def _rtmidi(api):
+    try:
+        import rtmidi
+    except ImportError:
+        raise OSError("python-rtmidi is missing: pip install python-rtmidi") from None
+    if api == "auto":
+        apis = rtmidi.get_compiled_api()
+        for choice in (rtmidi.API_LINUX_ALSA, rtmidi.API_UNIX_JACK, rtmidi.API_MACOSX_CORE, rtmidi.API_WINDOWS_MM):
+            if choice in apis:
+                try:
+                    probe = rtmidi.MidiIn(rtapi=choice)
+                    probe.delete()
+                    return rtmidi, choice
+                except rtmidi.SystemError:
+                    continue
+        raise OSError("no MIDI backend works here (no ALSA sequencer, no JACK server): try --midi-api jack "
+                      "with a running JACK server")
+    return rtmidi, getattr(rtmidi, "API_" + _APIS[api])
+
+
+def input_port_names(api="auto") -> list:
+    rtmidi, rtapi = _rtmidi(api)
+    midi_in = rtmidi.MidiIn(rtapi=rtapi)
+    try:
+        return midi_in.get_ports()
+    finally:
+        midi_in.delete()
+
+
+class MidiInput:
+    """Live MIDI input (python-rtmidi) feeding a voice pool through :class:`MidiMapper`.
+
+    Bytes from the port are parsed with mido; malformed or unknown messages
+    are ignored and counted, never raised into the MIDI thread.
+    """
+
+    def __init__(self, pool, mapping=None, port=None, virtual=None, api="auto"):
+        import mido
+
+        self._mido = mido
+        self.pool = pool
+        self.mapper = MidiMapper(pool.n_voices, mapping)
+        self.handled = 0
+        self.ignored = 0
+        self.malformed = 0
+        self._lock = threading.Lock()
+        rtmidi, rtapi = _rtmidi(api)
+        try:
+            self.midi_in = rtmidi.MidiIn(rtapi=rtapi, name="singingbowl")
+        except rtmidi.SystemError as exc:
+            raise OSError(f"MIDI: cannot open the {api} backend: {exc}") from None
+        self.midi_in.ignore_types(sysex=True, timing=True, active_sense=True)
+        if virtual:
+            self.midi_in.open_virtual_port(virtual)
+            self.port_name = virtual
+        else:
+            ports = self.midi_in.get_ports()
+            match = [i for i, name in enumerate(ports) if port and port.lower() in name.lower()]
+            if not match:
+                raise OSError(f"MIDI: no input port matches {port!r} (ports: {', '.join(ports) or 'none'})")
+            self.midi_in.open_port(match[0])
+            self.port_name = ports[match[0]]
+
+    def _callback(self, event, data=None):
+        raw, _delta = event
+        try:
+            msg = self._mido.Message.from_bytes(raw)
+        except (ValueError, TypeError, IndexError):
+            self.malformed += 1
+            self.ignored += 1
+            log.warning("MIDI: malformed message %s ignored", list(raw))
+            return
+        try:
+            with self._lock:
+                before = self.mapper.ignored
+                messages = self.mapper.handle(msg)
+                for address, args in messages:
+                    apply(self.pool, parse(address, args, self.pool.n_voices))
+                self.handled += 1
+                self.ignored += self.mapper.ignored - before
+        except (ControlError, PresetError, ValueError) as exc:
+            self.ignored += 1
+            log.warning("MIDI %s ignored: %s", msg, exc)
+        except Exception:  # never let a message stop the MIDI thread
+            self.ignored += 1
+            log.exception("MIDI %s ignored after an unexpected error", msg)
+
+    def start(self):
+        self.midi_in.set_callback(self._callback)
+        return self
+
+    def stop(self):
+        self.midi_in.cancel_callback()
+        self.midi_in.close_port()
+        self.midi_in.delete()

@@ -1,0 +1,246 @@
+"""Real-time audio: a compiled PortAudio callback that never waits on Python.
+
+A Python audio callback needs the GIL, so another busy Python thread (a GUI,
+a flood of OSC messages, the garbage collector) makes it wait about a switch
+interval, and the audio drops out. Here the callback is a Numba ``cfunc``
+handed to PortAudio itself (through sounddevice's PortAudio binding): it
+finds the instrument's arrays through a table of addresses passed as
+PortAudio's ``userData``, runs :func:`synth.block.render_block`, and returns.
+It takes no lock, allocates nothing, and does not touch the interpreter.
+Control threads talk to it only through the command ring
+(:meth:`synth.pool.VoicePool.post`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import carray, cfunc, njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from .block import render_block
+from .commands import S_BLOCKS, S_XRUNS
+
+PA_OUTPUT_UNDERFLOW = 0x4
+PA_OUTPUT_OVERFLOW = 0x8
+PA_FLOAT32 = 0x1
+PA_CLIP_OFF = 0x1
+SLOTS = 5  # per array: address, then up to four dimensions
+N_ARRAYS = 24
+TABLE_LEN = N_ARRAYS * SLOTS + 2  # + channels, max_block
+PRIMING_BLOCKS = 4
+
+
+class AudioUnavailable(RuntimeError):
+    """No way to play sound here; the message says what to install or start."""
+
+
+def load_portaudio():
+    """sounddevice's PortAudio binding ``(ffi, lib)``, or :class:`AudioUnavailable`."""
+    try:
+        import sounddevice as sd
+    except OSError:
+        raise AudioUnavailable("PortAudio is not installed: install it (Debian/Ubuntu: "
+                               "apt-get install libportaudio2; macOS: brew install portaudio)") from None
+    except ImportError:
+        raise AudioUnavailable("the sounddevice package is missing: pip install sounddevice") from None
+    return sd, sd._ffi, sd._lib
+
+
+@intrinsic
+def _address_as_pointer(typingctx, address):
+    """An int64 address as a ``void *`` (for carray)."""
+    sig = types.voidptr(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], cgutils.voidptr_t)
+
+    return sig, codegen
+
+
+@njit(inline="always")
+def _f1(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1],), np.float64)
+
+
+@njit(inline="always")
+def _i1(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1],), np.int64)
+
+
+@njit(inline="always")
+def _f2(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2]), np.float64)
+
+
+@njit(inline="always")
+def _i2(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2]), np.int64)
+
+
+@njit(inline="always")
+def _f3(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2], t[b + 3]), np.float64)
+
+
+@njit(inline="always")
+def _f4(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2], t[b + 3], t[b + 4]), np.float64)
+
+
+CALLBACK_SIG = types.int32(types.voidptr, types.voidptr, types.uint64, types.voidptr, types.uint64, types.voidptr)
+
+
+@cfunc(CALLBACK_SIG, cache=True, error_model="numpy")
+def _callback(inp, outp, frames, time_info, status_flags, user):
+    t = carray(user, (TABLE_LEN,), np.int64)
+    n_ch = t[N_ARRAYS * SLOTS]
+    max_block = t[N_ARRAYS * SLOTS + 1]
+    stats = _i1(t, 17)
+    # the first callbacks of a stream may report an underflow while PortAudio
+    # primes its buffers: not a dropout of the running stream
+    if status_flags & (PA_OUTPUT_UNDERFLOW | PA_OUTPUT_OVERFLOW) and stats[S_BLOCKS] >= PRIMING_BLOCKS:
+        stats[S_XRUNS] += 1
+    out = carray(outp, (frames, n_ch), np.float32)
+    pos = 0
+    while pos < frames:
+        n = min(max_block, frames - pos)
+        render_block(_f2(t, 0), _f4(t, 1), _i2(t, 2), _f2(t, 3), _f3(t, 4), _f3(t, 5), _f3(t, 6),
+                     _f4(t, 7), _i2(t, 8), _f2(t, 9), _f3(t, 10), _f3(t, 11), _f3(t, 12),
+                     _f2(t, 13), _f1(t, 14), _f2(t, 15), _i1(t, 16), stats, _f2(t, 18), _f2(t, 19), _f2(t, 20),
+                     _f2(t, 21), _f2(t, 22), out[pos:pos + n], n, _f2(t, 23))
+        pos += n
+    return 0
+
+
+def address_table(pool) -> np.ndarray:
+    """The int64 table of array addresses and shapes that the callback reads."""
+    arrays = list(pool.args()) + [pool.no_diag]
+    if len(arrays) != N_ARRAYS:
+        raise RuntimeError("the callback's array table is out of step with VoicePool.args()")
+    table = np.zeros(TABLE_LEN, dtype=np.int64)
+    for k, a in enumerate(arrays):
+        if not a.flags.c_contiguous:
+            raise RuntimeError(f"array {k} of the voice pool is not C-contiguous")
+        table[k * SLOTS] = a.ctypes.data
+        table[k * SLOTS + 1:k * SLOTS + 1 + a.ndim] = a.shape
+    table[N_ARRAYS * SLOTS] = pool.n_channels
+    table[N_ARRAYS * SLOTS + 1] = pool.max_block
+    return table
+
+
+def output_devices():
+    """``[(index, name, host API, max output channels, default rate)]`` of the output devices."""
+    sd, _, _ = load_portaudio()
+    apis = sd.query_hostapis()
+    rows = []
+    for d in sd.query_devices():
+        if d["max_output_channels"] > 0:
+            rows.append((d["index"], d["name"], apis[d["hostapi"]]["name"], d["max_output_channels"],
+                         d["default_samplerate"]))
+    return rows
+
+
+class RealtimeStream:
+    """A PortAudio output stream driven by the compiled callback.
+
+    Parameters
+    ----------
+    pool : synth.pool.VoicePool
+        The instrument; its ``max_block`` must be at least ``blocksize``.
+    device : int or str, optional
+        Output device index or (part of) its name; default: PortAudio's default.
+    blocksize : int
+        Frames per callback.
+    latency : float or str, optional
+        Suggested output latency, s, or "low"/"high".
+    """
+
+    def __init__(self, pool, device=None, blocksize=128, latency="low"):
+        self.sd, self.ffi, self.lib = load_portaudio()
+        if blocksize > pool.max_block:
+            raise ValueError(f"blocksize {blocksize} is larger than the pool's max_block {pool.max_block}")
+        self.pool = pool
+        self.blocksize = int(blocksize)
+        self.device = self._find_device(device)
+        info = self.sd.query_devices(self.device)
+        if info["max_output_channels"] < pool.n_channels:
+            raise AudioUnavailable(f"device {info['name']!r} has {info['max_output_channels']} output channels, "
+                                   f"the instrument needs {pool.n_channels}")
+        if latency in ("low", "high"):
+            latency = info["default_low_output_latency" if latency == "low" else "default_high_output_latency"]
+        self.latency = float(latency)
+        self.table = address_table(pool)  # kept alive with the stream
+        self._stream = None
+
+    def _find_device(self, device):
+        sd = self.sd
+        try:
+            if device is None:
+                index = sd.default.device[1]
+                if index is None or index < 0:
+                    index = sd.query_devices(kind="output")["index"]
+                return int(index)
+            if isinstance(device, str) and not device.isdigit():
+                for d in sd.query_devices():
+                    if device.lower() in d["name"].lower() and d["max_output_channels"] > 0:
+                        return int(d["index"])
+                raise AudioUnavailable(f"no output device matches {device!r} (see 'singingbowl devices')")
+            return int(device)
+        except sd.PortAudioError:
+            raise AudioUnavailable("no audio output device: connect a sound card or start a JACK server "
+                                   "(jackd -d dummy -r 48000 -p 128 works without one)") from None
+
+    def start(self):
+        ffi, lib = self.ffi, self.lib
+        params = ffi.new("PaStreamParameters *")
+        params.device = self.device
+        params.channelCount = self.pool.n_channels
+        params.sampleFormat = PA_FLOAT32
+        params.suggestedLatency = self.latency
+        params.hostApiSpecificStreamInfo = ffi.NULL
+        stream = ffi.new("PaStream **")
+        callback = ffi.cast("PaStreamCallback *", _callback.address)
+        user = ffi.cast("void *", int(self.table.ctypes.data))
+        err = lib.Pa_OpenStream(stream, ffi.NULL, params, self.pool.sample_rate, self.blocksize, PA_CLIP_OFF,
+                                callback, user)
+        if err < 0:
+            raise AudioUnavailable(f"cannot open the output stream: {ffi.string(lib.Pa_GetErrorText(err)).decode()}")
+        self._stream = stream[0]
+        self._keep = (callback, user, params)
+        err = lib.Pa_StartStream(self._stream)
+        if err < 0:
+            lib.Pa_CloseStream(self._stream)
+            self._stream = None
+            raise AudioUnavailable(f"cannot start the output stream: {ffi.string(lib.Pa_GetErrorText(err)).decode()}")
+        return self
+
+    @property
+    def xruns(self) -> int:
+        return int(self.pool.stats[S_XRUNS])
+
+    def cpu_load(self) -> float:
+        """PortAudio's estimate of the callback's share of the available time (0 to 1)."""
+        return float(self.lib.Pa_GetStreamCpuLoad(self._stream)) if self._stream is not None else 0.0
+
+    def output_latency(self) -> float:
+        info = self.lib.Pa_GetStreamInfo(self._stream)
+        return float(info.outputLatency) if info != self.ffi.NULL else float("nan")
+
+    def stop(self):
+        if self._stream is not None:
+            self.lib.Pa_StopStream(self._stream)
+            self.lib.Pa_CloseStream(self._stream)
+            self._stream = None
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
