@@ -66,5 +66,6 @@ N_GLOB = 9
     S_NONFINITE,  # output samples that were not finite (replaced by 0)
     S_DROPPED,  # commands dropped because the ring was full
     S_BAD_COMMANDS,  # commands with an unknown code or voice
-) = range(8)
-N_STATS = 8
+    S_CALLBACK_TID,  # thread id of the real-time callback (set on its first call)
+) = range(9)
+N_STATS = 9

@@ -43,6 +43,21 @@ class _CountingDispatcher(Dispatcher):
         return []
 
 
+class _Server(BlockingOSCUDPServer):
+    """The UDP server, counting the datagrams that are not OSC at all."""
+
+    def __init__(self, address, dispatcher, owner):
+        self.owner = owner
+        super().__init__(address, dispatcher)
+
+    def verify_request(self, request, client_address):
+        ok = super().verify_request(request, client_address)
+        if not ok:
+            self.owner.malformed += 1
+            log.warning("OSC: a datagram from %s that is not OSC was ignored", client_address[0])
+        return ok
+
+
 class OscControl:
     """An OSC server that controls a :class:`synth.pool.VoicePool`.
 
@@ -63,7 +78,7 @@ class OscControl:
         self.malformed = 0
         self._dispatcher = _CountingDispatcher(self)
         try:
-            self.server = BlockingOSCUDPServer((host, port), self._dispatcher)
+            self.server = _Server((host, port), self._dispatcher, self)
         except OSError as exc:
             raise OSError(f"OSC: cannot listen on {host}:{port}: {exc.strerror}") from None
         self.host, self.port = self.server.server_address[:2]

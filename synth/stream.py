@@ -18,8 +18,17 @@ from numba import carray, cfunc, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+import logging
+import os
+import time
+
 from .block import render_block
-from .commands import S_BLOCKS, S_XRUNS
+from .commands import S_BLOCKS, S_CALLBACK_TID, S_XRUNS
+
+log = logging.getLogger("singingbowl.stream")
+
+# libc's gettid, resolved by name when the callback is linked (so it can be cached)
+_gettid = types.ExternalFunction("gettid", types.int32())
 
 PA_OUTPUT_UNDERFLOW = 0x4
 PA_OUTPUT_OVERFLOW = 0x8
@@ -103,6 +112,8 @@ def _callback(inp, outp, frames, time_info, status_flags, user):
     n_ch = t[N_ARRAYS * SLOTS]
     max_block = t[N_ARRAYS * SLOTS + 1]
     stats = _i1(t, 17)
+    if stats[S_CALLBACK_TID] == 0:
+        stats[S_CALLBACK_TID] = _gettid()  # so that the host can raise this thread's priority
     # the first callbacks of a stream may report an underflow while PortAudio
     # primes its buffers: not a dropout of the running stream
     if status_flags & (PA_OUTPUT_UNDERFLOW | PA_OUTPUT_OVERFLOW) and stats[S_BLOCKS] >= PRIMING_BLOCKS:
@@ -162,7 +173,7 @@ class RealtimeStream:
         Suggested output latency, s, or "low"/"high".
     """
 
-    def __init__(self, pool, device=None, blocksize=128, latency="low"):
+    def __init__(self, pool, device=None, blocksize=128, latency="low", realtime_priority=70):
         self.sd, self.ffi, self.lib = load_portaudio()
         if blocksize > pool.max_block:
             raise ValueError(f"blocksize {blocksize} is larger than the pool's max_block {pool.max_block}")
@@ -178,6 +189,8 @@ class RealtimeStream:
         self.latency = float(latency)
         self.table = address_table(pool)  # kept alive with the stream
         self._stream = None
+        self.realtime_priority = realtime_priority
+        self.priority = "normal"
 
     def _find_device(self, device):
         sd = self.sd
@@ -219,7 +232,31 @@ class RealtimeStream:
             lib.Pa_CloseStream(self._stream)
             self._stream = None
             raise AudioUnavailable(f"cannot start the output stream: {ffi.string(lib.Pa_GetErrorText(err)).decode()}")
+        self._raise_priority()
         return self
+
+    def _raise_priority(self):
+        """Give the callback's thread real-time priority where the system allows
+        (as JACK does with -R): SCHED_FIFO, else a high nice value, else none."""
+        if not self.realtime_priority:
+            return
+        deadline = time.monotonic() + 1.0
+        while self.pool.stats[S_CALLBACK_TID] == 0 and time.monotonic() < deadline:
+            time.sleep(0.005)
+        tid = int(self.pool.stats[S_CALLBACK_TID])
+        if tid <= 0:
+            return
+        try:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(int(self.realtime_priority)))
+            self.priority = f"SCHED_FIFO {int(self.realtime_priority)}"
+            return
+        except (OSError, AttributeError):
+            pass
+        try:
+            os.setpriority(os.PRIO_PROCESS, tid, -15)
+            self.priority = "nice -15"
+        except (OSError, AttributeError):
+            log.info("no permission to raise the audio thread's priority: it runs at normal priority")
 
     @property
     def xruns(self) -> int:

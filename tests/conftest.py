@@ -32,3 +32,6 @@ def small_bowl():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+from jackserver import jack_server  # noqa: E402,F401  (fixture for the real-time tests)

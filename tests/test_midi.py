@@ -1,0 +1,127 @@
+"""MIDI: the default map, files with tempo changes at sample accuracy, bad input."""
+
+import mido
+import numpy as np
+import pytest
+
+from synth.cli import main
+from synth.midi import MidiFileError, MidiMapper, load_midi_map, render_midi_file
+from synth.processor import Processor
+
+FS = 48000.0
+
+
+@pytest.fixture
+def mapper():
+    return MidiMapper(4)
+
+
+def test_loud_note_strikes_the_nearest_bank_bowl_retuned(mapper):
+    out = mapper.handle(mido.Message("note_on", note=62, velocity=100))
+    assert out[0][0] == "/bowl/0/preset"
+    bowl, puja, shift = out[0][1]
+    assert bowl == "inacio-bowl2" and puja == "rigid" and shift == pytest.approx(-1.0013, abs=1e-3)
+    assert out[1][0] == "/bowl/0/strike" and 0.1 < out[1][1][0] <= 2.0
+
+
+def test_soft_note_rubs_and_note_off_lifts(mapper):
+    on = mapper.handle(mido.Message("note_on", note=62, velocity=30))
+    assert [a for a, _ in on] == ["/bowl/0/preset", "/bowl/0/force", "/bowl/0/speed", "/bowl/0/press"]
+    assert mapper.handle(mido.Message("note_off", note=62)) == [("/bowl/0/lift", ())]
+
+
+def test_sustain_keeps_rubbing_until_released(mapper):
+    mapper.handle(mido.Message("note_on", note=62, velocity=30))
+    mapper.handle(mido.Message("control_change", control=64, value=127))
+    assert mapper.handle(mido.Message("note_on", note=62, velocity=0)) == []
+    assert mapper.handle(mido.Message("control_change", control=64, value=0)) == [("/bowl/0/lift", ())]
+
+
+def test_fourteen_bit_force_and_aftertouch(mapper):
+    mapper.handle(mido.Message("note_on", note=62, velocity=30))
+    mapper.handle(mido.Message("control_change", control=1, value=127))
+    (addr, (force,)), = mapper.handle(mido.Message("control_change", control=33, value=127))
+    assert addr == "/bowl/0/force" and force == pytest.approx(8.0)
+    (_, (f2,)), = mapper.handle(mido.Message("aftertouch", value=0))
+    assert f2 == pytest.approx(0.5)
+    assert mapper.handle(mido.Message("control_change", control=4, value=100)) == [("/bowl/0/side", ("internal",))]
+
+
+def test_same_note_reuses_its_ringing_voice_and_new_notes_get_others(mapper):
+    a = mapper.handle(mido.Message("note_on", note=62, velocity=100))
+    b = mapper.handle(mido.Message("note_on", note=62, velocity=100))
+    assert a[0][0].startswith("/bowl/0/") and b == [("/bowl/0/strike", b[0][1])], "strike adds, no reload"
+    c = mapper.handle(mido.Message("note_on", note=58, velocity=100))
+    assert c[0][0].startswith("/bowl/1/")
+
+
+def test_clock_and_active_sensing_are_ignored_out_of_range_notes_counted(mapper):
+    assert mapper.handle(mido.Message("clock")) == [] and mapper.ignored == 0
+    assert mapper.handle(mido.Message("active_sensing")) == []
+    assert mapper.handle(mido.Message("note_on", note=10, velocity=100)) == []
+    assert mapper.ignored == 1
+
+
+def _tempo_file(path, second_note=True):
+    mid = mido.MidiFile(ticks_per_beat=480)
+    tr = mido.MidiTrack()
+    mid.tracks.append(tr)
+    tr.append(mido.MetaMessage("set_tempo", tempo=500000, time=0))  # 120 bpm
+    tr.append(mido.Message("note_on", note=62, velocity=100, time=480))  # 0.5 s
+    tr.append(mido.MetaMessage("set_tempo", tempo=1000000, time=0))  # 60 bpm
+    tr.append(mido.Message("note_on", note=58 if second_note else 0, velocity=100 if second_note else 0,
+                           time=480))  # 0.5 + 1.0 = 1.5 s
+    mid.save(path)
+    return path
+
+
+def _render(path):
+    p = Processor(voices=4, listener=[0.0])
+    p.prepare(FS, 512)
+    p.send("/gain", 0.0)
+    return render_midi_file(p, path, tail_s=0.5)[0]
+
+
+def test_midi_file_with_tempo_change_is_sample_accurate(tmp_path):
+    both = _render(_tempo_file(tmp_path / "a.mid"))
+    first = _render(_tempo_file(tmp_path / "b.mid", second_note=False))
+    assert both.shape == (int(2.0 * FS),)
+    assert np.flatnonzero(np.abs(both) > 1e-6)[0] == int(0.5 * FS), "first note at 0.5 s (120 bpm)"
+    assert np.flatnonzero(both != first)[0] == int(1.5 * FS), "second note at 1.5 s (one beat at 60 bpm)"
+
+
+def test_cli_renders_a_midi_file(tmp_path, capsys):
+    mid = mido.MidiFile()
+    tr = mido.MidiTrack()
+    mid.tracks.append(tr)
+    tr.append(mido.Message("note_on", note=62, velocity=90, time=0))
+    path = tmp_path / "a.mid"
+    mid.save(path)
+    out = tmp_path / "a.wav"
+    assert main(["render", str(out), "--midi", str(path), "--seconds", "0.5", "--voices", "2"]) == 0
+    assert out.exists()
+
+
+def test_bad_midi_file_is_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.mid"
+    bad.write_bytes(b"not midi at all")
+    assert main(["render", str(tmp_path / "x.wav"), "--midi", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "not a readable MIDI file" in err and "Traceback" not in err
+    with pytest.raises(MidiFileError):
+        p = Processor(voices=1)
+        p.prepare(FS, 256)
+        render_midi_file(p, bad)
+
+
+def test_map_file_changes_keys_and_rejects_unknown_ones(tmp_path):
+    good = tmp_path / "m.toml"
+    good.write_text('[midi]\nmode = "strike"\nsplit_velocity = 100\n')
+    assert load_midi_map(good).mode == "strike"
+    bad = tmp_path / "b.toml"
+    bad.write_text('[midi]\nmod = "strike"\n')
+    with pytest.raises(ValueError, match="did you mean 'mode'"):
+        load_midi_map(bad)
+    bad.write_text('[midi]\nchannel = 17\n')
+    with pytest.raises(ValueError, match="0 \\(all\\) or 1 to 16"):
+        load_midi_map(bad)

@@ -1,0 +1,158 @@
+"""The real stream on a real JACK server: no dropouts while Python is busy.
+
+The audio callback is compiled (numba cfunc) and handed to PortAudio, so a
+Python thread that burns CPU, OSC messages arriving in a flood and the
+garbage collector cannot make it wait. Eight bowls sing for several seconds;
+jack_rec (a C client of the JACK server) captures the output, and we count
+the underflows that PortAudio reports to the callback. The callback thread
+runs at real-time priority where the system allows (as under ``jackd -R``),
+and so does jack_rec, so that a late capture client does not count.
+"""
+
+import shutil
+import subprocess
+import threading
+import time
+import numpy as np
+import pytest
+
+from synth import commands as C
+from synth.osc import OscControl
+from synth.pool import VoicePool
+
+def burn_cpu(stop):
+    x = 0
+    while not stop.is_set():
+        x = (x * 31 + 7) % 1000003  # pure Python: holds the GIL
+
+
+def flood_osc(port, stop, sent):
+    from pythonosc.udp_client import SimpleUDPClient
+
+    client = SimpleUDPClient("127.0.0.1", port)
+    k = 0
+    while not stop.is_set():
+        v = k % 8
+        client.send_message(f"/bowl/{v}/force", 2.0 + (k % 10) * 0.2)
+        client.send_message(f"/bowl/{v}/speed", 0.25 + (k % 5) * 0.02)
+        if k % 50 == 0:
+            client.send_message("/bowl/99/force", 1.0)  # bad voice: logged and ignored
+            sent["bad"] += 1
+        sent["good"] += 2
+        k += 1
+        time.sleep(0.004)  # ~500 messages/s: a busy controller surface
+
+
+@pytest.mark.parametrize("blocksize", [256])
+def test_eight_bowls_stream_with_zero_xruns_under_python_load(jack_server, tmp_path, blocksize):
+    import soundfile as sf
+
+    from jackserver import make_realtime
+    from synth.stream import RealtimeStream
+
+    if shutil.which("jack_rec") is None:
+        pytest.skip("jack_rec (from jackd2) is needed to capture the output")
+    pool = VoicePool(48000.0, voices=8, max_block=1024)
+    pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T] = 0.2
+    for v in range(8):
+        pool.post(C.CMD_FORCE, v, 3.0)
+        pool.post(C.CMD_STRIKE, v, 1.0)
+        pool.post(C.CMD_PRESS, v)
+    pool.render(0)
+    stream = RealtimeStream(pool, blocksize=blocksize).start()
+    stop = threading.Event()
+    sent = {"good": 0, "bad": 0}
+    wav = tmp_path / "capture.wav"
+    try:
+        with OscControl(pool, port=0) as osc:
+            time.sleep(0.3)
+            rec = subprocess.Popen(["jack_rec", "-f", str(wav), "-d", "4", "-b", "32", "PortAudio:out_0",
+                                    "PortAudio:out_1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            time.sleep(0.5)  # connected: its JACK thread exists now
+            make_realtime(rec.pid, 65)
+            time.sleep(0.2)
+            xruns_before = stream.xruns
+            workers = [threading.Thread(target=burn_cpu, args=(stop,)),
+                       threading.Thread(target=flood_osc, args=(osc.port, stop, sent))]
+            for w in workers:
+                w.start()
+            time.sleep(3.0)
+            stop.set()
+            for w in workers:
+                w.join()
+            xruns = stream.xruns - xruns_before
+            rec.wait(timeout=10)
+            applied, ignored = osc.applied, osc.ignored
+    finally:
+        stop.set()
+        stream.stop()
+    audio, rate = sf.read(wav)
+    assert rate == 48000 and audio.shape[0] >= 3.9 * 48000
+    assert np.abs(audio).max() > 0.01, "sound at the output"
+    assert xruns == 0, f"{xruns} xruns while Python was busy (thread priority: {stream.priority})"
+    assert applied > 100 and ignored >= sent["bad"] > 0
+    assert pool.stats[C.S_RESETS] == 0 and pool.stats[C.S_NONFINITE] == 0
+
+
+def test_missing_portaudio_is_one_line(monkeypatch):
+    import builtins
+
+    from synth import stream as st
+
+    real_import = builtins.__import__
+
+    def no_sounddevice(name, *a, **k):
+        if name == "sounddevice":
+            raise OSError("PortAudio library not found")
+        return real_import(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", no_sounddevice)
+    with pytest.raises(st.AudioUnavailable, match="apt-get install libportaudio2"):
+        st.load_portaudio()
+
+
+def test_play_without_a_device_says_what_to_do(capsys, monkeypatch):
+    from synth import cli, stream
+
+    def refuse(*a, **k):
+        raise stream.AudioUnavailable("no audio output device: connect a sound card or start a JACK server")
+
+    monkeypatch.setattr(stream.RealtimeStream, "__init__", refuse)
+    assert cli.main(["play", "--seconds", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert "start a JACK server" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_play_command_runs_on_jack(jack_server, capsys):
+    from synth import cli
+
+    assert cli.main(["play", "--seconds", "1.5", "--voices", "2", "--osc-port", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "xruns" in out and "stopped: xruns 0" in out
+
+
+def test_osc_bad_and_malformed_messages_never_stop_the_server():
+    import socket
+
+    from pythonosc.udp_client import SimpleUDPClient
+
+    pool = VoicePool(48000.0, voices=2, max_block=256)
+    with OscControl(pool, port=0) as osc:
+        c = SimpleUDPClient("127.0.0.1", osc.port)
+        c.send_message("/bowl/0/force", 4.0)
+        c.send_message("/bowl/0/force", "heavy")
+        c.send_message("/bowl/0/force", [])
+        c.send_message("/bowl/*/speed", 9.0)
+        c.send_message("/bowl/1/preset", "no-such-bowl")
+        c.send_message("/what", 1)
+        raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        raw.sendto(b"\x00garbage-not-osc", ("127.0.0.1", osc.port))
+        raw.close()
+        c.send_message("/bowl/*/press", [])
+        deadline = time.monotonic() + 3
+        while osc.received + osc.malformed < 8 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert osc.applied == 2 and osc.ignored == 5 and osc.malformed == 1
+    pool.render(16)
+    assert pool.ctrl[0, C.K_FORCE_T] == 4.0 and pool.ctrl[1, C.K_PRESSED] == 1.0
+    assert np.all(pool.ctrl[:, C.K_SPEED_T] == 0.3), "out-of-range speed ignored"
