@@ -125,3 +125,40 @@ def test_map_file_changes_keys_and_rejects_unknown_ones(tmp_path):
     bad.write_text('[midi]\nchannel = 17\n')
     with pytest.raises(ValueError, match="0 \\(all\\) or 1 to 16"):
         load_midi_map(bad)
+
+
+def test_live_midi_over_jack_virtual_ports(jack_server):
+    """A virtual JACK MIDI output plays notes and controllers into the synth's input."""
+    import time
+
+    import rtmidi
+
+    from synth import commands as C
+    from synth.midi import MidiInput
+    from synth.pool import VoicePool
+
+    if rtmidi.API_UNIX_JACK not in rtmidi.get_compiled_api():
+        pytest.skip("python-rtmidi was built without JACK support")
+    keys = rtmidi.MidiOut(rtapi=rtmidi.API_UNIX_JACK, name="sb-test")
+    keys.open_virtual_port("sb-keys")
+    pool = VoicePool(FS, voices=4, max_block=256)
+    midi = MidiInput(pool, port="sb-keys", api="jack").start()
+    try:
+        time.sleep(0.3)
+        keys.send_message([0x90, 62, 30])  # soft note on: rub
+        keys.send_message([0xB0, 1, 127])  # mod wheel: force to the top
+        keys.send_message([0xF8])  # clock: ignored
+        keys.send_message([0x90, 200])  # malformed: ignored and counted
+        keys.send_message([0x80, 62, 0])  # note off: lift
+        deadline = time.monotonic() + 3
+        while midi.handled < 3 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        pool.render(64)
+    finally:
+        midi.stop()
+        keys.close_port()
+        keys.delete()
+    assert midi.handled >= 3
+    assert pool.ctrl[0, C.K_FORCE_T] == pytest.approx(8.0), "the mod wheel set the force"
+    assert pool.ctrl[0, C.K_PRESSED] == 0.0, "note off lifted the puja"
+    assert pool.presets[0][0].name.startswith("inacio-bowl2")
