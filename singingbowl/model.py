@@ -52,6 +52,10 @@ class Bowl:
         Total mass of the bowl, kg (documentation and scaling only).
     source : str
         Where the numbers come from.
+    thickness_m : float
+        Wall thickness near the rim, m (scaling and the water-fill law).
+    fill_level : float
+        Water fill the frequencies and damping already include (0 empty to 1 full).
     """
 
     name: str
@@ -67,6 +71,8 @@ class Bowl:
     mass_kg: float = float("nan")
     source: str = ""
     description: str = ""
+    thickness_m: float = float("nan")
+    fill_level: float = 0.0
 
     def __post_init__(self):
         orders = tuple(int(n) for n in self.orders)

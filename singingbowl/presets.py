@@ -1,16 +1,24 @@
-"""Bowl and puja presets: TOML files validated into :class:`Bowl` / :class:`Puja`.
+"""Bowl, puja and playing presets: TOML files validated into :class:`Bowl` / :class:`Puja`.
 
-A preset is found by name in the factory bank (``presets/bowls/*.toml`` and
-``presets/pujas/*.toml``, installed inside the package as
-``singingbowl/bank``) or given as a path. Every error names the file, the
-key, the value and what is allowed. Unknown keys are errors, with a
-did-you-mean, so that a misspelt key is never silently ignored.
+A preset is given as a path, or found by name in the user's folder first
+(``$SINGINGBOWL_PRESET_DIR`` or the platform's user data folder, see
+:func:`user_dir`), then in the factory bank (``presets/bowls``, ``presets/pujas``,
+``presets/playing``, installed inside the package as ``singingbowl/bank``).
+Every error names the file, the key, the value and what is allowed. Unknown
+keys are errors, with a did-you-mean, so that a misspelt key is never
+silently ignored.
+
+Schema versions: 2 (current) adds the wall thickness, ``frequency_hz`` with a
+split (``split_cents`` or ``split_hz``) as an alternative to measured A/B
+frequencies, and a water ``fill_level``. Version 1 files are migrated on load
+(the thickness then follows the thin-shell law).
 """
 
 from __future__ import annotations
 
 import difflib
 import math
+import os
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -20,7 +28,8 @@ import numpy as np
 from .model import Bowl, Puja
 from .shell import hemispherical_mass_fraction, ring_mass_fraction
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+READABLE_VERSIONS = (1, 2)
 DEFAULT_BOWL = "inacio-bowl2"
 DEFAULT_PUJA = "soft"
 
@@ -37,9 +46,28 @@ def factory_dir() -> Path:
     return Path(__file__).resolve().parents[1] / "presets"
 
 
+def user_dir() -> Path:
+    """The user's preset folder (``$SINGINGBOWL_PRESET_DIR``, else platformdirs'
+    user data folder for "singingbowl" plus ``presets``), with ``bowls``, ``pujas``
+    and ``playing`` inside."""
+    env = os.environ.get("SINGINGBOWL_PRESET_DIR")
+    if env:
+        return Path(env).expanduser()
+    import platformdirs
+
+    return Path(platformdirs.user_data_dir("singingbowl")) / "presets"
+
+
 def available(kind: str) -> list[str]:
-    """Names of the factory presets of ``kind`` ("bowls" or "pujas")."""
-    return sorted(p.stem for p in (factory_dir() / kind).glob("*.toml"))
+    """Names of the presets of ``kind`` ("bowls", "pujas" or "playing"), user and factory."""
+    names = {p.stem for p in (factory_dir() / kind).glob("*.toml")}
+    names |= {p.stem for p in (user_dir() / kind).glob("*.toml")}
+    return sorted(names)
+
+
+def origin(name: str, kind: str) -> str:
+    """"user" or "factory": where a preset name resolves."""
+    return "user" if (user_dir() / kind / f"{name}.toml").is_file() else "factory"
 
 
 def _resolve(name_or_path, kind: str) -> Path:
@@ -49,9 +77,10 @@ def _resolve(name_or_path, kind: str) -> Path:
         if not path.is_file():
             raise PresetError(f"{text}: no such preset file")
         return path
-    candidate = factory_dir() / kind / f"{text}.toml"
-    if candidate.is_file():
-        return candidate
+    for folder in (user_dir(), factory_dir()):
+        candidate = folder / kind / f"{text}.toml"
+        if candidate.is_file():
+            return candidate
     names = available(kind)
     close = difflib.get_close_matches(text, names, n=3)
     hint = f"; did you mean {', '.join(close)}?" if close else ""
@@ -141,16 +170,41 @@ def _top(path: Path, data: dict, table: str) -> dict:
     version = data.get("schema_version")
     if version is None:
         raise top.error("schema_version", None, f"missing (this version reads schema_version = {SCHEMA_VERSION})")
-    if version != SCHEMA_VERSION:
-        raise top.error("schema_version", version, f"unsupported: allowed {SCHEMA_VERSION}")
+    if version not in READABLE_VERSIONS:
+        raise top.error("schema_version", version,
+                        f"unsupported: allowed {', '.join(map(str, READABLE_VERSIONS))}")
     if not isinstance(data.get(table), dict):
         raise top.error(table, data.get(table), f"missing table [{table}]")
+    return migrate(data, table)
+
+
+def migrate(data: dict, table: str) -> dict:
+    """A preset's data at the current schema version.
+
+    1 -> 2: bowls gain ``wall_thickness_m`` (from the thin-shell law for their
+    (2,0) frequency and radius); pujas are unchanged.
+    """
+    if data.get("schema_version") == 1:
+        data = {**data, "schema_version": 2}
+        if table == "bowl":
+            from .scaling import thickness_from_frequency
+
+            bowl = dict(data["bowl"])
+            modes = data.get("modes", {})
+            fa = modes.get("frequency_a_hz") or modes.get("frequency_hz")
+            fb = modes.get("frequency_b_hz", fa)
+            if "wall_thickness_m" not in bowl and isinstance(fa, list) and fa and isinstance(bowl.get("diameter_m"),
+                                                                                              (int, float)):
+                f2 = 0.5 * (float(fa[0]) + float(fb[0]))
+                bowl["wall_thickness_m"] = thickness_from_frequency(f2, 0.5 * float(bowl["diameter_m"]))
+            data["bowl"] = bowl
     return data
 
 
-BOWL_KEYS = {"name", "description", "source", "diameter_m", "mass_kg", "wall_thickness_m"}
+BOWL_KEYS = {"name", "description", "source", "diameter_m", "mass_kg", "wall_thickness_m", "fill_level"}
 MODE_KEYS = {
-    "orders", "frequency_a_hz", "frequency_b_hz", "damping_ratio", "damping_ratio_a", "damping_ratio_b",
+    "orders", "frequency_a_hz", "frequency_b_hz", "frequency_hz", "split_cents", "split_hz",
+    "damping_ratio", "damping_ratio_a", "damping_ratio_b",
     "modal_mass", "modal_mass_kg", "modal_mass_scale", "radiation_weight", "notes",
 }
 MODAL_MASS_RULES = {"hemispherical-shell": hemispherical_mass_fraction, "ring": ring_mass_fraction}
@@ -173,10 +227,33 @@ def load_bowl(name_or_path=DEFAULT_BOWL) -> Bowl:
             or any(o < 2 for o in orders) or any(b2 <= a2 for a2, b2 in zip(orders, orders[1:]))):
         raise m.error("orders", orders, "must be a list of integers >= 2, strictly ascending")
     n = len(orders)
-    if not m.has("frequency_a_hz"):
-        raise m.error("frequency_a_hz", None, "missing (a list of frequencies in Hz, one per order)")
-    fa = m.numbers("frequency_a_hz", n, 0.0, 1e5, lo_open=True, unit="Hz", allow_scalar=False)
-    fb = m.numbers("frequency_b_hz", n, 0.0, 1e5, lo_open=True, unit="Hz", allow_scalar=False) if m.has("frequency_b_hz") else fa
+    from .scaling import fill_factor, split_frequencies
+
+    if m.has("frequency_hz"):
+        if m.has("frequency_a_hz") or m.has("frequency_b_hz"):
+            raise m.error("frequency_hz", m.table["frequency_hz"], "give frequency_hz (with a split) or "
+                          "frequency_a_hz/frequency_b_hz, not both")
+        f = m.numbers("frequency_hz", n, 0.0, 1e5, lo_open=True, unit="Hz", allow_scalar=False)
+        if m.has("split_cents") and m.has("split_hz"):
+            raise m.error("split_cents", m.table["split_cents"], "give split_cents or split_hz, not both")
+        if m.has("split_hz"):
+            split = m.numbers("split_hz", n, 0.0, 1e3, unit="Hz")
+            fa, fb = f - 0.5 * split, f + 0.5 * split
+            if np.any(fa <= 0):
+                raise m.error("split_hz", m.table["split_hz"], "a split must be smaller than twice its frequency")
+        else:
+            fa, fb = split_frequencies(f, m.numbers("split_cents", n, 0.0, 200.0, unit="cents")
+                                       if m.has("split_cents") else np.zeros(n))
+    else:
+        if not m.has("frequency_a_hz"):
+            raise m.error("frequency_a_hz", None, "missing (a list of frequencies in Hz, one per order, "
+                          "or frequency_hz with split_cents)")
+        for key in ("split_cents", "split_hz"):
+            if m.has(key):
+                raise m.error(key, m.table[key], "a split goes with frequency_hz, not with frequency_a_hz/_b_hz")
+        fa = m.numbers("frequency_a_hz", n, 0.0, 1e5, lo_open=True, unit="Hz", allow_scalar=False)
+        fb = m.numbers("frequency_b_hz", n, 0.0, 1e5, lo_open=True, unit="Hz", allow_scalar=False) \
+            if m.has("frequency_b_hz") else fa
     if m.has("damping_ratio"):
         if m.has("damping_ratio_a") or m.has("damping_ratio_b"):
             raise m.error("damping_ratio", m.table["damping_ratio"], "give damping_ratio or damping_ratio_a/_b, not both")
@@ -197,14 +274,22 @@ def load_bowl(name_or_path=DEFAULT_BOWL) -> Bowl:
             raise m.error("modal_mass", rule, f"unknown rule: allowed {', '.join(sorted(MODAL_MASS_RULES))}")
         masses = mass * MODAL_MASS_RULES[rule](orders) * scale
     weight = m.numbers("radiation_weight", n, 0.0, 1e3, unit="") if m.has("radiation_weight") else None
-    if b.has("wall_thickness_m"):
-        b.number("wall_thickness_m", 0.0, 0.1, lo_open=True, unit="m")
+    thickness = b.number("wall_thickness_m", 0.0, 0.1, lo_open=True, unit="m")
+    fill = b.number("fill_level", 0.0, 1.0, default=0.0)
+    if fill > 0:
+        # water lowers every frequency by the Terwagne & Bush factor and adds damping
+        from .scaling import WATER_DAMPING_FULL
+
+        k = fill_factor(fill, 0.5 * diameter, thickness)
+        fa, fb = fa * k, fb * k
+        za, zb = za + WATER_DAMPING_FULL * fill, zb + WATER_DAMPING_FULL * fill
     m.text("notes", "")
     return Bowl(
         name=b.text("name", path.stem), radius_m=0.5 * diameter, orders=tuple(orders),
         frequency_a_hz=fa, frequency_b_hz=fb, damping_a=za, damping_b=zb,
         mass_a_kg=masses, mass_b_kg=masses, radiation_weight=weight, mass_kg=mass,
-        source=b.text("source", ""), description=b.text("description", ""),
+        source=b.text("source", ""), description=b.text("description", ""), thickness_m=thickness,
+        fill_level=fill,
     )
 
 
@@ -231,3 +316,62 @@ def load_puja(name_or_path=DEFAULT_PUJA) -> Puja:
         eps_m_per_s=p.number("eps_m_per_s", 0.0, 0.1, lo_open=True, default=1e-4, unit="m/s"),
         source=p.text("source", ""), description=p.text("description", ""),
     )
+
+
+PLAYING_KEYS = {"name", "description", "bowl", "puja", "side", "force_n", "speed_m_per_s", "strike_m_per_s",
+                "duration_s"}
+
+
+def load_playing(name_or_path) -> dict:
+    """A playing preset: how to play a bowl (which bowl and puja, side, force,
+    speed, strike, duration). Returns a dict with those keys, validated; the
+    bowl and puja names are checked to resolve."""
+    path = _resolve(name_or_path, "playing")
+    data = _top(path, _load_toml(path), "playing")
+    p = _Reader(path, data["playing"], "playing.", PLAYING_KEYS)
+    out = {
+        "name": p.text("name", path.stem), "description": p.text("description", ""),
+        "bowl": p.text("bowl"), "puja": p.text("puja"), "side": p.text("side", "external"),
+        "force_n": p.number("force_n", 0.0, 20.0, default=3.0, unit="N"),
+        "speed_m_per_s": p.number("speed_m_per_s", -2.0, 2.0, default=0.3, unit="m/s"),
+        "strike_m_per_s": p.number("strike_m_per_s", 0.0, 5.0, default=0.0, unit="m/s"),
+        "duration_s": p.number("duration_s", 0.0, 3600.0, lo_open=True, default=12.0, unit="s"),
+    }
+    if out["side"] not in ("external", "internal"):
+        raise p.error("side", out["side"], "allowed external or internal")
+    for key, kind in (("bowl", "bowls"), ("puja", "pujas")):
+        try:
+            _resolve(out[key], kind)
+        except PresetError as exc:
+            raise p.error(key, out[key], str(exc)) from None
+    return out
+
+
+def _toml_list(values, digits=7):
+    return "[" + ", ".join(f"{float(v):.{digits}g}" for v in values) + "]"
+
+
+def _toml_text(text: str) -> str:
+    return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def bowl_to_toml(bowl: Bowl) -> str:
+    """A bowl as a schema-2 preset (explicit A/B frequencies, damping and modal masses)."""
+    lines = [
+        f"# {bowl.description or bowl.name}", f"schema_version = {SCHEMA_VERSION}", "", "[bowl]",
+        f"name = {_toml_text(bowl.name)}", f"description = {_toml_text(bowl.description)}",
+        f"source = {_toml_text(bowl.source)}", f"diameter_m = {2 * bowl.radius_m:.6g}",
+        f"mass_kg = {bowl.mass_kg:.6g}",
+    ]
+    if math.isfinite(bowl.thickness_m):
+        lines.append(f"wall_thickness_m = {bowl.thickness_m:.6g}")
+    lines += [
+        "", "[modes]", f"orders = {list(bowl.orders)}",
+        f"frequency_a_hz = {_toml_list(bowl.frequency_a_hz)}", f"frequency_b_hz = {_toml_list(bowl.frequency_b_hz)}",
+        f"damping_ratio_a = {_toml_list(bowl.damping_a, 4)}", f"damping_ratio_b = {_toml_list(bowl.damping_b, 4)}",
+        f"modal_mass_kg = {_toml_list(bowl.mass_a_kg, 6)}",
+        f"radiation_weight = {_toml_list(bowl.radiation_weight, 4)}", "",
+    ]
+    if not np.allclose(bowl.mass_a_kg, bowl.mass_b_kg):
+        raise ValueError("bowl_to_toml: presets hold one modal mass per order (A and B alike)")
+    return "\n".join(lines)

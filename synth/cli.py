@@ -11,6 +11,9 @@ import argparse
 import math
 import sys
 import time
+from pathlib import Path
+
+import numpy as np
 
 DEFAULTS = {
     "bowl": "inacio-bowl2", "puja": "soft", "side": "external", "force": 3.0, "speed": 0.3,
@@ -37,16 +40,18 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("render", help="render a bowl to a WAV/FLAC file (offline, no audio device)",
                        description="Render a rubbed or struck bowl to a sound file.")
     r.add_argument("out", metavar="OUT.wav", help="output file (.wav or .flac)")
-    r.add_argument("--bowl", default=DEFAULTS["bowl"], help="bowl preset name or .toml file (default %(default)s)")
-    r.add_argument("--puja", default=DEFAULTS["puja"], help="puja preset name or .toml file (default %(default)s)")
-    r.add_argument("--side", choices=["external", "internal"], default=DEFAULTS["side"],
-                   help="rub outside (sings) or inside the rim (default %(default)s)")
+    r.add_argument("--preset", metavar="PLAYING", help="a playing preset (bowl, puja, side, force, speed, strike, "
+                   "duration); the options below override it ('singingbowl presets list --kind playing')")
+    r.add_argument("--bowl", default=None, help="bowl preset name or .toml file (default inacio-bowl2)")
+    r.add_argument("--puja", default=None, help="puja preset name or .toml file (default soft)")
+    r.add_argument("--side", choices=["external", "internal"], default=None,
+                   help="rub outside (sings) or inside the rim (default external)")
     r.add_argument("--force", type=_ranged("--force (N)", 0.0, 100.0), default=None,
                    help="normal force F_N, N (default 3; 0 with --strike alone)")
     r.add_argument("--speed", type=_ranged("--speed (m/s)", -5.0, 5.0), default=None,
                    help="puja speed along the rim, m/s, signed (default 0.3; 0 with --strike alone)")
     r.add_argument("--seconds", type=_ranged("--seconds", 0.0, 3600.0, lo_open=True),
-                   default=DEFAULTS["seconds"], help="duration, s (default %(default)s)")
+                   default=None, help="duration, s (default 12)")
     r.add_argument("--sample-rate", type=_ranged("--sample-rate (Hz)", 8000, 384000, int),
                    default=48000, help="output rate, Hz (default %(default)s)")
     step = r.add_mutually_exclusive_group()
@@ -99,6 +104,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="do not print xruns and CPU load every second")
 
     sub.add_parser("devices", help="list audio output devices and MIDI input ports")
+
+    pr = sub.add_parser("presets", help="list, show and make presets")
+    psub = pr.add_subparsers(dest="presets_command", metavar="ACTION")
+    pl = psub.add_parser("list", help="a table of the presets")
+    pl.add_argument("--kind", choices=["bowls", "pujas", "playing"], default="bowls")
+    ps = psub.add_parser("show", help="everything about one preset")
+    ps.add_argument("name")
+    ps.add_argument("--kind", choices=["bowls", "pujas", "playing"], default=None)
+    pn = psub.add_parser("new", help="a bowl scaled from another to a new size and pitch")
+    pn.add_argument("--from", dest="source", required=True, help="bowl preset to scale")
+    pn.add_argument("--diameter", type=_ranged("--diameter (m)", 0.02, 3.0), help="new diameter, m")
+    pn.add_argument("--fundamental", type=_ranged("--fundamental (Hz)", 10.0, 5000.0), help="new (2,0) frequency, Hz")
+    pn.add_argument("--name", help="name of the new preset (default: from the source and pitch)")
+    pn.add_argument("-o", "--output", help="file to write (default: the user preset folder)")
     return parser
 
 
@@ -171,12 +190,36 @@ def _render_instrument(args, parser) -> int:
     return 0
 
 
+def _apply_playing_preset(args) -> None:
+    """Fill the options left unset from --preset, then from the defaults."""
+    play = {}
+    if args.preset:
+        from singingbowl.presets import load_playing
+
+        play = load_playing(args.preset)
+    pick = {"bowl": "bowl", "puja": "puja", "side": "side", "force": "force_n", "speed": "speed_m_per_s",
+            "seconds": "duration_s"}
+    for opt, key in pick.items():
+        if getattr(args, opt) is None and key in play:
+            setattr(args, opt, play[key])
+    if args.strike is None and play.get("strike_m_per_s"):
+        args.strike = play["strike_m_per_s"]
+    for opt in ("bowl", "puja", "side", "seconds"):
+        if getattr(args, opt) is None:
+            setattr(args, opt, DEFAULTS[opt])
+
+
 def _render(args, parser) -> int:
     from singingbowl import PresetError, simulate
     from synth.render import RenderError, write_audio, write_diagnostics
 
     if not args.out.lower().endswith((".wav", ".flac")):
         parser.error(f"OUT must end in .wav or .flac, got {args.out!r}")
+    try:
+        _apply_playing_preset(args)
+    except PresetError as exc:
+        print(f"singingbowl: error: {exc}", file=sys.stderr)
+        return 2
     if args.score or args.midi:
         return _render_instrument(args, parser)
     strike_only = args.strike is not None and args.force is None
@@ -307,6 +350,86 @@ def _play(args, parser) -> int:
     return 0
 
 
+def _presets(args, parser) -> int:
+    from singingbowl import PresetError, load_bowl, load_puja
+    from singingbowl.presets import available, bowl_to_toml, load_playing, origin, user_dir
+    from singingbowl.scaling import scale_bowl
+
+    try:
+        if args.presets_command == "list":
+            names = available(args.kind)
+            if args.kind == "bowls":
+                rows = [(n, load_bowl(n)) for n in names]
+                rows.sort(key=lambda r: r[1].frequency_a_hz[0])
+                print(f"{'name':18s} {'diameter':>9s} {'f(2,0)':>9s} {'mass':>8s} {'modes':>5s}  source")
+                for n, b in rows:
+                    f2 = 0.5 * (b.frequency_a_hz[0] + b.frequency_b_hz[0])
+                    src = b.source[:60]
+                    print(f"{n:18s} {2000 * b.radius_m:7.0f} mm {f2:7.1f} Hz {b.mass_kg:6.3f} kg {b.n_modes:5d}  "
+                          f"[{origin(n, 'bowls')}] {src}")
+            elif args.kind == "pujas":
+                print(f"{'name':16s} {'mass':>7s} {'K_c':>9s} {'C_c':>6s} {'mu_S':>5s} {'mu_D':>5s} {'v0':>5s}")
+                for n in names:
+                    p = load_puja(n)
+                    print(f"{n:16s} {1000 * p.mass_kg:5.0f} g {p.contact_stiffness_n_per_m:9.2g} "
+                          f"{p.contact_damping_n_s_per_m:6.1f} {p.mu_s:5.2f} {p.mu_d:5.2f} {p.v0_m_per_s:5.2f}  "
+                          f"[{origin(n, 'pujas')}]")
+            else:
+                for n in names:
+                    p = load_playing(n)
+                    print(f"{n:20s} {p['bowl']:16s} {p['puja']:15s} {p['side']:8s} {p['force_n']:4.1f} N "
+                          f"{p['speed_m_per_s']:4.2f} m/s  strike {p['strike_m_per_s']:.1f} m/s  {p['description']}")
+            return 0
+        if args.presets_command == "show":
+            kinds = [args.kind] if args.kind else ["bowls", "pujas", "playing"]
+            for kind in kinds:
+                if args.name in available(kind) or args.name.endswith(".toml"):
+                    if kind == "bowls":
+                        b = load_bowl(args.name)
+                        print(f"{b.name}: {b.description}\nsource: {b.source}\n"
+                              f"diameter {2000 * b.radius_m:.0f} mm, mass {b.mass_kg:.3f} kg, wall "
+                              f"{1000 * b.thickness_m:.2f} mm, fill {b.fill_level:g}")
+                        print(f"{'n':>3s} {'f_A Hz':>9s} {'f_B Hz':>9s} {'split c':>8s} {'zeta':>9s} {'m_n kg':>8s}")
+                        for i, n in enumerate(b.orders):
+                            split = 1200 * np.log2(b.frequency_b_hz[i] / b.frequency_a_hz[i])
+                            print(f"{n:3d} {b.frequency_a_hz[i]:9.1f} {b.frequency_b_hz[i]:9.1f} {split:8.2f} "
+                                  f"{b.damping_a[i]:9.2e} {b.mass_a_kg[i]:8.4f}")
+                    elif kind == "pujas":
+                        p = load_puja(args.name)
+                        print(f"{p.name}: {p.description}\nsource: {p.source}")
+                        for key in ("mass_kg", "contact_stiffness_n_per_m", "contact_damping_n_s_per_m", "mu_s", "mu_d",
+                                    "v0_m_per_s", "eps_m_per_s"):
+                            print(f"  {key} = {getattr(p, key):g}")
+                    else:
+                        for key, value in load_playing(args.name).items():
+                            print(f"  {key} = {value}")
+                    return 0
+            print(f"singingbowl: error: no preset named {args.name!r}", file=sys.stderr)
+            return 2
+        if args.presets_command == "new":
+            src = load_bowl(args.source)
+            if args.diameter is None and args.fundamental is None:
+                parser.error("presets new: give --diameter and/or --fundamental")
+            f2 = args.fundamental or 0.5 * (src.frequency_a_hz[0] + src.frequency_b_hz[0])
+            name = args.name or f"{src.name}-{f2:.0f}hz"
+            bowl = scale_bowl(src, diameter_m=args.diameter, fundamental_hz=args.fundamental, name=name,
+                              thickness_m=src.thickness_m if np.isfinite(src.thickness_m) else None)
+            bowl = type(bowl)(**{**bowl.__dict__, "description": f"{2000 * bowl.radius_m:.0f} mm bowl, (2,0) at "
+                                 f"{f2:.1f} Hz, scaled from {src.name}"})
+            path = Path(args.output) if args.output else user_dir() / "bowls" / f"{name}.toml"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(bowl_to_toml(bowl))
+            load_bowl(path)  # what we wrote must load
+            print(f"wrote {path}: {2000 * bowl.radius_m:.0f} mm, f(2,0) {f2:.1f} Hz, {bowl.mass_kg:.3f} kg, "
+                  f"wall {1000 * bowl.thickness_m:.2f} mm")
+            return 0
+    except PresetError as exc:
+        print(f"singingbowl: error: {exc}", file=sys.stderr)
+        return 2
+    parser.parse_args(["presets", "--help"])
+    return 2
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -316,5 +439,7 @@ def main(argv=None) -> int:
         return _play(args, parser)
     if args.command == "devices":
         return _devices(args)
+    if args.command == "presets":
+        return _presets(args, parser)
     parser.print_help(sys.stderr)
     return 2

@@ -50,7 +50,9 @@ class MidiMap:
     channel: int = 0  # 0: all channels, else 1..16
     mode: str = "split"  # "split", "strike" or "rub"
     split_velocity: int = 64
-    bank: tuple = ("inacio-bowl4", "inacio-bowl1", "inacio-bowl2", "inacio-bowl3")
+    bank: tuple = ("scaled-60", "wang-large-67", "inacio-bowl4", "scaled-110", "scaled-145", "terwagne-tibet2",
+                   "inacio-bowl1", "terwagne-tibet1", "inacio-bowl2", "terwagne-tibet3", "terwagne-tibet4",
+                   "inacio-bowl3", "scaled-600")
     puja: str = "soft"
     strike_puja: str = "rigid"
     max_shift_semitones: float = 4.0
