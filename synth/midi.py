@@ -296,7 +296,6 @@ def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None):
     np.ndarray [shape=(channels, samples)]
     """
     import mido
-    import numpy as np
 
     path = Path(path)
     try:
@@ -314,20 +313,7 @@ def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None):
         mapper.handled += 1
         for address, args in mapper.handle(msg):
             timed.append((int(round(t * fs)), address, args))
-    total = int(round((t + tail_s) * fs))
-    out = np.zeros((total, processor.n_channels), dtype=np.float32)
-    block = processor.max_block
-    i = 0
-    for start in range(0, total, block):
-        stop = min(total, start + block)
-        events = []
-        while i < len(timed) and timed[i][0] < stop:
-            events.append((timed[i][0] - start, timed[i][1], timed[i][2]))
-            i += 1
-        processor.process(out[start:stop], events)
-        if progress is not None:
-            progress(stop, total)
-    return out.T
+    return processor.render_messages(timed, int(round((t + tail_s) * fs)), progress)
 
 
 # -- live input ---------------------------------------------------------------

@@ -116,6 +116,38 @@ class Processor:
         self._render(out, pos, frames)
         return out
 
+    def render_messages(self, messages, total: int, progress=None) -> np.ndarray:
+        """Render ``total`` samples offline, applying timed control messages.
+
+        Parameters
+        ----------
+        messages : list of (int, str, tuple)
+            ``(sample, address, args)`` sorted by sample; messages at or after
+            ``total`` are dropped.
+        total : int
+            Samples to render.
+        progress : callable, optional
+            ``progress(done, total)`` after each block.
+
+        Returns
+        -------
+        np.ndarray [shape=(channels, total), dtype=float32]
+        """
+        self._require()
+        out = np.zeros((total, self.n_channels), dtype=np.float32)
+        i = 0
+        for start in range(0, total, self.max_block):
+            stop = min(total, start + self.max_block)
+            events = []
+            while i < len(messages) and messages[i][0] < stop:
+                if messages[i][0] >= start:
+                    events.append((messages[i][0] - start, messages[i][1], messages[i][2]))
+                i += 1
+            self.process(out[start:stop], events)
+            if progress is not None:
+                progress(stop, total)
+        return out.T
+
     def _render(self, out, start, stop):
         while start < stop:
             n = min(self.max_block, stop - start)

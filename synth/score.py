@@ -174,21 +174,5 @@ def render_score(processor, score: Score, progress=None):
     np.ndarray [shape=(channels, samples)]
         The output (file full scale per m/s times the score's gain).
     """
-    import numpy as np
-
-    fs = processor.sample_rate
-    total = int(round(score.duration_s * fs))
-    messages = [m for m in expand(score, fs) if m[0] < total]
-    out = np.zeros((total, processor.n_channels), dtype=np.float32)
-    block = processor.max_block
-    i = 0
-    for start in range(0, total, block):
-        stop = min(total, start + block)
-        events = []
-        while i < len(messages) and messages[i][0] < stop:
-            events.append((messages[i][0] - start, messages[i][1], messages[i][2]))
-            i += 1
-        processor.process(out[start:stop], events)
-        if progress is not None:
-            progress(stop, total)
-    return out.T
+    total = int(round(score.duration_s * processor.sample_rate))
+    return processor.render_messages(expand(score, processor.sample_rate), total, progress)

@@ -205,3 +205,12 @@ def test_fit_tool_writes_a_preset_that_loads(tmp_path):
     assert f2(mine) == pytest.approx(311.15, rel=1e-3)
     r = sb.simulate(mine, "felt", force=0.0, speed=0.0, strike=1.0, duration=0.3)
     assert not r.unstable
+
+
+@pytest.mark.parametrize("name", available("pujas"))
+def test_every_factory_puja_strikes_and_rubs_stably(name):
+    puja = sb.load_puja(name)
+    assert puja.source
+    for kw in (dict(force=0.0, speed=0.0, strike=1.0), dict(force=3.0, speed=0.3)):
+        r = sb.simulate("inacio-bowl1", puja, duration=0.2, **kw)
+        assert not r.unstable and np.abs(r.listener).max() > 0
