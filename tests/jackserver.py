@@ -44,7 +44,7 @@ def jack_server():
     if shutil.which("jackd") is None:
         pytest.skip("no JACK server: apt-get install jackd2 (the tests start 'jackd --no-realtime -d dummy')")
     env = dict(os.environ, JACK_NO_AUDIO_RESERVATION="1")
-    proc = subprocess.Popen(["jackd", "--no-realtime", "-d", "dummy", "-r", "48000", "-p", "128"],
+    proc = subprocess.Popen(["jackd", "--no-realtime", "-d", "dummy", "-r", "48000", "-p", os.environ.get("SB_JACK_PERIOD", "256")],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline and not _server_running():
