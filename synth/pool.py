@@ -101,7 +101,6 @@ class VoicePool:
             # puja held just off the rim until the first press
             iz = 4 * n
             self.live["states"][v, iz] = side_sign(side) * GAP_M
-        del ch
 
     # -- arrays -------------------------------------------------------------
     def _empty(self):

@@ -198,7 +198,6 @@ class Processor:
         """
         if pid not in BY_ID:
             raise ControlError(f"unknown parameter {pid!r} (known: {', '.join(BY_ID)})")
-        info = BY_ID[pid]
         target = "*" if voice is None else str(voice)
         if pid == "gain":
             self.send("/gain", value)
@@ -213,7 +212,6 @@ class Processor:
         elif pid in ("bowl", "puja"):
             self.send(f"/bowl/{target}/{'preset' if pid == 'bowl' else 'puja'}", value)
         else:
-            del info
             self.send(f"/bowl/{target}/{pid}", float(value))
 
     def get_parameter(self, pid: str, voice: int | None = None):

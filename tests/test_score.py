@@ -24,21 +24,13 @@ def test_example_score_sings_then_stops_inside():
 
 
 def test_ramp_reaches_its_value():
-    text = """[score]
-duration_s = 1.0
-[[event]]
-time_s = 0.0
-address = "/bowl/0/speed"
-value = 0.5
-ramp_s = 0.5
-"""
+    import synth.score as sc
+
     p = Processor(voices=1)
     p.prepare(48000.0, 512)
-    import synth.score as sc
     score = sc.Score(1.0, 1, None, None, [(0.0, "/bowl/0/speed", (0.5,), 0.5)])
     render_score(p, score)
     assert p.pool.ctrl[0, 2] == pytest.approx(0.5)
-    del text
 
 
 @pytest.mark.parametrize("body,fragment", [
