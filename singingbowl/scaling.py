@@ -30,11 +30,6 @@ def thickness_from_frequency(f2_hz: float, radius_m: float) -> float:
     return f2_hz * radius_m**2 / SHELL_CONSTANT_HZ_M
 
 
-def frequency_from_thickness(thickness_m: float, radius_m: float) -> float:
-    """f(2,0) (Hz) of a bowl of wall thickness a (m) and rim radius R (m)."""
-    return SHELL_CONSTANT_HZ_M * thickness_m / radius_m**2
-
-
 def fill_factor(level: float, radius_m: float, thickness_m: float) -> float:
     """``f_H / f0``: how much a fill level (0 empty .. 1 full) lowers the frequencies."""
     if not 0.0 <= level <= 1.0:

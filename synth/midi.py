@@ -118,10 +118,6 @@ def load_midi_map(path=None) -> MidiMap:
     return replace(mapping, **table).validate(str(path))
 
 
-def _note_hz(note: float) -> float:
-    return 440.0 * 2.0 ** ((note - 69) / 12)
-
-
 class MidiMapper:
     """MIDI messages (mido) to control messages, with voice allocation.
 

@@ -168,10 +168,6 @@ class VoicePool:
             self.ring[0] = written + 1  # publish after the payload
         return True
 
-    def pending(self) -> int:
-        """Commands posted and not yet applied."""
-        return int(self.ring[0] - self.ring[1])
-
     def load_preset(self, voice, bowl, puja, side=None) -> None:
         """Stage a bowl and puja for ``voice`` and ask the block to load them
         (the voice fades out, loads, and is reset)."""

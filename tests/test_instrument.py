@@ -166,3 +166,16 @@ def test_eight_voices_with_their_own_presets_sing_together():
     out = play(p, 1.0, events)
     assert np.all(np.isfinite(out)) and p.pool.stats[C.S_RESETS] == 0
     assert [pr[0].name for pr in p.pool.presets] == names
+
+
+def test_set_parameter_posts_validated_changes(proc):
+    proc.set_parameter("force", 5.0, voice=1)
+    proc.set_parameter("gain", -6.0)
+    proc.set_parameter("contact", 1, voice=0)
+    proc.process(np.zeros((8, 2), np.float32))
+    assert proc.pool.ctrl[1, C.K_FORCE_T] == 5.0 and proc.pool.ctrl[0, C.K_PRESSED] == 1.0
+    assert proc.get_parameter("gain") == -6.0 and proc.get_parameter("force", 1) == 5.0
+    with pytest.raises(ControlError, match="allowed 0 to 20 N"):
+        proc.set_parameter("force", 50.0, voice=0)
+    with pytest.raises(ControlError, match="unknown parameter"):
+        proc.set_parameter("colour", 1.0)
