@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .contracts import check_kernel_arrays
 from .kernel import advance_bowl
 from .layout import (
-    C_MASS,
-    C_STIFF,
     N_DIAG,
     N_PARAMS,
     N_WORK_ROWS,
@@ -40,11 +39,10 @@ from .layout import (
     STATUS_OK,
     W_INV_N,
     W_N,
-    phasor_index,
-    state_size,
-    z_index,
+    state_layout,
 )
 from .model import Bowl, Listener, Puja
+from .rim import modal_energy, place_puja, reset_state, rim_displacement, set_contact_angle
 
 SIDES = {"external": 1.0, "internal": -1.0}
 SCHEMES = {"explicit": SCHEME_EXPLICIT, "implicit": SCHEME_IMPLICIT}
@@ -146,7 +144,8 @@ class BowlEngine:
         self.work = np.zeros((N_WORK_ROWS, n))
         self.work[W_N] = self.orders
         self.work[W_INV_N] = 1.0 / self.orders
-        self.state = np.zeros(state_size(n))
+        self.layout = state_layout(n)
+        self.state = np.zeros(self.layout.size)
         self.reset()
 
     # -- state ------------------------------------------------------------
@@ -160,8 +159,7 @@ class BowlEngine:
 
     def reset(self):
         """Bowl at rest, puja at rest touching the rim (no penetration), contact angle 0."""
-        self.state[:] = 0.0
-        self.contact_angle = 0.0
+        reset_state(self.state, self.bowl.n_modes)
         self.status = STATUS_OK
 
     def launch(self, speed_m_per_s: float):
@@ -169,42 +167,28 @@ class BowlEngine:
         ``speed_m_per_s`` towards the bowl (a strike). The bowl keeps moving."""
         if not (np.isfinite(speed_m_per_s) and speed_m_per_s >= 0):
             raise ValueError(f"strike speed: must be >= 0 m/s, got {speed_m_per_s!r}")
-        iz = z_index(self.bowl.n_modes)
-        self.state[iz] = self.rim_displacement_at_contact()
-        self.state[iz + 1] = -self.params[P_SIDE] * speed_m_per_s
+        place_puja(self.state, self.bowl.n_modes, 0.0, -self.params[P_SIDE] * speed_m_per_s)
 
     def rim_displacement_at_contact(self) -> float:
         """Radial rim displacement Y^R at the current contact angle, m."""
-        n = self.bowl.n_modes
-        ip = phasor_index(n)
-        st = self.state
-        return float(np.sum(st[:n] * st[ip:ip + n]) + np.sum(st[2 * n:3 * n] * st[ip + n:ip + 2 * n]))
+        return float(rim_displacement(self.state, self.bowl.n_modes))
 
     @property
     def contact_angle(self) -> float:
         """Contact angle theta_c, rad, in (-pi, pi]."""
-        iz = z_index(self.bowl.n_modes)
-        return float(np.arctan2(self.state[iz + 3], self.state[iz + 2]))
+        L = self.layout
+        return float(np.arctan2(self.state[L.sin_c], self.state[L.cos_c]))
 
     @contact_angle.setter
     def contact_angle(self, theta: float):
-        n = self.bowl.n_modes
-        iz = z_index(n)
-        self.state[iz + 2] = np.cos(theta)
-        self.state[iz + 3] = np.sin(theta)
-        ip = phasor_index(n)
-        self.state[ip:ip + n] = np.cos(self.orders * theta)
-        self.state[ip + n:ip + 2 * n] = np.sin(self.orders * theta)
+        set_contact_angle(self.state, self.bowl.n_modes, self.orders, float(theta))
 
     def energy(self) -> float:
         """Bowl modal energy plus puja kinetic and contact-spring energy, J."""
-        n = self.bowl.n_modes
-        st, c = self.state, self.coef
-        e = 0.5 * (c[0, C_MASS] @ st[n:2 * n] ** 2 + c[0, C_STIFF] @ st[:n] ** 2
-                   + c[1, C_MASS] @ st[3 * n:4 * n] ** 2 + c[1, C_STIFF] @ st[2 * n:3 * n] ** 2)
-        iz = z_index(n)
-        e += 0.5 * self.puja.mass_kg * st[iz + 1] ** 2
-        delta = self.params[P_SIDE] * (self.rim_displacement_at_contact() - st[iz])
+        L = self.layout
+        e = modal_energy(self.state, self.coef, L.n)
+        e += 0.5 * self.puja.mass_kg * self.state[L.zdot] ** 2
+        delta = self.params[P_SIDE] * (self.rim_displacement_at_contact() - self.state[L.z])
         if delta > 0:
             e += 0.5 * self.puja.contact_stiffness_n_per_m * delta**2
         return float(e)
@@ -249,6 +233,8 @@ class BowlEngine:
             out = np.empty((self.n_channels, n))
         if diag is None:
             diag = np.empty((N_DIAG, n))
+        check_kernel_arrays(self.state, self.coef, self.orders, self.params, force, speed, self.lis_c,
+                            self.lis_s, out, diag, self.work)
         self.status = advance_bowl(self.state, self.coef, self.orders, self.params,
                                    force, speed, self.lis_c, self.lis_s, out, diag, self.work)
         return out, diag

@@ -59,8 +59,6 @@ from .layout import (  # noqa: E402
     C_DAMP,
     C_G,
     C_GV,
-    C_MASS,
-    C_STIFF,
     D_CONTACT,
     D_DELTA,
     D_EMODAL,
@@ -102,7 +100,10 @@ from .layout import (  # noqa: E402
     W_INV_N,
     W_N,
     W_SD,
+    ContactScalars,
+    state_layout_jit,
 )
+from .rim import energy_and_rim, reset_state  # noqa: E402
 from .numba_flags import FASTMATH  # noqa: E402
 
 
@@ -139,12 +140,37 @@ def _contact_loss(fc, delta_spring, delta0, delta1, kc):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _modal_step(state, coef, i, iva, iqb, ivb, fa, fb):
+    """One exact step of mode pair ``i`` with the modal forces ``fa, fb`` (N) held:
+    updates ``q_A, v_A, q_B, v_B`` in ``state`` and returns them (m, m/s)."""
+    qa = state[i]
+    va = state[iva + i]
+    qb = state[iqb + i]
+    vb = state[ivb + i]
+    qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
+    qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
+    va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
+    vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
+    state[i] = qa1
+    state[iva + i] = va1
+    state[iqb + i] = qb1
+    state[ivb + i] = vb1
+    return qa1, va1, qb1, vb1
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _free_puja_position(z0, zd0, force_n, pk):
+    """The puja's position after a step under the player's push alone, m."""
+    return z0 + pk.h * zd0 - pk.hh2m * pk.side * force_n
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _explicit_forces(yr0, yt0, yr0v, yt0v, yr0th, yt0th, z0, zd0, omega, v_t, pk):
     """Contact and friction forces from the state at the start of the step.
 
     Parameters are the rim displacement, velocity and angular slope at the
     contact (radial ``r``, tangential ``t``), the puja's ``Z, dZ/dt``, and the
-    scalar tuple ``pk`` of :func:`advance_bowl`.
+    :class:`singingbowl.layout.ContactScalars` ``pk`` of :func:`advance_bowl`.
 
     Returns
     -------
@@ -152,15 +178,16 @@ def _explicit_forces(yr0, yt0, yr0v, yt0v, yr0th, yt0th, z0, zd0, omega, v_t, pk
         Forces on the bowl (N), slip (m/s), contact force magnitude (N),
         penetration (m).
     """
-    h, side, kc, cc, inv_mp, conv, hh2m, inv_h, kappa, mu_a, mu_s, mu_d, inv_v0, eps, split, srr_c, stt_c = pk
+    side = pk.side
+    conv = pk.conv
     delta0 = side * (yr0 - z0)
     fc = 0.0
     if delta0 > 0.0:
-        fc = kc * delta0 + cc * side * (yr0v + conv * omega * yr0th - zd0)
+        fc = pk.kc * delta0 + pk.cc * side * (yr0v + conv * omega * yr0th - zd0)
         if fc < 0.0:
             fc = 0.0
     w = v_t - (yt0v + conv * omega * yt0th)
-    ft = friction_force(w, fc, mu_a, mu_s, mu_d, inv_v0, eps)
+    ft = friction_force(w, fc, pk.mu_a, pk.mu_s, pk.mu_d, pk.inv_v0, pk.eps)
     return -side * fc, ft, w, fc, delta0
 
 
@@ -181,10 +208,13 @@ def _implicit_forces(yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, f
         Forces on the bowl (N), slip (m/s), contact force magnitude (N),
         start penetration (m) and the puja's free-step position (m).
     """
-    h, side, kc, cc, inv_mp, conv, hh2m, inv_h, kappa, mu_a, mu_s, mu_d, inv_v0, eps, split, srr_c, stt_c = pk
-    zhat1 = z0 + h * zd0 - hh2m * side * force_n
+    side = pk.side
+    inv_h = pk.inv_h
+    hh2m = pk.hh2m
+    kappa = pk.kappa
+    zhat1 = _free_puja_position(z0, zd0, force_n, pk)
     delta0 = side * (yr0 - z0)
-    if conv != 0.0:
+    if pk.conv != 0.0:
         delta0r = delta0
         yt0r = yt0
     else:
@@ -200,13 +230,13 @@ def _implicit_forces(yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, f
         #   f_c = p0 - kappa c_r f_c + kappa side srt f^T
         # slip at the end of the step, affine in f_c and f^T:
         #   w = w_hat + side srt f_c / h - stt f^T / h
-        p0 = 0.5 * kc * (delta0 + dhat1) + cc * (dhat1 - delta0r) * inv_h
+        p0 = 0.5 * pk.kc * (delta0 + dhat1) + pk.cc * (dhat1 - delta0r) * inv_h
         gain = 1.0 / (1.0 + kappa * (srr + hh2m))
         alpha = p0 * gain
         beta = kappa * side * srt * gain
         a_w = w_hat + side * srt * alpha * inv_h
         b_w = (stt - side * srt * beta) * inv_h
-        w, ft, fc = solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
+        w, ft, fc = solve_contact_friction(a_w, b_w, alpha, beta, pk.mu_a, pk.mu_s, pk.mu_d, pk.inv_v0, pk.eps)
         if fc == 0.0:
             w = w_hat
     return -side * fc, ft, w, fc, delta0, zhat1
@@ -216,11 +246,15 @@ def _implicit_forces(yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, f
 def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag, work):
     """Advance one bowl over ``force.shape[0]`` output samples.
 
+    The shapes below are a contract that compiled code cannot check (Numba
+    does not check bounds): callers from Python go through
+    :func:`singingbowl.contracts.check_kernel_arrays` first.
+
     Parameters
     ----------
-    state : np.ndarray [shape=(4N+4,)]
-        Bowl and puja state (layout in :mod:`singingbowl.layout`); updated.
-    coef : np.ndarray [shape=(2, 9, N)]
+    state : np.ndarray [shape=(6N+4,)]
+        Bowl and puja state (offsets in :class:`singingbowl.layout.StateLayout`); updated.
+    coef : np.ndarray [shape=(2, N_COEF_ROWS, N)]
         Per family (A, B) the exact-step coefficients and m, c, k per mode.
     orders : np.ndarray [shape=(N,), dtype=int64]
         Circumferential orders n, ascending.
@@ -248,12 +282,16 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         reset to rest and the rest of the block is silent.
     """
     n = orders.shape[0]
+    L = state_layout_jit(n)
     n_samples = force.shape[0]
     n_ch = out.shape[0]
     want_diag = diag.shape[1] > 0
-    iz = 4 * n
-    ic = iz + 4  # cos(n theta_c) per order, then sin(n theta_c)
-    is_ = ic + n
+    iz = L.z
+    ic = L.cos_n  # cos(n theta_c) per order, then sin(n theta_c)
+    is_ = L.sin_n
+    iva = L.va
+    iqb = L.qb
+    ivb = L.vb
     m_sub = int(par[P_SUBSTEPS])
     h = par[P_H]
     side = par[P_SIDE]
@@ -272,10 +310,12 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         split = split or coef[0, C_G, i] != coef[1, C_G, i]
         srr_c += coef[0, C_G, i]
         stt_c += coef[0, C_G, i] * work[W_INV_N, i] * work[W_INV_N, i]
-    # scalars for the force helpers: a tuple lives in registers, so nothing is
-    # re-read from memory that the state stores might alias
-    pk = (h, side, kc, par[P_CC], inv_mp, conv, hh2m, par[P_INV_H], par[P_KAPPA],
-          par[P_MU_A], par[P_MUS], par[P_MUD], 1.0 / par[P_V0], par[P_EPS], split, srr_c, stt_c)
+    # scalars for the force helpers, by name: a tuple lives in registers, so
+    # nothing is re-read from memory that the state stores might alias
+    pk = ContactScalars(h=h, side=side, kc=kc, cc=par[P_CC], inv_mp=inv_mp, conv=conv, hh2m=hh2m,
+                        inv_h=par[P_INV_H], kappa=par[P_KAPPA], mu_a=par[P_MU_A], mu_s=par[P_MUS],
+                        mu_d=par[P_MUD], inv_v0=1.0 / par[P_V0], eps=par[P_EPS], split=split, srr_c=srr_c,
+                        stt_c=stt_c)
     need_fixed = conv == 0.0 or want_diag
     status = STATUS_OK
     last_dtheta = math.nan
@@ -292,8 +332,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         omega = v_t / radius
         dtheta = omega * h
         cd, sd = _rotation(dtheta)
-        ct = state[iz + 2]
-        st = state[iz + 3]
+        ct = state[L.cos_c]
+        st = state[L.sin_c]
         if dtheta != last_dtheta:
             # per-mode rotation cos/sin(n Omega h) by angle addition, only when
             # the speed changes (same values either way: blocks stay identical)
@@ -311,8 +351,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         pd0 = 0.0
         if want_diag:
             for i in range(n):
-                va = state[n + i]
-                vb = state[3 * n + i]
+                va = state[iva + i]
+                vb = state[ivb + i]
                 pd0 += coef[0, C_DAMP, i] * va * va + coef[1, C_DAMP, i] * vb * vb
         sum_fr = 0.0
         sum_ft = 0.0
@@ -326,28 +366,23 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         for _ in range(m_sub):
             z0 = state[iz]
             zd0 = state[iz + 1]
-            yr1 = 0.0
-            yt1 = 0.0
-            yr1p = 0.0
-            yt1p = 0.0
-            pd1 = 0.0
+            yr0 = 0.0  # Y^R(theta_0, q_0)
+            yt0 = 0.0
+            yr0p = 0.0  # Y^R(theta_1, q_0)
+            yt0p = 0.0
+            # 1. the contact and friction forces of this sub-step (reads only,
+            #    so that the loops can be vectorised)
             if implicit:
-                yr0 = 0.0  # Y^R(theta_0, q_0)
-                yt0 = 0.0
-                yr0p = 0.0  # Y^R(theta_1, q_0)
-                yt0p = 0.0
                 hyr1 = 0.0  # Y^R(theta_1, free step)
                 hyt1 = 0.0
                 srr = 0.0  # compliances at theta_1, m/N
                 stt = 0.0
                 srt = 0.0
-                # reads only, so that it can be vectorised; the update loop
-                # below recomputes the free step the same way
                 for i in range(n):
                     qa = state[i]
-                    va = state[n + i]
-                    qb = state[2 * n + i]
-                    vb = state[3 * n + i]
+                    va = state[iva + i]
+                    qb = state[iqb + i]
+                    vb = state[ivb + i]
                     c0 = state[ic + i]
                     s0 = state[is_ + i]
                     c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
@@ -374,52 +409,16 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     stt = stt_c
                 fr, ft, w, fc, delta0, zhat1 = _implicit_forces(
                     yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, force_n, v_t, pk)
-                for i in range(n):
-                    c0 = state[ic + i]
-                    s0 = state[is_ + i]
-                    c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
-                    s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
-                    state[ic + i] = c1
-                    state[is_ + i] = s1
-                    inv = work[W_INV_N, i]
-                    fa = fr * c1 - ft * s1 * inv
-                    fb = fr * s1 + ft * c1 * inv
-                    qa = state[i]
-                    va = state[n + i]
-                    qb = state[2 * n + i]
-                    vb = state[3 * n + i]
-                    qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
-                    qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
-                    va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
-                    vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
-                    state[i] = qa1
-                    state[n + i] = va1
-                    state[2 * n + i] = qb1
-                    state[3 * n + i] = vb1
-                    if want_diag:
-                        yr1 += qa1 * c1 + qb1 * s1
-                        yt1 += (qb1 * c1 - qa1 * s1) * inv
-                        pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
-                z1 = zhat1 - hh2m * fr
-                state[iz] = z1
-                state[iz + 1] = zd0 + h * inv_mp * (-side * force_n - fr)
-                if want_diag:
-                    delta1 = side * (yr1 - z1)
-                    w_f += ft * (yt1 - yt0p)
-                    w_ml += -fr * (yr0p - yr0)
-                    w_cd += _contact_loss(fc, 0.5 * (delta0 + delta1), delta0, delta1, kc)
             else:
-                yr0 = 0.0
-                yt0 = 0.0
                 yr0v = 0.0
                 yt0v = 0.0
                 yr0th = 0.0
                 yt0th = 0.0
                 for i in range(n):
                     qa = state[i]
-                    va = state[n + i]
-                    qb = state[2 * n + i]
-                    vb = state[3 * n + i]
+                    va = state[iva + i]
+                    qb = state[iqb + i]
+                    vb = state[ivb + i]
                     c0 = state[ic + i]
                     s0 = state[is_ + i]
                     inv = work[W_INV_N, i]
@@ -431,6 +430,42 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     yt0th -= qa * c0 + qb * s0
                 fr, ft, w, fc, delta0 = _explicit_forces(yr0, yt0, yr0v, yt0v, yr0th, yt0th, z0, zd0,
                                                          omega, v_t, pk)
+                zhat1 = _free_puja_position(z0, zd0, force_n, pk)
+            if implicit:
+                # 2. one exact modal step with the forces held, projected on the
+                #    mode shapes where the scheme evaluates them (end angle for
+                #    implicit, start angle for explicit); the phasors turn
+                yr1 = 0.0  # Y^R(theta_1, q_1)
+                yt1 = 0.0
+                yr1p = 0.0  # Y^R(theta_0, q_1)
+                yt1p = 0.0
+                pd1 = 0.0
+                for i in range(n):
+                    c0 = state[ic + i]
+                    s0 = state[is_ + i]
+                    c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
+                    s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
+                    state[ic + i] = c1
+                    state[is_ + i] = s1
+                    inv = work[W_INV_N, i]
+                    fa = fr * c1 - ft * s1 * inv
+                    fb = fr * s1 + ft * c1 * inv
+                    qa1, va1, qb1, vb1 = _modal_step(state, coef, i, iva, iqb, ivb, fa, fb)
+                    if want_diag:
+                        yr1 += qa1 * c1 + qb1 * s1
+                        yt1 += (qb1 * c1 - qa1 * s1) * inv
+                        yr1p += qa1 * c0 + qb1 * s0
+                        yt1p += (qb1 * c0 - qa1 * s0) * inv
+                        pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
+            else:
+                # 2. one exact modal step with the forces held, projected on the
+                #    mode shapes where the scheme evaluates them (end angle for
+                #    implicit, start angle for explicit); the phasors turn
+                yr1 = 0.0  # Y^R(theta_1, q_1)
+                yt1 = 0.0
+                yr1p = 0.0  # Y^R(theta_0, q_1)
+                yt1p = 0.0
+                pd1 = 0.0
                 for i in range(n):
                     c0 = state[ic + i]
                     s0 = state[is_ + i]
@@ -441,33 +476,27 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     inv = work[W_INV_N, i]
                     fa = fr * c0 - ft * s0 * inv
                     fb = fr * s0 + ft * c0 * inv
-                    qa = state[i]
-                    va = state[n + i]
-                    qb = state[2 * n + i]
-                    vb = state[3 * n + i]
-                    qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
-                    va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
-                    qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
-                    vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
-                    state[i] = qa1
-                    state[n + i] = va1
-                    state[2 * n + i] = qb1
-                    state[3 * n + i] = vb1
+                    qa1, va1, qb1, vb1 = _modal_step(state, coef, i, iva, iqb, ivb, fa, fb)
                     if want_diag:
+                        yr1 += qa1 * c1 + qb1 * s1
+                        yt1 += (qb1 * c1 - qa1 * s1) * inv
                         yr1p += qa1 * c0 + qb1 * s0
                         yt1p += (qb1 * c0 - qa1 * s0) * inv
-                        yr1 += qa1 * c1 + qb1 * s1
                         pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
-                f_puja = -side * force_n - fr
-                z1 = z0 + h * zd0 + hh2m * f_puja
-                state[iz] = z1
-                state[iz + 1] = zd0 + h * f_puja * inv_mp
-                if want_diag:
-                    delta1 = side * (yr1 - z1)
+            # 3. the puja: the player's push and the contact force
+            z1 = zhat1 - hh2m * fr
+            state[iz] = z1
+            state[iz + 1] = zd0 + h * inv_mp * (-side * force_n - fr)
+            if want_diag:
+                delta1 = side * (yr1 - z1)
+                if implicit:
+                    w_f += ft * (yt1 - yt0p)
+                    w_ml += -fr * (yr0p - yr0)
+                    w_cd += _contact_loss(fc, 0.5 * (delta0 + delta1), delta0, delta1, kc)
+                else:
                     w_f += ft * (yt1p - yt0)
                     w_ml += -fr * (yr1 - yr1p)
                     w_cd += _contact_loss(fc, delta0, delta0, delta1, kc)
-            if want_diag:
                 sum_fr += fr
                 sum_ft += ft
                 sum_w += w
@@ -478,8 +507,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     n_contact += 1
             ct, st = ct * cd - st * sd, st * cd + ct * sd
         norm = 1.0 / math.sqrt(ct * ct + st * st)
-        state[iz + 2] = ct * norm
-        state[iz + 3] = st * norm
+        state[L.cos_c] = ct * norm
+        state[L.sin_c] = st * norm
         for i in range(n):
             # one Newton step towards unit length: |z|^2 = 1 + e -> 1 + O(e^2)
             c = state[ic + i]
@@ -491,33 +520,9 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         for ch in range(n_ch):
             acc = 0.0
             for i in range(n):
-                acc += lis_c[ch, i] * state[n + i] + lis_s[ch, i] * state[3 * n + i]
+                acc += lis_c[ch, i] * state[iva + i] + lis_s[ch, i] * state[ivb + i]
             out[ch, j] = acc
-        e_modal = 0.0
-        yr = 0.0
-        vr = 0.0
-        vt = 0.0
-        vr_th = 0.0
-        vt_th = 0.0
-        for i in range(n):
-            qa = state[i]
-            va = state[n + i]
-            qb = state[2 * n + i]
-            vb = state[3 * n + i]
-            e_modal += (
-                coef[0, C_MASS, i] * va * va + coef[0, C_STIFF, i] * qa * qa
-                + coef[1, C_MASS, i] * vb * vb + coef[1, C_STIFF, i] * qb * qb
-            )
-            c = state[ic + i]
-            s = state[is_ + i]
-            yr += qa * c + qb * s
-            if want_diag:
-                inv = work[W_INV_N, i]
-                vr += va * c + vb * s
-                vt += (vb * c - va * s) * inv
-                vr_th += (qb * c - qa * s) * work[W_N, i]
-                vt_th -= qa * c + qb * s
-        e_modal *= 0.5
+        e_modal, yr = energy_and_rim(state, coef, n)
         z = state[iz]
         zd = state[iz + 1]
         delta = side * (yr - z)
@@ -526,11 +531,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
             e_puja += 0.5 * kc * delta * delta
         if not (e_modal + e_puja < max_energy):
             # unstable or not finite: mute, and reset to rest at contact angle 0
-            for i in range(state.shape[0]):
-                state[i] = 0.0
-            state[iz + 2] = 1.0
-            for i in range(n):
-                state[ic + i] = 1.0
+            reset_state(state, n)
             status = STATUS_RESET
             for ch in range(n_ch):
                 out[ch, j] = 0.0
@@ -539,6 +540,22 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     diag[r, j] = 0.0
             continue
         if want_diag:
+            vr = 0.0
+            vt = 0.0
+            vr_th = 0.0
+            vt_th = 0.0
+            for i in range(n):
+                qa = state[i]
+                va = state[iva + i]
+                qb = state[iqb + i]
+                vb = state[ivb + i]
+                c = state[ic + i]
+                s = state[is_ + i]
+                inv = work[W_INV_N, i]
+                vr += va * c + vb * s
+                vt += (vb * c - va * s) * inv
+                vr_th += (qb * c - qa * s) * work[W_N, i]
+                vt_th -= qa * c + qb * s
             inv_t = 1.0 / (m_sub * h)
             diag[D_VR, j] = vr + conv * omega * vr_th
             diag[D_VT, j] = vt + conv * omega * vt_th

@@ -3,7 +3,8 @@
 Everything the kernel needs is in float64 arrays, so that the state of a bowl
 can be saved, copied, changed between blocks and resumed exactly.
 
-State vector of one bowl with ``N`` mode pairs (length ``6 N + 4``)::
+State vector of one bowl with ``N`` mode pairs (length ``6 N + 4``; offsets in
+:class:`StateLayout`, from :func:`state_layout`)::
 
     [q_A (N) | v_A (N) | q_B (N) | v_B (N) | Z | dZ/dt | cos theta_c | sin theta_c
      | cos n theta_c (N) | sin n theta_c (N)]
@@ -20,22 +21,42 @@ call and no recurrence over the orders.
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 # --- state ----------------------------------------------------------------
+
+#: Offsets of one bowl's state vector for ``n`` mode pairs. Every index into a
+#: state vector, in Python or in compiled code, comes from here.
+StateLayout = namedtuple("StateLayout", (
+    "n",  # mode pairs N
+    "qa",  # q_A: modal displacements of family A, m (N values from here)
+    "va",  # dq_A/dt, m/s (N)
+    "qb",  # q_B, m (N)
+    "vb",  # dq_B/dt, m/s (N)
+    "z",  # Z: the puja's radial position, m
+    "zdot",  # dZ/dt, m/s
+    "cos_c",  # cos theta_c of the contact angle
+    "sin_c",  # sin theta_c
+    "cos_n",  # cos n theta_c per order (N)
+    "sin_n",  # sin n theta_c per order (N)
+    "size",  # length of the state vector, 6 N + 4
+))
+
+
+def state_layout(n_modes):
+    """The :class:`StateLayout` of a bowl with ``n_modes`` pairs.
+
+    Also compiled (:data:`state_layout_jit`), so the kernels read the same
+    offsets as Python.
+    """
+    n = n_modes
+    return StateLayout(n=n, qa=0, va=n, qb=2 * n, vb=3 * n, z=4 * n, zdot=4 * n + 1, cos_c=4 * n + 2,
+                       sin_c=4 * n + 3, cos_n=4 * n + 4, sin_n=5 * n + 4, size=6 * n + 4)
 
 
 def state_size(n_modes: int) -> int:
     """Length of one bowl's state vector."""
-    return 6 * n_modes + 4
-
-
-def phasor_index(n_modes: int) -> int:
-    """Index of ``cos n theta_c`` of the first order; ``sin`` follows N later."""
-    return 4 * n_modes + 4
-
-
-def z_index(n_modes: int) -> int:
-    """Index of the puja's radial position ``Z`` in the state vector."""
-    return 4 * n_modes
+    return state_layout(n_modes).size
 
 
 # --- modal coefficients: coef[family, row, mode] ----------------------------
@@ -65,6 +86,27 @@ N_PARAMS = 18
 
 SCHEME_EXPLICIT = 0
 SCHEME_IMPLICIT = 1
+
+# --- the scalars of the contact and friction helpers (named, never positional)
+ContactScalars = namedtuple("ContactScalars", (
+    "h",  # sub-step, s
+    "side",  # +1 external, -1 internal
+    "kc",  # K_c, N/m
+    "cc",  # C_c, N s/m
+    "inv_mp",  # 1 / puja mass, 1/kg
+    "conv",  # 1.0: convective terms on
+    "hh2m",  # h^2 / (2 m), s^2/kg
+    "inv_h",  # 1 / h, 1/s
+    "kappa",  # K_c/2 + C_c/h, N/m
+    "mu_a",  # mu_d(eps)
+    "mu_s",  # mu_S
+    "mu_d",  # mu_D
+    "inv_v0",  # 1 / v0, s/m
+    "eps",  # regularisation speed, m/s
+    "split",  # True when A and B differ (compliances depend on the angle)
+    "srr_c",  # radial compliance of a symmetric bowl, m/N
+    "stt_c",  # tangential compliance of a symmetric bowl, m/N
+))
 
 # --- scratch rows: work[row, mode] ----------------------------------------
 (
@@ -119,3 +161,13 @@ N_DIAG = len(DIAG_NAMES)
 # --- status codes returned by the kernel -------------------------------------
 STATUS_OK = 0
 STATUS_RESET = 1  # the voice went unstable; it was muted and reset
+
+
+def _compiled_layout():
+    from numba import njit
+
+    return njit(inline="always")(state_layout)
+
+
+#: :func:`state_layout` for compiled code
+state_layout_jit = _compiled_layout()
