@@ -1,7 +1,7 @@
-"""``python -m singingbowl``: the command-line interface (see :mod:`synth.cli`)."""
+"""``python -m singingbowl``: the command-line interface (see :mod:`singingbowl.synth.cli`)."""
 
 import sys
 
-from synth.cli import main
+from singingbowl.synth.cli import main
 
 sys.exit(main())

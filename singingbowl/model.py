@@ -202,11 +202,17 @@ class Listener:
     azimuths_deg: tuple = (-22.5, 22.5)
     max_fraction_of_nyquist: float = 0.95
 
+    def mode_weights(self, bowl: Bowl, sample_rate: float) -> np.ndarray:
+        """The bowl's radiation weight per mode, 0 for modes above
+        ``max_fraction_of_nyquist`` of the Nyquist frequency."""
+        w = bowl.radiation_weight.copy()
+        fmax = np.maximum(bowl.frequency_a_hz, bowl.frequency_b_hz)
+        w[fmax > self.max_fraction_of_nyquist * 0.5 * sample_rate] = 0.0
+        return w
+
     def weights(self, bowl: Bowl, sample_rate: float):
         """Listener weight arrays ``(lis_c, lis_s)``, each (channels, N)."""
         alpha = np.deg2rad(np.asarray(self.azimuths_deg, dtype=np.float64)).reshape(-1, 1)
         n = np.asarray(bowl.orders, dtype=np.float64).reshape(1, -1)
-        w = bowl.radiation_weight.copy()
-        fmax = np.maximum(bowl.frequency_a_hz, bowl.frequency_b_hz)
-        w[fmax > self.max_fraction_of_nyquist * 0.5 * sample_rate] = 0.0
+        w = self.mode_weights(bowl, sample_rate)
         return np.ascontiguousarray(w * np.cos(n * alpha)), np.ascontiguousarray(w * np.sin(n * alpha))

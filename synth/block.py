@@ -1,10 +1,10 @@
 """The instrument's compiled audio block: commands, smoothing, voices, mix.
 
 :func:`render_block` is called once per audio block, from Python (offline
-rendering, the :class:`synth.processor.Processor`) or from the compiled
-real-time callback (:mod:`synth.stream`). It takes only arrays, allocates
+rendering, the :class:`singingbowl.synth.processor.Processor`) or from the compiled
+real-time callback (:mod:`singingbowl.synth.stream`). It takes only arrays, allocates
 nothing and never waits: control threads post commands into a ring buffer
-(:mod:`synth.commands`) that the block drains at its start.
+(:mod:`singingbowl.synth.commands`) that the block drains at its start.
 
 Per voice and per sample it smooths the force, speed and voice gain (one-pole,
 so that no change clicks), runs the puja's lift / press / side-switch
@@ -23,11 +23,15 @@ from numba import njit
 from singingbowl.cache_guard import KERNEL_SOURCES, ensure_fresh_cache
 
 _HERE = Path(__file__).resolve().parent
-# this module's cache holds the physics kernel it calls: keep both in step
-ensure_fresh_cache(_HERE, ("block",), KERNEL_SOURCES + (_HERE / "block.py", _HERE / "commands.py"), "synth-block")
+#: the files this module's compiled functions are built from (they inline the kernel)
+BLOCK_SOURCES = KERNEL_SOURCES + tuple(_HERE / f for f in ("arrays.py", "commands.py", "sync.py", "block.py"))
+ensure_fresh_cache(_HERE, ("block",), BLOCK_SOURCES, "synth-block")
+
+import math  # noqa: E402
 
 from singingbowl.kernel import advance_bowl  # noqa: E402
-from singingbowl.layout import C_MASS, C_STIFF, P_SIDE, STATUS_OK  # noqa: E402
+from singingbowl.layout import P_SIDE, STATUS_OK  # noqa: E402
+from singingbowl.rim import modal_energy, place_puja, reset_state  # noqa: E402
 
 from .commands import (  # noqa: E402
     CMD_FORCE,
@@ -72,60 +76,69 @@ from .commands import (  # noqa: E402
     S_NONFINITE,
     S_RESETS,
 )
+from .sync import fence  # noqa: E402
 
 PHASE_PANIC = 3.0  # fading out before a reset without a load
 SILENT_J = 1e-12  # below this modal energy a voice is inaudible (rim velocity ~ 1e-5 m/s)
 
 
 @njit(cache=True, error_model="numpy")
-def _rim_displacement(state, n):
-    """Radial rim displacement at the contact, m, from the state's phasors."""
-    ic = 4 * n + 4
-    y = 0.0
-    for i in range(n):
-        y += state[i] * state[ic + i] + state[2 * n + i] * state[ic + n + i]
-    return y
-
-
-@njit(cache=True, error_model="numpy")
-def _voice_energy(state, coef, n):
-    """Modal energy of a voice's bowl, J."""
-    e = 0.0
-    for i in range(n):
-        e += (coef[0, C_MASS, i] * state[n + i] ** 2 + coef[0, C_STIFF, i] * state[i] ** 2
-              + coef[1, C_MASS, i] * state[3 * n + i] ** 2 + coef[1, C_STIFF, i] * state[2 * n + i] ** 2)
-    return 0.5 * e
-
-
-@njit(cache=True, error_model="numpy")
-def _reset_voice(state, n):
-    """Bowl and puja at rest, contact angle 0."""
-    for i in range(state.shape[0]):
-        state[i] = 0.0
-    state[4 * n + 2] = 1.0
-    for i in range(n):
-        state[4 * n + 4 + i] = 1.0
-
-
-@njit(cache=True, error_model="numpy")
 def _place_on_rim(state, n):
     """Puja at rest touching the rim (no penetration)."""
-    state[4 * n] = _rim_displacement(state, n)
-    state[4 * n + 1] = 0.0
+    place_puja(state, n, 0.0, 0.0)
 
 
 @njit(cache=True, error_model="numpy")
 def _hold_off_rim(state, n, side, gap):
     """Puja at rest ``gap`` metres off the rim, on its side."""
-    state[4 * n] = _rim_displacement(state, n) + side * gap
-    state[4 * n + 1] = 0.0
+    place_puja(state, n, side * gap, 0.0)
 
 
 @njit(cache=True, error_model="numpy")
-def _apply_command(code, v, value, states, coefs, orders, params, works, lis_c, lis_s,
-                   st_lis_c, st_lis_s, ctrl, glob, stats):
+def _strike(state, n, side, speed):
+    """The puja at the rim's surface, moving into the bowl at ``speed`` (m/s)."""
+    place_puja(state, n, 0.0, -side * speed)
+
+
+@njit(cache=True, error_model="numpy")
+def listener_weights(weights, orders, azimuths, lis_c, lis_s):
+    """Listener weights ``w_n cos(n alpha)``, ``w_n sin(n alpha)`` of one voice
+    (``lis_c``, ``lis_s``: channels x modes) from its radiation weights and the
+    azimuths (rad). Also called from Python, so that both agree to the bit."""
+    for c in range(azimuths.shape[0]):
+        for i in range(orders.shape[0]):
+            lis_c[c, i] = weights[i] * math.cos(orders[i] * azimuths[c])
+            lis_s[c, i] = weights[i] * math.sin(orders[i] * azimuths[c])
+
+
+@njit(cache=True, error_model="numpy")
+def _release_slot(a, slot):
+    fence()  # the slot's contents are read before a producer may reuse it
+    a.slot_busy[slot] = 0
+
+
+@njit(cache=True, error_model="numpy")
+def _load_slot(a, v):
+    """Copy voice ``v``'s pending preset slot into its live arrays and free the slot."""
+    s = a.pending[v]
+    a.pending[v] = -1
+    if s < 0:
+        return
+    fence()  # the producer's writes to the slot are visible
+    a.coefs[v, :, :, :] = a.slot_coefs[s]
+    a.orders[v, :] = a.slot_orders[s]
+    a.params[v, :] = a.slot_params[s]
+    a.works[v, :, :] = a.slot_works[s]
+    a.weights[v, :] = a.slot_weights[s]
+    listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
+    _release_slot(a, s)
+
+
+@njit(cache=True, error_model="numpy")
+def _apply_command(code, v, value, a):
+    states, ctrl, glob, stats = a.states, a.ctrl, a.glob, a.stats
     n_voices = states.shape[0]
-    n = orders.shape[1]
+    n = a.orders.shape[1]
     if code == CMD_GAIN:
         glob[G_GAIN_T] = max(0.0, value)
         return
@@ -138,16 +151,17 @@ def _apply_command(code, v, value, states, coefs, orders, params, works, lis_c, 
             ctrl[u, K_PHASE_LEFT] = glob[G_FADE_SAMPLES]
         return
     if code == CMD_LISTENER:
+        if v < 0 or v >= a.azimuths.shape[0] or not math.isfinite(value):
+            stats[S_BAD_COMMANDS] += 1
+            return
+        a.azimuths[v] = value
         for u in range(n_voices):
-            for c in range(lis_c.shape[1]):
-                for i in range(n):
-                    lis_c[u, c, i] = st_lis_c[u, c, i]
-                    lis_s[u, c, i] = st_lis_s[u, c, i]
+            listener_weights(a.weights[u], a.orders[u], a.azimuths, a.lis_c[u], a.lis_s[u])
         return
     if v < 0 or v >= n_voices:
         stats[S_BAD_COMMANDS] += 1
         return
-    side = params[v, P_SIDE]
+    side = a.params[v, P_SIDE]
     if code == CMD_FORCE:
         ctrl[v, K_FORCE_T] = max(0.0, value)
     elif code == CMD_SPEED:
@@ -171,31 +185,37 @@ def _apply_command(code, v, value, states, coefs, orders, params, works, lis_c, 
                     ctrl[v, K_PHASE] = PHASE_LIFTING
                     ctrl[v, K_PHASE_LEFT] = glob[G_LIFT_SAMPLES]
             else:
-                params[v, P_SIDE] = new_side
+                a.params[v, P_SIDE] = new_side
                 _hold_off_rim(states[v], n, new_side, glob[G_GAP_M])
     elif code == CMD_STRIKE:
         if value > 0.0:
             if ctrl[v, K_PHASE] == PHASE_FADING:
                 ctrl[v, K_PEND_STRIKE] = value  # strike the new bowl, once loaded
             else:
-                states[v, 4 * n] = _rim_displacement(states[v], n)
-                states[v, 4 * n + 1] = -side * value
+                _strike(states[v], n, side, value)
     elif code == CMD_LOAD:
+        slot = int(value)
+        if slot < 0 or slot >= a.slot_busy.shape[0]:
+            stats[S_BAD_COMMANDS] += 1
+            return
+        if a.pending[v] >= 0:
+            _release_slot(a, a.pending[v])  # a newer load replaces the one still waiting
+        a.pending[v] = slot
         ctrl[v, K_VGAIN_T] = 0.0
         ctrl[v, K_PHASE] = PHASE_FADING
         # a silent voice loads at once (the note starts on its sample); a
         # sounding one fades out first so that the change does not click
-        quiet = _voice_energy(states[v], coefs[v], n) < SILENT_J
+        quiet = modal_energy(states[v], a.coefs[v], n) < SILENT_J
         ctrl[v, K_PHASE_LEFT] = 0.0 if quiet else glob[G_FADE_SAMPLES]
     else:
         stats[S_BAD_COMMANDS] += 1
 
 
 @njit(cache=True, error_model="numpy")
-def _end_phase(v, states, coefs, orders, params, works, lis_c, lis_s,
-               st_coefs, st_orders, st_params, st_works, st_lis_c, st_lis_s, ctrl, glob):
+def _end_phase(v, a):
     """What happens when a voice's lift or fade is over."""
-    n = orders.shape[1]
+    states, params, ctrl, glob = a.states, a.params, a.ctrl, a.glob
+    n = a.orders.shape[1]
     phase = ctrl[v, K_PHASE]
     ctrl[v, K_PHASE] = PHASE_PLAY
     ctrl[v, K_PHASE_LEFT] = 0.0
@@ -215,15 +235,10 @@ def _end_phase(v, states, coefs, orders, params, works, lis_c, lis_s,
             _place_on_rim(states[v], n)
             ctrl[v, K_ON_RIM] = 1.0
         return
-    # a fade is over: load the staged preset (PHASE_FADING) or just reset (panic)
-    if phase == PHASE_FADING:
-        coefs[v, :, :, :] = st_coefs[v]
-        orders[v, :] = st_orders[v]
-        params[v, :] = st_params[v]
-        works[v, :, :] = st_works[v]
-        lis_c[v, :, :] = st_lis_c[v]
-        lis_s[v, :, :] = st_lis_s[v]
-    _reset_voice(states[v], n)
+    # a fade is over: load the pending preset, if any (a panic may have cut a
+    # load's fade short: the preset still loads), and reset the voice
+    _load_slot(a, v)
+    reset_state(states[v], n)
     ctrl[v, K_FORCE] = 0.0
     ctrl[v, K_VGAIN_T] = 1.0
     ctrl[v, K_SIDE_T] = params[v, P_SIDE]
@@ -234,8 +249,7 @@ def _end_phase(v, states, coefs, orders, params, works, lis_c, lis_s,
         _hold_off_rim(states[v], n, params[v, P_SIDE], glob[G_GAP_M])
         ctrl[v, K_ON_RIM] = 0.0
     if ctrl[v, K_PEND_STRIKE] > 0.0:
-        states[v, 4 * n] = _rim_displacement(states[v], n)
-        states[v, 4 * n + 1] = -params[v, P_SIDE] * ctrl[v, K_PEND_STRIKE]
+        _strike(states[v], n, params[v, P_SIDE], ctrl[v, K_PEND_STRIKE])
         ctrl[v, K_PEND_STRIKE] = 0.0
 
 
@@ -265,42 +279,29 @@ def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
 
 
 @njit(cache=True, error_model="numpy")
-def render_block(states, coefs, orders, params, works, lis_c, lis_s,
-                 st_coefs, st_orders, st_params, st_works, st_lis_c, st_lis_s,
-                 ctrl, glob, cmds, ring, stats, fbuf, sbuf, gbuf, vout, mix, out, frames, no_diag):
+def render_block(a, out, frames):
     """Render ``frames`` samples of every voice into ``out`` (frames x channels, float32).
 
     Parameters
     ----------
-    states, coefs, orders, params, works, lis_c, lis_s : np.ndarray
-        Stacked per-voice kernel arrays (first axis: voice); see
-        :func:`singingbowl.kernel.advance_bowl`.
-    st_* : np.ndarray
-        Staged arrays of the same shapes: presets waiting for a ``CMD_LOAD``.
-    ctrl, glob : np.ndarray
-        Per-voice and global controls (:mod:`synth.commands`).
-    cmds, ring : np.ndarray
-        Command ring ``(RING_SIZE, 3)`` and its counters ``[written, read]``.
-    stats : np.ndarray [dtype=int64]
-        Counters (blocks, frames, resets, clipped ...).
-    fbuf, sbuf, gbuf : np.ndarray [shape=(voices, max_block)]
-        Scratch: force, speed, voice gain per sample.
-    vout, mix : np.ndarray [shape=(channels, max_block)]
-        Scratch: one voice's output, the mix.
+    a : BlockArrays
+        Every array of the instrument, by name (:data:`singingbowl.synth.arrays.BLOCK_ARRAYS`
+        gives their shapes; :func:`singingbowl.synth.arrays.check_block_arrays` checks them).
     out : np.ndarray [shape=(>= frames, channels), dtype=float32]
         Output, written for the first ``frames`` rows.
     frames : int
-        Samples to render (0 is allowed).
-    no_diag : np.ndarray [shape=(N_DIAG, 0)]
-        Empty diagnostics array.
+        Samples to render (0 is allowed: the commands are applied).
     """
+    states, ctrl, glob, stats, mix = a.states, a.ctrl, a.glob, a.stats, a.mix
+    cmds, ring = a.cmds, a.ring
     n_voices = states.shape[0]
     n_ch = mix.shape[0]
     size = cmds.shape[0]
-    while ring[1] < ring[0]:
+    written = ring[0]
+    fence()  # the payloads of the commands up to `written` are visible
+    while ring[1] < written:
         k = ring[1] % size
-        _apply_command(int(cmds[k, 0]), int(cmds[k, 1]), cmds[k, 2], states, coefs, orders, params, works,
-                       lis_c, lis_s, st_lis_c, st_lis_s, ctrl, glob, stats)
+        _apply_command(int(cmds[k, 0]), int(cmds[k, 1]), cmds[k, 2], a)
         ring[1] += 1
     stats[S_BLOCKS] += 1
     stats[S_FRAMES] += frames
@@ -309,6 +310,7 @@ def render_block(states, coefs, orders, params, works, lis_c, lis_s,
     for c in range(n_ch):
         for j in range(frames):
             mix[c, j] = 0.0
+    fbuf, sbuf, gbuf, vout = a.fbuf, a.sbuf, a.gbuf, a.vout
     for v in range(n_voices):
         start = 0
         while start < frames:
@@ -318,9 +320,9 @@ def render_block(states, coefs, orders, params, works, lis_c, lis_s,
                 stop = start + int(ctrl[v, K_PHASE_LEFT])
             _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf)
             if stop > start:
-                status = advance_bowl(states[v], coefs[v], orders[v], params[v], fbuf[v, start:stop],
-                                      sbuf[v, start:stop], lis_c[v], lis_s[v], vout[:, start:stop], no_diag,
-                                      works[v])
+                status = advance_bowl(states[v], a.coefs[v], a.orders[v], a.params[v], fbuf[v, start:stop],
+                                      sbuf[v, start:stop], a.lis_c[v], a.lis_s[v], vout[:, start:stop], a.no_diag,
+                                      a.works[v])
                 if status != STATUS_OK:
                     stats[S_RESETS] += 1
                     ctrl[v, K_RESETS] += 1
@@ -330,8 +332,7 @@ def render_block(states, coefs, orders, params, works, lis_c, lis_s,
             if timed:
                 ctrl[v, K_PHASE_LEFT] -= stop - start
                 if ctrl[v, K_PHASE_LEFT] <= 0.0:
-                    _end_phase(v, states, coefs, orders, params, works, lis_c, lis_s,
-                               st_coefs, st_orders, st_params, st_works, st_lis_c, st_lis_s, ctrl, glob)
+                    _end_phase(v, a)
             start = stop
     a_g = glob[G_A_GAIN]
     gain = glob[G_GAIN]

@@ -143,15 +143,15 @@ class ProgressBar:
 def _render_instrument(args, parser) -> int:
     """--score / --midi: the polyphonic instrument, offline."""
     from singingbowl import PresetError
-    from synth.processor import Processor
-    from synth.render import RenderError, write_audio
+    from singingbowl.synth.processor import Processor
+    from singingbowl.synth.render import RenderError, write_audio
 
     if args.diagnostics:
         parser.error("--diagnostics is for single-bowl renders, not with --score/--midi")
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     try:
         if args.score:
-            from synth.score import ScoreError, load_score, render_score
+            from singingbowl.synth.score import ScoreError, load_score, render_score
 
             try:
                 score = load_score(args.score)
@@ -163,7 +163,7 @@ def _render_instrument(args, parser) -> int:
             proc.prepare(float(args.sample_rate), 4800)
             audio = render_score(proc, score, ProgressBar() if show else None)
         else:
-            from synth.midi import MidiFileError, render_midi_file
+            from singingbowl.synth.midi import MidiFileError, render_midi_file
 
             proc = Processor(voices=args.voices or 8, bowl=args.bowl, puja=args.puja, listener=args.listener,
                              substeps=args.substeps)
@@ -211,7 +211,7 @@ def _apply_playing_preset(args) -> None:
 
 def _render(args, parser) -> int:
     from singingbowl import PresetError, simulate
-    from synth.render import RenderError, write_audio, write_diagnostics
+    from singingbowl.synth.render import RenderError, write_audio, write_diagnostics
 
     if not args.out.lower().endswith((".wav", ".flac")):
         parser.error(f"OUT must end in .wav or .flac, got {args.out!r}")
@@ -258,7 +258,7 @@ def _render(args, parser) -> int:
 
 
 def _devices(args) -> int:
-    from synth.stream import AudioUnavailable, output_devices
+    from singingbowl.synth.stream import AudioUnavailable, output_devices
 
     try:
         rows = output_devices()
@@ -270,7 +270,7 @@ def _devices(args) -> int:
         for index, name, api, channels, rate in rows:
             print(f"  {index:3d}  {name}  [{api}, {channels} out, {rate:.0f} Hz]")
     try:
-        from synth.midi import input_port_names
+        from singingbowl.synth.midi import input_port_names
 
         names = input_port_names("auto")
         print("MIDI input ports:" if names else "MIDI input ports: none")
@@ -286,9 +286,9 @@ def _play(args, parser) -> int:
     import signal
 
     from singingbowl import PresetError
-    from synth import commands as C
-    from synth.pool import VoicePool
-    from synth.stream import AudioUnavailable, RealtimeStream
+    from singingbowl.synth import commands as C
+    from singingbowl.synth.processor import Processor
+    from singingbowl.synth.stream import AudioUnavailable, RealtimeStream
 
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     latency = args.latency
@@ -298,26 +298,28 @@ def _play(args, parser) -> int:
         except ValueError:
             parser.error(f"--latency must be low, high or a number of seconds, got {args.latency!r}")
     try:
-        pool = VoicePool(float(args.sample_rate), args.voices, max(args.blocksize, 1024), 10, None, None,
-                         args.bowl, args.puja)
+        proc = Processor(voices=args.voices, bowl=args.bowl, puja=args.puja)
+        proc.prepare(float(args.sample_rate), max(args.blocksize, 1024), live=True)
+        proc.send("/gain", args.gain_db)
     except PresetError as exc:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
-    pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T] = 10 ** (args.gain_db / 20)
+    pool = proc.pool
+    pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T]  # start at the gain, no ramp
     pool.render(0)  # compile and warm the block with the exact types the callback uses
     osc = midi = None
     try:
         stream = RealtimeStream(pool, args.device, args.blocksize, latency)
         if args.osc_port is not None:
-            from synth.osc import OscControl
+            from singingbowl.synth.osc import OscControl
 
-            osc = OscControl(pool, args.osc_host, args.osc_port).start()
+            osc = OscControl(proc, args.osc_host, args.osc_port).start()
             print(f"OSC on {osc.host}:{osc.port}")
         if args.midi_port or args.midi_virtual:
-            from synth.midi import MidiInput, load_midi_map
+            from singingbowl.synth.midi import MidiInput, load_midi_map
 
             mapping = load_midi_map(args.midi_map)
-            midi = MidiInput(pool, mapping, port=args.midi_port, virtual=args.midi_virtual, api=args.midi_api).start()
+            midi = MidiInput(proc, mapping, port=args.midi_port, virtual=args.midi_virtual, api=args.midi_api).start()
             print(f"MIDI in: {midi.port_name}")
         stream.start()
     except (AudioUnavailable, OSError, ValueError) as exc:

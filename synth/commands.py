@@ -13,10 +13,10 @@ CMD_SIDE = 3  # value: +1 external, -1 internal (lift, move round the rim, press
 CMD_PRESS = 4  # put the puja on the rim and push with the target force
 CMD_LIFT = 5  # ease the force off and lift the puja
 CMD_STRIKE = 6  # value: strike speed, m/s (adds to the motion of a ringing bowl)
-CMD_LOAD = 7  # fade the voice out, load its staged preset, reset it
+CMD_LOAD = 7  # value: preset slot; fade the voice out, load the slot, reset the voice
 CMD_GAIN = 8  # value: master gain, linear
 CMD_PANIC = 9  # every voice: fade out, lift and reset
-CMD_LISTENER = 10  # load the staged listener weights of every voice
+CMD_LISTENER = 10  # voice: output channel, value: its listener azimuth, rad
 
 RING_SIZE = 4096  # commands; a producer that finds it full drops and counts
 

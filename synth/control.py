@@ -27,7 +27,7 @@ import math
 from dataclasses import dataclass
 
 from . import commands as C
-from .params import BY_ID
+from singingbowl.params import BY_ID
 
 
 class ControlError(ValueError):
@@ -205,7 +205,7 @@ def transposed(name: str, semitones: float):
 
 
 def apply(pool, actions) -> None:
-    """Carry out parsed actions on a :class:`synth.pool.VoicePool`.
+    """Carry out parsed actions on a :class:`singingbowl.synth.pool.VoicePool`.
 
     Preset names are resolved here (a bad name raises
     :class:`singingbowl.PresetError`); the audio block only ever sees arrays.

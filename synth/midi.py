@@ -1,7 +1,7 @@
 """MIDI: a player's mapping onto the control vocabulary, live input and MIDI files.
 
 :class:`MidiMapper` turns MIDI messages into control messages of
-:mod:`synth.control` (the OSC address space), so that live input (python-rtmidi,
+:mod:`singingbowl.synth.control` (the OSC address space), so that live input (python-rtmidi,
 any backend: ALSA, or JACK MIDI where there is no ALSA sequencer) and MIDI files
 rendered offline (mido, tempo changes at sample accuracy) share one mapping.
 
@@ -34,7 +34,7 @@ from pathlib import Path
 
 from singingbowl import PresetError, load_bowl
 
-from .control import ControlError, apply, parse
+from .control import ControlError
 
 log = logging.getLogger("singingbowl.midi")
 
@@ -346,18 +346,19 @@ def input_port_names(api="auto") -> list:
 
 
 class MidiInput:
-    """Live MIDI input (python-rtmidi) feeding a voice pool through :class:`MidiMapper`.
+    """Live MIDI input (python-rtmidi) feeding a :class:`singingbowl.synth.processor.Processor`
+    through :class:`MidiMapper`.
 
     Bytes from the port are parsed with mido; malformed or unknown messages
     are ignored and counted, never raised into the MIDI thread.
     """
 
-    def __init__(self, pool, mapping=None, port=None, virtual=None, api="auto"):
+    def __init__(self, processor, mapping=None, port=None, virtual=None, api="auto"):
         import mido
 
         self._mido = mido
-        self.pool = pool
-        self.mapper = MidiMapper(pool.n_voices, mapping)
+        self.processor = processor
+        self.mapper = MidiMapper(processor.n_voices, mapping)
         self.handled = 0
         self.ignored = 0
         self.malformed = 0
@@ -393,7 +394,7 @@ class MidiInput:
                 before = self.mapper.ignored
                 messages = self.mapper.handle(msg)
                 for address, args in messages:
-                    apply(self.pool, parse(address, args, self.pool.n_voices))
+                    self.processor.send(address, *args)
                 self.handled += 1
                 self.ignored += self.mapper.ignored - before
         except (ControlError, PresetError, ValueError) as exc:

@@ -1,4 +1,4 @@
-"""OSC control over UDP (python-osc), in the address space of :mod:`synth.control`.
+"""OSC control over UDP (python-osc), in the address space of :mod:`singingbowl.synth.control`.
 
 One server thread handles the packets one after another, in the order they
 arrive (no thread per packet), and turns each message into commands for the
@@ -19,7 +19,7 @@ from pythonosc.osc_server import BlockingOSCUDPServer
 
 from singingbowl import PresetError
 
-from .control import ControlError, apply, parse
+from .control import ControlError
 
 log = logging.getLogger("singingbowl.osc")
 
@@ -59,19 +59,20 @@ class _Server(BlockingOSCUDPServer):
 
 
 class OscControl:
-    """An OSC server that controls a :class:`synth.pool.VoicePool`.
+    """An OSC server that controls a :class:`singingbowl.synth.processor.Processor`.
 
     Parameters
     ----------
-    pool : synth.pool.VoicePool
+    processor : singingbowl.synth.processor.Processor
+        The instrument (prepared); every message goes through its ``send``.
     host : str
         Address to listen on (default loopback only).
     port : int
         UDP port (0: any free port; see :attr:`port`).
     """
 
-    def __init__(self, pool, host="127.0.0.1", port=9000):
-        self.pool = pool
+    def __init__(self, processor, host="127.0.0.1", port=9000):
+        self.processor = processor
         self.received = 0
         self.applied = 0
         self.ignored = 0
@@ -88,7 +89,7 @@ class OscControl:
         """Validate and apply one message; returns whether it was applied."""
         self.received += 1
         try:
-            apply(self.pool, parse(address, args, self.pool.n_voices))
+            self.processor.send(address, *args)
         except (ControlError, PresetError, ValueError) as exc:
             self.ignored += 1
             log.warning("OSC %s %s ignored: %s", address, list(args), exc)

@@ -1,6 +1,6 @@
 """A pool of bowls in stacked arrays, and the thread-safe way to control them.
 
-:class:`VoicePool` holds every array that :func:`synth.block.render_block`
+:class:`VoicePool` holds every array that :func:`singingbowl.synth.block.render_block`
 needs. Bowls with fewer modes than the pool's width are padded with inert
 modes (zero coefficients: they stay at rest). Control threads call
 :meth:`VoicePool.post`; only producers take the lock, the audio block never
@@ -9,24 +9,28 @@ does.
 
 from __future__ import annotations
 
-import math
 import threading
+import time
 
 import numpy as np
 
 from singingbowl import BowlEngine, Listener, load_bowl, load_puja
+from singingbowl.contracts import check_array
 from singingbowl.engine import DEFAULT_SUBSTEPS, side_sign
-from singingbowl.layout import N_DIAG, N_PARAMS, N_WORK_ROWS, P_SIDE, W_INV_N, W_N, state_size
+from singingbowl.layout import N_COEF_ROWS, P_SIDE, W_INV_N, W_N
 from singingbowl.model import Bowl, Puja
+from singingbowl.rim import place_puja, reset_state
+from singingbowl.params import BY_ID, one_pole_coefficient
 
 from . import commands as C
-from .block import render_block
+from .arrays import allocate, check_block_arrays, dimensions
+from .block import listener_weights, render_block
+from .sync import claim_slot, publish_command
 
-#: one-pole smoothing times, s
-SMOOTHING_S = {"force": 0.010, "speed": 0.030, "gain": 0.010}
 LIFT_S = 0.050  # a lift eases the force off over this time before the puja leaves the rim
 FADE_S = 0.020  # a voice fades out over this time before a preset load or a panic reset
 GAP_M = 0.002  # a lifted puja is held this far off the rim
+SLOT_WAIT_S = 1.0  # longest a producer waits for a free preset slot
 
 
 class VoicePool:
@@ -62,94 +66,76 @@ class VoicePool:
         self.substeps = DEFAULT_SUBSTEPS if substeps is None else int(substeps)
         self.listener = listener or Listener()
         self.n_channels = len(self.listener.azimuths_deg)
-        nv, n, ch = self.n_voices, self.n_modes, self.n_channels
-        self.live = self._empty()
-        self.staged = self._empty()
-        self.ctrl = np.zeros((nv, C.N_CTRL))
-        self.glob = np.zeros(C.N_GLOB)
-        self.cmds = np.zeros((C.RING_SIZE, 3))
-        self.ring = np.zeros(2, dtype=np.int64)
-        self.stats = np.zeros(C.N_STATS, dtype=np.int64)
-        self.fbuf = np.zeros((nv, self.max_block))
-        self.sbuf = np.zeros((nv, self.max_block))
-        self.gbuf = np.zeros((nv, self.max_block))
-        self.vout = np.zeros((ch, self.max_block))
-        self.mix = np.zeros((ch, self.max_block))
-        self.no_diag = np.zeros((N_DIAG, 0))
-        self._lock = threading.Lock()
-        self.presets = [None] * nv  # (bowl, puja) per voice, as loaded or staged
+        self.dims = dimensions(self.n_voices, self.n_modes, self.n_channels, self.max_block)
+        self.arrays = allocate(self.dims)
+        a = self.arrays
+        self._lock = threading.Lock()  # producers only; the audio block never takes it
+        self.drain_when_full = False  # True where the thread that posts also renders (offline)
+        self.presets = [None] * self.n_voices  # (bowl, puja) per voice, as loaded or posted
         fs = self.sample_rate
-        g = self.glob
+        g = a.glob
         g[C.G_GAIN_T] = g[C.G_GAIN] = 1.0
-        g[C.G_A_FORCE] = 1 - math.exp(-1 / (SMOOTHING_S["force"] * fs))
-        g[C.G_A_SPEED] = 1 - math.exp(-1 / (SMOOTHING_S["speed"] * fs))
-        g[C.G_A_GAIN] = 1 - math.exp(-1 / (SMOOTHING_S["gain"] * fs))
+        g[C.G_A_FORCE] = one_pole_coefficient(BY_ID["force"].smoothing_s, fs)
+        g[C.G_A_SPEED] = one_pole_coefficient(BY_ID["speed"].smoothing_s, fs)
+        g[C.G_A_GAIN] = one_pole_coefficient(BY_ID["gain"].smoothing_s, fs)
         g[C.G_LIFT_SAMPLES] = round(LIFT_S * fs)
         g[C.G_FADE_SAMPLES] = round(FADE_S * fs)
         g[C.G_GAP_M] = GAP_M
         g[C.G_CLIP] = 1.0
+        a.azimuths[:] = np.deg2rad(self.listener.azimuths_deg)
+        a.pending[:] = -1
         bowl = bowl if isinstance(bowl, Bowl) else load_bowl(bowl)
         puja = puja if isinstance(puja, Puja) else load_puja(puja)
-        for v in range(nv):
-            self._fill(self.live, v, bowl, puja, side)
-            self._fill(self.staged, v, bowl, puja, side)
+        for v in range(self.n_voices):
+            self._fill_voice(v, bowl, puja, side)
             self.presets[v] = (bowl, puja)
-            self.ctrl[v, C.K_VGAIN] = self.ctrl[v, C.K_VGAIN_T] = 1.0
-            self.ctrl[v, C.K_SIDE_T] = side_sign(side)
-            self.ctrl[v, C.K_SPEED_T] = self.ctrl[v, C.K_SPEED] = 0.3
-            self.ctrl[v, C.K_FORCE_T] = 3.0
-            # puja held just off the rim until the first press
-            iz = 4 * n
-            self.live["states"][v, iz] = side_sign(side) * GAP_M
+            a.ctrl[v, C.K_VGAIN] = a.ctrl[v, C.K_VGAIN_T] = 1.0
+            a.ctrl[v, C.K_SIDE_T] = side_sign(side)
+            a.ctrl[v, C.K_SPEED_T] = a.ctrl[v, C.K_SPEED] = BY_ID["speed"].default
+            a.ctrl[v, C.K_FORCE_T] = BY_ID["force"].default
+        check_block_arrays(self.arrays, self.dims)
 
     # -- arrays -------------------------------------------------------------
-    def _empty(self):
-        nv, n, ch = self.n_voices, self.n_modes, self.n_channels
-        return {
-            "states": np.zeros((nv, state_size(n))),
-            "coefs": np.zeros((nv, 2, 15, n)),
-            "orders": np.zeros((nv, n), dtype=np.int64),
-            "params": np.zeros((nv, N_PARAMS)),
-            "works": np.zeros((nv, N_WORK_ROWS, n)),
-            "lis_c": np.zeros((nv, ch, n)),
-            "lis_s": np.zeros((nv, ch, n)),
-        }
+    @property
+    def stats(self) -> np.ndarray:
+        return self.arrays.stats
 
-    def _fill(self, arrays, v, bowl, puja, side):
-        """Write voice ``v``'s preset into ``arrays`` (live or staged), padded."""
+    @property
+    def ctrl(self) -> np.ndarray:
+        return self.arrays.ctrl
+
+    @property
+    def glob(self) -> np.ndarray:
+        return self.arrays.glob
+
+    def _engine_rows(self, bowl, puja, side):
+        """A preset as the pool's padded rows: coefs, orders, params, works, weights."""
         if bowl.n_modes > self.n_modes:
             raise ValueError(f"bowl {bowl.name!r} has {bowl.n_modes} mode pairs; this instrument was prepared "
                              f"for at most {self.n_modes} (max_modes)")
         engine = BowlEngine(bowl, puja, self.sample_rate, substeps=self.substeps, side=side,
                             listener=self.listener)
-        m = bowl.n_modes
-        a = arrays
-        a["coefs"][v] = 0.0
-        a["coefs"][v, :, :engine.coef.shape[1], :m] = engine.coef
-        last = int(engine.orders[-1])
-        a["orders"][v, :m] = engine.orders
-        a["orders"][v, m:] = last + 1 + np.arange(self.n_modes - m)
-        a["params"][v] = engine.params
-        a["works"][v] = 0.0
-        a["works"][v, W_N] = a["orders"][v]
-        a["works"][v, W_INV_N] = 1.0 / a["orders"][v]
-        a["lis_c"][v] = 0.0
-        a["lis_s"][v] = 0.0
-        a["lis_c"][v, :, :m] = engine.lis_c
-        a["lis_s"][v, :, :m] = engine.lis_s
-        if arrays is self.live:
-            st = a["states"][v]
-            st[:] = 0.0
-            st[4 * self.n_modes + 2] = 1.0
-            st[4 * self.n_modes + 4:5 * self.n_modes + 4] = 1.0
+        n, m = self.n_modes, bowl.n_modes
+        coefs = np.zeros((2, N_COEF_ROWS, n))
+        coefs[:, :, :m] = engine.coef
+        orders = np.empty(n, dtype=np.int64)
+        orders[:m] = engine.orders
+        orders[m:] = int(engine.orders[-1]) + 1 + np.arange(n - m)  # inert padding modes
+        works = np.zeros_like(self.arrays.works[0])
+        works[W_N] = orders
+        works[W_INV_N] = 1.0 / orders
+        weights = np.zeros(n)
+        weights[:m] = self.listener.mode_weights(bowl, self.sample_rate)
+        return coefs, orders, engine.params, works, weights
 
-    def args(self):
-        """The arrays of :func:`synth.block.render_block`, in order, without out and frames."""
-        L, S = self.live, self.staged
-        return (L["states"], L["coefs"], L["orders"], L["params"], L["works"], L["lis_c"], L["lis_s"],
-                S["coefs"], S["orders"], S["params"], S["works"], S["lis_c"], S["lis_s"],
-                self.ctrl, self.glob, self.cmds, self.ring, self.stats, self.fbuf, self.sbuf, self.gbuf,
-                self.vout, self.mix)
+    def _fill_voice(self, v, bowl, puja, side):
+        """Write voice ``v``'s preset straight into the live arrays (before any
+        block runs), the puja held just off the rim until the first press."""
+        a = self.arrays
+        a.coefs[v], a.orders[v], a.params[v], a.works[v], a.weights[v] = self._engine_rows(bowl, puja, side)
+        listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
+        reset_state(a.states[v], self.n_modes)
+        place_puja(a.states[v], self.n_modes, side_sign(side) * GAP_M, 0.0)
 
     # -- control ------------------------------------------------------------
     def post(self, code, voice=-1, value=0.0) -> bool:
@@ -157,49 +143,67 @@ class VoicePool:
         producers; never blocks the audio block. Returns False (and counts it)
         when the ring is full."""
         with self._lock:
-            written = int(self.ring[0])
-            if written - int(self.ring[1]) >= C.RING_SIZE:
-                self.stats[C.S_DROPPED] += 1
-                return False
-            k = written % C.RING_SIZE
-            self.cmds[k, 0] = code
-            self.cmds[k, 1] = voice
-            self.cmds[k, 2] = value
-            self.ring[0] = written + 1  # publish after the payload
-        return True
+            ok = publish_command(self.arrays.cmds, self.arrays.ring, float(code), float(voice), float(value))
+            if not ok:
+                self.arrays.stats[C.S_DROPPED] += 1
+        return ok
+
+    def _claim_slot(self) -> int:
+        deadline = time.monotonic() + SLOT_WAIT_S
+        while True:
+            slot = claim_slot(self.arrays.slot_busy)
+            if slot >= 0:
+                return slot
+            if self.drain_when_full:
+                render_block(self.arrays, self._no_out, 0)  # apply the posted loads: frees replaced slots
+            elif time.monotonic() > deadline:
+                raise RuntimeError("every preset slot is waiting for the audio thread (is the stream running?)")
+            else:
+                time.sleep(0.001)
 
     def load_preset(self, voice, bowl, puja, side=None) -> None:
-        """Stage a bowl and puja for ``voice`` and ask the block to load them
-        (the voice fades out, loads, and is reset)."""
+        """Fill a free preset slot with a bowl and puja for ``voice`` and ask the
+        block to load it (the voice fades out, loads, and is reset). The slot is
+        the block's from the moment the command is posted until it has loaded
+        it, so that a load never reads a half-written preset."""
+        if not 0 <= voice < self.n_voices:
+            raise ValueError(f"voice: must be 0 to {self.n_voices - 1}, got {voice!r}")
         bowl = bowl if isinstance(bowl, Bowl) else load_bowl(bowl)
         puja = puja if isinstance(puja, Puja) else load_puja(puja)
-        side = side or ("external" if self.live["params"][voice, P_SIDE] > 0 else "internal")
+        a = self.arrays
+        side = side or ("external" if a.params[voice, P_SIDE] > 0 else "internal")
+        rows = self._engine_rows(bowl, puja, side)
         with self._lock:
-            self._fill(self.staged, voice, bowl, puja, side)
+            slot = self._claim_slot()
+            a.slot_coefs[slot], a.slot_orders[slot], a.slot_params[slot], a.slot_works[slot], \
+                a.slot_weights[slot] = rows
             self.presets[voice] = (bowl, puja)
-        self.post(C.CMD_LOAD, voice)
+            if not publish_command(a.cmds, a.ring, float(C.CMD_LOAD), float(voice), float(slot)):
+                a.slot_busy[slot] = 0
+                a.stats[C.S_DROPPED] += 1
 
     def set_listener(self, listener: Listener) -> None:
         """New listener azimuths (same channel count) for every voice."""
         if len(listener.azimuths_deg) != self.n_channels:
             raise ValueError(f"listener: the stream has {self.n_channels} channels, "
                              f"got {len(listener.azimuths_deg)} azimuths")
-        with self._lock:
-            self.listener = listener
-            for v, (bowl, _) in enumerate(self.presets):
-                c, s = listener.weights(bowl, self.sample_rate)
-                self.staged["lis_c"][v] = 0.0
-                self.staged["lis_s"][v] = 0.0
-                self.staged["lis_c"][v, :, :bowl.n_modes] = c
-                self.staged["lis_s"][v, :, :bowl.n_modes] = s
-        self.post(C.CMD_LISTENER)
+        self.listener = listener
+        for c, az in enumerate(np.deg2rad(listener.azimuths_deg)):
+            self.post(C.CMD_LISTENER, c, float(az))
 
     # -- rendering ----------------------------------------------------------
+    @property
+    def _no_out(self):
+        return np.zeros((0, self.n_channels), dtype=np.float32)
+
     def render(self, frames, out=None):
         """Render ``frames`` samples (<= max_block) into ``out`` (frames x channels, float32)."""
-        if frames > self.max_block:
-            raise ValueError(f"frames: at most max_block = {self.max_block}, got {frames}")
+        if not 0 <= frames <= self.max_block:
+            raise ValueError(f"frames: 0 to max_block = {self.max_block}, got {frames}")
         if out is None:
             out = np.zeros((frames, self.n_channels), dtype=np.float32)
-        render_block(*self.args(), out, frames, self.no_diag)
+        check_array("out", out, (None, self.n_channels), np.float32, writable=True)
+        if out.shape[0] < frames:
+            raise ValueError(f"out: needs at least {frames} rows, got {out.shape[0]}")
+        render_block(self.arrays, out, frames)
         return out

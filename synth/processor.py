@@ -12,16 +12,21 @@ sequence runs per sample, an offline render does not depend on the block size.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from singingbowl import Listener
 
 from . import commands as C
-from .control import ControlError, apply, parse
-from .params import BY_ID, PARAMETERS
+from .control import Command, ControlError, LoadPreset, SetListener, apply, parse
+from singingbowl.params import BY_ID, PARAMETERS
 from .pool import VoicePool
 
-STATE_VERSION = 1
+STATE_VERSION = 2
+
+# the per-voice parameter a command sets, and how its value is kept
+_COMMAND_PARAMETER = {C.CMD_FORCE: "force", C.CMD_SPEED: "speed", C.CMD_SIDE: "side", C.CMD_STRIKE: "strike"}
 
 
 class Processor:
@@ -53,20 +58,26 @@ class Processor:
         self.sample_rate = None
         self.max_block = None
         self._values = {}
+        self._lock = threading.RLock()  # control threads (OSC, MIDI) and the host may send at once
+        self.live = False
 
     # -- lifecycle ---------------------------------------------------------
-    def prepare(self, sample_rate: float, max_block: int) -> None:
+    def prepare(self, sample_rate: float, max_block: int, live: bool = False) -> None:
         """Allocate the voices for ``sample_rate`` (Hz) and blocks up to
         ``max_block`` samples, and compile and warm the block (once per process;
-        later calls load it from the cache)."""
+        later calls load it from the cache). ``live``: the audio thread of a
+        :class:`singingbowl.synth.stream.RealtimeStream` renders, not the caller."""
         self.sample_rate, self.max_block = float(sample_rate), int(max_block)
         self.pool = VoicePool(self.sample_rate, self.n_voices, self.max_block, self.max_modes, self.listener,
                               self.substeps, self.bowl, self.puja)
+        self.pool.drain_when_full = not live
+        self.live = live
         self._values = {(p.id, v): p.default for p in PARAMETERS if p.per_voice for v in range(self.n_voices)}
         self._values.update({(p.id, None): p.default for p in PARAMETERS if not p.per_voice})
         for v in range(self.n_voices):
-            self._values[("bowl", v)] = self.pool.presets[v][0].name
-            self._values[("puja", v)] = self.pool.presets[v][1].name
+            self._values[("bowl", v)] = self.bowl if isinstance(self.bowl, str) else self.pool.presets[v][0].name
+            self._values[("puja", v)] = self.puja if isinstance(self.puja, str) else self.pool.presets[v][1].name
+            self._values[("strike", v)] = None  # never struck
         self.pool.post(C.CMD_GAIN, -1, 10 ** (BY_ID["gain"].default / 20))
         self.pool.glob[C.G_GAIN] = 10 ** (BY_ID["gain"].default / 20)
         self.pool.render(0)  # compile / load and apply the gain
@@ -75,7 +86,7 @@ class Processor:
         """Every voice at rest with the puja lifted; presets and parameters kept."""
         self._require()
         state = self.get_state()
-        self.prepare(self.sample_rate, self.max_block)
+        self.prepare(self.sample_rate, self.max_block, self.live)
         self.set_state(state, apply_now=True)
         for v in range(self.n_voices):
             self.pool.ctrl[v, C.K_PRESSED] = 0.0
@@ -99,7 +110,7 @@ class Processor:
             Any number of frames, 0 included (longer than ``max_block`` is split).
         events : iterable of (int, str, tuple)
             ``(offset, address, args)``: control messages (see
-            :mod:`synth.control`) applied at sample ``offset`` of this block
+            :mod:`singingbowl.synth.control`) applied at sample ``offset`` of this block
             (0 <= offset <= frames).
         """
         self._require()
@@ -157,41 +168,36 @@ class Processor:
     # -- control -----------------------------------------------------------
     def send(self, address: str, *args) -> None:
         """Apply a control message now (at the next sample to be rendered).
-        Raises :class:`synth.control.ControlError` for a bad message."""
+        Raises :class:`singingbowl.synth.control.ControlError` for a bad message.
+        Thread-safe: OSC, MIDI and the host may send at once."""
         self._require()
         actions = parse(address, args, self.n_voices)
-        apply(self.pool, actions)
-        self._remember(address, args)
+        with self._lock:
+            apply(self.pool, actions)
+            self._remember(actions)
 
-    def _remember(self, address, args):
-        parts = address.split("/")
-        if address == "/gain":
-            self._values[("gain", None)] = float(args[0])
-            return
-        if address == "/listener":
-            self._values[("listener_left", None)], self._values[("listener_right", None)] = map(float, args)
-            return
-        if len(parts) != 4:
-            return
-        voices = range(self.n_voices) if parts[2] == "*" else [int(parts[2])]
-        key = {"force": "force", "speed": "speed", "strike": "strike"}.get(parts[3])
-        for v in voices:
-            if key:
-                self._values[(key, v)] = float(args[0])
-            elif parts[3] == "side":
-                side = args[0]
-                self._values[("side", v)] = (1.0 if side == "external" else -1.0) if isinstance(side, str) else float(side)
-            elif parts[3] in ("press", "lift"):
-                self._values[("contact", v)] = 1.0 if parts[3] == "press" else 0.0
-            elif parts[3] == "preset":
-                self._values[("bowl", v)] = args[0]
-                if len(args) > 1:
-                    self._values[("puja", v)] = args[1]
-            elif parts[3] == "puja":
-                self._values[("puja", v)] = args[0]
+    def _remember(self, actions):
+        """Keep the parameter values that the applied actions set (for get_state)."""
+        for action in actions:
+            if isinstance(action, Command):
+                key = _COMMAND_PARAMETER.get(action.code)
+                if action.code == C.CMD_GAIN:
+                    self._values[("gain", None)] = round(20 * np.log10(max(action.value, 1e-300)), 9)
+                elif action.code in (C.CMD_PRESS, C.CMD_LIFT):
+                    self._values[("contact", action.voice)] = 1.0 if action.code == C.CMD_PRESS else 0.0
+                elif key is not None:
+                    self._values[(key, action.voice)] = action.value
+            elif isinstance(action, LoadPreset):
+                if action.bowl is not None:
+                    self._values[("bowl", action.voice)] = action.bowl
+                    self._values[("transpose", action.voice)] = action.transpose
+                if action.puja is not None:
+                    self._values[("puja", action.voice)] = action.puja
+            elif isinstance(action, SetListener):
+                self._values[("listener_left", None)], self._values[("listener_right", None)] = action.azimuths_deg
 
     def set_parameter(self, pid: str, value, voice: int | None = None) -> None:
-        """Set a declared parameter (see :data:`synth.params.PARAMETERS`).
+        """Set a declared parameter (see :data:`singingbowl.params.PARAMETERS`).
 
         Numbers outside the range raise :class:`ControlError` naming the range.
         ``voice=None`` sets a per-voice parameter on every voice.
@@ -211,6 +217,9 @@ class Processor:
             self.send(f"/bowl/{target}/side", value if isinstance(value, str) else float(value))
         elif pid in ("bowl", "puja"):
             self.send(f"/bowl/{target}/{'preset' if pid == 'bowl' else 'puja'}", value)
+        elif pid == "transpose":
+            for v in range(self.n_voices) if voice is None else [voice]:
+                self.send(f"/bowl/{v}/preset", self._values[("bowl", v)], self._values[("puja", v)], float(value))
         else:
             self.send(f"/bowl/{target}/{pid}", float(value))
 
@@ -222,11 +231,15 @@ class Processor:
     def get_state(self) -> dict:
         """The whole instrument as a plain dict (presets and parameter values)."""
         self._require()
-        voices = []
-        for v in range(self.n_voices):
-            voices.append({p.id: self._values[(p.id, v)] for p in PARAMETERS if p.per_voice})
-            voices[-1]["side"] = "external" if voices[-1]["side"] > 0 else "internal"
-        glob = {p.id: self._values[(p.id, None)] for p in PARAMETERS if not p.per_voice}
+        with self._lock:
+            voices = []
+            for v in range(self.n_voices):
+                vs = {p.id: self._values[(p.id, v)] for p in PARAMETERS if p.per_voice}
+                vs["side"] = "external" if vs["side"] > 0 else "internal"
+                if vs["strike"] is None:
+                    del vs["strike"]
+                voices.append(vs)
+            glob = {p.id: self._values[(p.id, None)] for p in PARAMETERS if not p.per_voice}
         return {"state_version": STATE_VERSION, "voices": voices, **glob}
 
     def set_state(self, state: dict, apply_now: bool = False) -> None:
@@ -240,13 +253,15 @@ class Processor:
         self.send("/gain", float(state["gain"]))
         self.send("/listener", float(state["listener_left"]), float(state["listener_right"]))
         for v, vs in enumerate(voices):
-            if (vs["bowl"], vs["puja"]) != (self._values[("bowl", v)], self._values[("puja", v)]):
-                self.send(f"/bowl/{v}/preset", vs["bowl"], vs["puja"])
+            shift = float(vs.get("transpose", 0.0))
+            current = (self._values[("bowl", v)], self._values[("puja", v)], self._values[("transpose", v)])
+            if (vs["bowl"], vs["puja"], shift) != current:
+                self.send(f"/bowl/{v}/preset", vs["bowl"], vs["puja"], shift)
             self.send(f"/bowl/{v}/force", float(vs["force"]))
             self.send(f"/bowl/{v}/speed", float(vs["speed"]))
             self.send(f"/bowl/{v}/side", vs["side"])
             self.send(f"/bowl/{v}/{'press' if vs['contact'] else 'lift'}")
-            self._values[("strike", v)] = float(vs["strike"])
+            self._values[("strike", v)] = float(vs["strike"]) if "strike" in vs else None
         if apply_now:
             self.pool.render(0)
             # a restored state starts settled: no fades or ramps from the defaults

@@ -48,7 +48,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .control import ControlError, parse
-from .params import BY_ID
+from singingbowl.params import BY_ID
 
 RAMP_STEP_SAMPLES = 32
 SCORE_KEYS = {"duration_s", "voices", "bowl", "puja", "sample_rate"}
@@ -167,7 +167,7 @@ def expand(score: Score, sample_rate: float) -> list:
 
 
 def render_score(processor, score: Score, progress=None):
-    """Render a score with a prepared :class:`synth.processor.Processor`.
+    """Render a score with a prepared :class:`singingbowl.synth.processor.Processor`.
 
     Returns
     -------

@@ -5,10 +5,10 @@ a flood of OSC messages, the garbage collector) makes it wait about a switch
 interval, and the audio drops out. Here the callback is a Numba ``cfunc``
 handed to PortAudio itself (through sounddevice's PortAudio binding): it
 finds the instrument's arrays through a table of addresses passed as
-PortAudio's ``userData``, runs :func:`synth.block.render_block`, and returns.
+PortAudio's ``userData``, runs :func:`singingbowl.synth.block.render_block`, and returns.
 It takes no lock, allocates nothing, and does not touch the interpreter.
 Control threads talk to it only through the command ring
-(:meth:`synth.pool.VoicePool.post`).
+(:meth:`singingbowl.synth.pool.VoicePool.post`).
 """
 
 from __future__ import annotations
@@ -17,13 +17,22 @@ import numpy as np
 from numba import carray, cfunc, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
-
 import logging
 import os
 import time
+from pathlib import Path
 
-from .block import render_block
-from .commands import S_BLOCKS, S_CALLBACK_TID, S_XRUNS
+from singingbowl.cache_guard import ensure_fresh_cache
+
+from .block import BLOCK_SOURCES
+
+_HERE = Path(__file__).resolve().parent
+# the callback inlines the block and the kernel: its cache must follow all their sources
+ensure_fresh_cache(_HERE, ("stream",), BLOCK_SOURCES + (_HERE / "stream.py",), "synth-stream")
+
+from .arrays import BLOCK_ARRAYS, FIELD, BlockArrays, check_block_arrays  # noqa: E402
+from .block import render_block  # noqa: E402
+from .commands import S_BLOCKS, S_CALLBACK_TID, S_XRUNS  # noqa: E402
 
 log = logging.getLogger("singingbowl.stream")
 
@@ -35,7 +44,7 @@ PA_OUTPUT_OVERFLOW = 0x8
 PA_FLOAT32 = 0x1
 PA_CLIP_OFF = 0x1
 SLOTS = 5  # per array: address, then up to four dimensions
-N_ARRAYS = 24
+N_ARRAYS = len(BLOCK_ARRAYS)
 TABLE_LEN = N_ARRAYS * SLOTS + 2  # + channels, max_block
 PRIMING_BLOCKS = 4
 
@@ -67,6 +76,7 @@ def _address_as_pointer(typingctx, address):
     return sig, codegen
 
 
+# views of table entry k, one per (dtype, ndim) that BLOCK_ARRAYS uses
 @njit(inline="always")
 def _f1(t, k):
     b = k * SLOTS
@@ -103,6 +113,30 @@ def _f4(t, k):
     return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2], t[b + 3], t[b + 4]), np.float64)
 
 
+
+
+@njit(inline="always")
+def unpack_table(t):
+    """The pool's :class:`BlockArrays` rebuilt from the address table, field by name."""
+    return BlockArrays(
+        states=_f2(t, FIELD.states), coefs=_f4(t, FIELD.coefs), orders=_i2(t, FIELD.orders),
+        params=_f2(t, FIELD.params), works=_f3(t, FIELD.works), weights=_f2(t, FIELD.weights),
+        lis_c=_f3(t, FIELD.lis_c), lis_s=_f3(t, FIELD.lis_s), azimuths=_f1(t, FIELD.azimuths),
+        slot_coefs=_f4(t, FIELD.slot_coefs), slot_orders=_i2(t, FIELD.slot_orders),
+        slot_params=_f2(t, FIELD.slot_params), slot_works=_f3(t, FIELD.slot_works),
+        slot_weights=_f2(t, FIELD.slot_weights), slot_busy=_i1(t, FIELD.slot_busy),
+        pending=_i1(t, FIELD.pending), ctrl=_f2(t, FIELD.ctrl), glob=_f1(t, FIELD.glob),
+        cmds=_f2(t, FIELD.cmds), ring=_i1(t, FIELD.ring), stats=_i1(t, FIELD.stats),
+        fbuf=_f2(t, FIELD.fbuf), sbuf=_f2(t, FIELD.sbuf), gbuf=_f2(t, FIELD.gbuf),
+        vout=_f2(t, FIELD.vout), mix=_f2(t, FIELD.mix), no_diag=_f2(t, FIELD.no_diag),
+    )
+
+
+@njit
+def _unpack_for_check(t):
+    return unpack_table(t)
+
+
 CALLBACK_SIG = types.int32(types.voidptr, types.voidptr, types.uint64, types.voidptr, types.uint64, types.voidptr)
 
 
@@ -111,7 +145,8 @@ def _callback(inp, outp, frames, time_info, status_flags, user):
     t = carray(user, (TABLE_LEN,), np.int64)
     n_ch = t[N_ARRAYS * SLOTS]
     max_block = t[N_ARRAYS * SLOTS + 1]
-    stats = _i1(t, 17)
+    a = unpack_table(t)
+    stats = a.stats
     if stats[S_CALLBACK_TID] == 0:
         stats[S_CALLBACK_TID] = _gettid()  # so that the host can raise this thread's priority
     # the first callbacks of a stream may report an underflow while PortAudio
@@ -122,28 +157,34 @@ def _callback(inp, outp, frames, time_info, status_flags, user):
     pos = 0
     while pos < frames:
         n = min(max_block, frames - pos)
-        render_block(_f2(t, 0), _f4(t, 1), _i2(t, 2), _f2(t, 3), _f3(t, 4), _f3(t, 5), _f3(t, 6),
-                     _f4(t, 7), _i2(t, 8), _f2(t, 9), _f3(t, 10), _f3(t, 11), _f3(t, 12),
-                     _f2(t, 13), _f1(t, 14), _f2(t, 15), _i1(t, 16), stats, _f2(t, 18), _f2(t, 19), _f2(t, 20),
-                     _f2(t, 21), _f2(t, 22), out[pos:pos + n], n, _f2(t, 23))
+        render_block(a, out[pos:pos + n], n)
         pos += n
     return 0
 
 
 def address_table(pool) -> np.ndarray:
-    """The int64 table of array addresses and shapes that the callback reads."""
-    arrays = list(pool.args()) + [pool.no_diag]
-    if len(arrays) != N_ARRAYS:
-        raise RuntimeError("the callback's array table is out of step with VoicePool.args()")
+    """The int64 table of array addresses and shapes that the callback reads,
+    checked: the arrays the callback rebuilds from it are the pool's, field by
+    field (same address, shape and dtype)."""
+    check_block_arrays(pool.arrays, pool.dims)
     table = np.zeros(TABLE_LEN, dtype=np.int64)
-    for k, a in enumerate(arrays):
-        if not a.flags.c_contiguous:
-            raise RuntimeError(f"array {k} of the voice pool is not C-contiguous")
+    for k, a in enumerate(pool.arrays):
         table[k * SLOTS] = a.ctypes.data
         table[k * SLOTS + 1:k * SLOTS + 1 + a.ndim] = a.shape
     table[N_ARRAYS * SLOTS] = pool.n_channels
     table[N_ARRAYS * SLOTS + 1] = pool.max_block
+    check_unpacked(_unpack_for_check(table), pool.arrays)
     return table
+
+
+def check_unpacked(unpacked, arrays) -> None:
+    """Every field the callback rebuilds is the pool's array (address, shape, dtype)."""
+    for name in BlockArrays._fields:
+        got, want = getattr(unpacked, name), getattr(arrays, name)
+        if (got.ctypes.data, got.shape, got.dtype) != (want.ctypes.data, want.shape, want.dtype):
+            raise RuntimeError(f"the callback's view of {name!r} is not the pool's array: "
+                               f"{got.dtype}{got.shape} at {got.ctypes.data:#x}, "
+                               f"expected {want.dtype}{want.shape} at {want.ctypes.data:#x}")
 
 
 def output_devices():
@@ -163,7 +204,7 @@ class RealtimeStream:
 
     Parameters
     ----------
-    pool : synth.pool.VoicePool
+    pool : singingbowl.synth.pool.VoicePool
         The instrument; its ``max_block`` must be at least ``blocksize``.
     device : int or str, optional
         Output device index or (part of) its name; default: PortAudio's default.

@@ -9,8 +9,8 @@ import pytest
 import singingbowl as sb
 from singingbowl.presets import PresetError, available, load_playing
 from singingbowl.scaling import fill_factor, scale_bowl, split_frequencies, thickness_from_frequency
-from synth.cli import main
-from synth.midi import MidiMap
+from singingbowl.synth.cli import main
+from singingbowl.synth.midi import MidiMap
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import soundfile as sf
 
-from synth.cli import main
+from singingbowl.synth.cli import main
 
 
 def test_render_with_defaults_writes_a_stereo_wav(tmp_path, capsys):

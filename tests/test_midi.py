@@ -4,9 +4,9 @@ import mido
 import numpy as np
 import pytest
 
-from synth.cli import main
-from synth.midi import MidiFileError, MidiMapper, load_midi_map, render_midi_file
-from synth.processor import Processor
+from singingbowl.synth.cli import main
+from singingbowl.synth.midi import MidiFileError, MidiMapper, load_midi_map, render_midi_file
+from singingbowl.synth.processor import Processor
 
 FS = 48000.0
 
@@ -133,16 +133,18 @@ def test_live_midi_over_jack_virtual_ports(jack_server):
 
     import rtmidi
 
-    from synth import commands as C
-    from synth.midi import MidiInput
-    from synth.pool import VoicePool
+    from singingbowl.synth import commands as C
+    from singingbowl.synth.midi import MidiInput
+    from singingbowl.synth.processor import Processor
 
     if rtmidi.API_UNIX_JACK not in rtmidi.get_compiled_api():
         pytest.skip("python-rtmidi was built without JACK support")
     keys = rtmidi.MidiOut(rtapi=rtmidi.API_UNIX_JACK, name="sb-test")
     keys.open_virtual_port("sb-keys")
-    pool = VoicePool(FS, voices=4, max_block=256)
-    midi = MidiInput(pool, port="sb-keys", api="jack").start()
+    proc = Processor(voices=4)
+    proc.prepare(FS, 256)
+    pool = proc.pool
+    midi = MidiInput(proc, port="sb-keys", api="jack").start()
     try:
         time.sleep(0.3)
         keys.send_message([0x90, 62, 30])  # soft note on: rub

@@ -22,9 +22,9 @@ import time
 import numpy as np
 import pytest
 
-from synth import commands as C
-from synth.osc import OscControl
-from synth.pool import VoicePool
+from singingbowl.synth import commands as C
+from singingbowl.synth.osc import OscControl
+from singingbowl.synth.processor import Processor
 
 def burn_cpu(stop):
     x = 0
@@ -54,23 +54,26 @@ def test_eight_bowls_stream_with_zero_xruns_under_python_load(jack_server, tmp_p
     import soundfile as sf
 
     from jackserver import make_realtime
-    from synth.stream import RealtimeStream
+    from singingbowl.synth.stream import RealtimeStream
 
     if shutil.which("jack_rec") is None:
         pytest.skip("jack_rec (from jackd2) is needed to capture the output")
-    pool = VoicePool(48000.0, voices=8, max_block=1024)
-    pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T] = 0.2
+    proc = Processor(voices=8)
+    proc.prepare(48000.0, 1024, live=True)
+    pool = proc.pool
+    proc.send("/gain", -14.0)
+    pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T]
     for v in range(8):
-        pool.post(C.CMD_FORCE, v, 3.0)
-        pool.post(C.CMD_STRIKE, v, 1.0)
-        pool.post(C.CMD_PRESS, v)
+        proc.send(f"/bowl/{v}/force", 3.0)
+        proc.send(f"/bowl/{v}/strike", 1.0)
+        proc.send(f"/bowl/{v}/press")
     pool.render(0)
     stream = RealtimeStream(pool, blocksize=blocksize).start()
     stop = threading.Event()
     sent = {"good": 0, "bad": 0}
     wav = tmp_path / "capture.wav"
     try:
-        with OscControl(pool, port=0) as osc:
+        with OscControl(proc, port=0) as osc:
             time.sleep(0.3)
             rec = subprocess.Popen(["jack_rec", "-f", str(wav), "-d", "4", "-b", "32", "PortAudio:out_0",
                                     "PortAudio:out_1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -103,7 +106,7 @@ def test_eight_bowls_stream_with_zero_xruns_under_python_load(jack_server, tmp_p
 def test_missing_portaudio_is_one_line(monkeypatch):
     import builtins
 
-    from synth import stream as st
+    from singingbowl.synth import stream as st
 
     real_import = builtins.__import__
 
@@ -118,7 +121,7 @@ def test_missing_portaudio_is_one_line(monkeypatch):
 
 
 def test_play_without_a_device_says_what_to_do(capsys, monkeypatch):
-    from synth import cli, stream
+    from singingbowl.synth import cli, stream
 
     def refuse(*a, **k):
         raise stream.AudioUnavailable("no audio output device: connect a sound card or start a JACK server")
@@ -130,7 +133,7 @@ def test_play_without_a_device_says_what_to_do(capsys, monkeypatch):
 
 
 def test_play_command_runs_on_jack(jack_server, capsys):
-    from synth import cli
+    from singingbowl.synth import cli
 
     assert cli.main(["play", "--seconds", "1.5", "--voices", "2", "--osc-port", "0"]) == 0
     out = capsys.readouterr().out
@@ -142,8 +145,10 @@ def test_osc_bad_and_malformed_messages_never_stop_the_server():
 
     from pythonosc.udp_client import SimpleUDPClient
 
-    pool = VoicePool(48000.0, voices=2, max_block=256)
-    with OscControl(pool, port=0) as osc:
+    proc = Processor(voices=2)
+    proc.prepare(48000.0, 256)
+    pool = proc.pool
+    with OscControl(proc, port=0) as osc:
         c = SimpleUDPClient("127.0.0.1", osc.port)
         c.send_message("/bowl/0/force", 4.0)
         c.send_message("/bowl/0/force", "heavy")

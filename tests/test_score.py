@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from synth.cli import main
-from synth.processor import Processor
-from synth.score import ScoreError, load_score, render_score
+from singingbowl.synth.cli import main
+from singingbowl.synth.processor import Processor
+from singingbowl.synth.score import ScoreError, load_score, render_score
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "score.toml"
 
@@ -24,7 +24,7 @@ def test_example_score_sings_then_stops_inside():
 
 
 def test_ramp_reaches_its_value():
-    import synth.score as sc
+    import singingbowl.synth.score as sc
 
     p = Processor(voices=1)
     p.prepare(48000.0, 512)

@@ -8,7 +8,7 @@ sing (external rub, 3 N, 0.3 m/s) for each setting, with and without a Python
 thread that burns CPU (holding the GIL). Two callbacks are compared in the same
 run:
 
-- ``compiled``: the instrument's Numba cfunc handed to PortAudio (``synth.stream``);
+- ``compiled``: the instrument's Numba cfunc handed to PortAudio (``singingbowl.synth.stream``);
 - ``python``: a plain sounddevice callback doing the same work
   (``VoicePool.render``), which needs the GIL for every block.
 
@@ -29,8 +29,8 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from synth import commands as C  # noqa: E402
-from synth.pool import VoicePool  # noqa: E402
+from singingbowl.synth import commands as C  # noqa: E402
+from singingbowl.synth.processor import Processor  # noqa: E402
 
 
 def jack_running():
@@ -58,11 +58,14 @@ def start_jack(period):
 
 
 def singing_pool(blocksize):
-    pool = VoicePool(48000.0, voices=8, max_block=max(1024, blocksize))
-    pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T] = 0.2
+    proc = Processor(voices=8)
+    proc.prepare(48000.0, max(1024, blocksize), live=True)
+    proc.send("/gain", -14.0)
+    pool = proc.pool
+    pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T]
     for v in range(8):
-        pool.post(C.CMD_FORCE, v, 3.0)
-        pool.post(C.CMD_PRESS, v)
+        proc.send(f"/bowl/{v}/force", 3.0)
+        proc.send(f"/bowl/{v}/press")
     pool.render(0)
     return pool
 
@@ -74,7 +77,7 @@ def burner(stop):
 
 
 def run_compiled(blocksize, seconds, load):
-    from synth.stream import RealtimeStream
+    from singingbowl.synth.stream import RealtimeStream
 
     pool = singing_pool(blocksize)
     stream = RealtimeStream(pool, blocksize=blocksize).start()

@@ -1,9 +1,11 @@
-"""The instrument's declared parameters, in the manner of JUCE's AudioParameterFloat / CLAP's param info.
+"""The declared playing parameters, in the manner of JUCE's AudioParameterFloat / CLAP's param info.
 
-Every parameter has a stable id, a unit, a range, a default, a taper (how a
-0..1 control maps onto the range) and a smoothing time. Values outside the
-range are clamped by :meth:`ParamInfo.clamp` (the live path clamps and logs;
-offline scores and files get an error that names the range instead).
+The one table of ranges and defaults: the command line, OSC, the MIDI map,
+scores and presets all read their ranges, defaults and smoothing times from
+:data:`PARAMETERS`. Every parameter has a stable id, a unit, a range, a
+default, a taper (how a 0..1 control maps onto the range) and a smoothing time
+(read by the instrument's block). A value outside the range is an error that
+names the range (:meth:`ParamInfo.check`); the live path logs and ignores it.
 """
 
 from __future__ import annotations
@@ -68,6 +70,15 @@ class ParamInfo:
         span = self.maximum - self.minimum
         return 0.0 if span == 0 else (value - self.minimum) / span
 
+    def check(self, value, where: str) -> float:
+        """``value`` as a float, or :class:`ValueError` ``"{where}: ... allowed <range>"``."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{where}: must be a number ({self.range_text()}), got {value!r}")
+        value = float(value)
+        if not self.in_range(value):
+            raise ValueError(f"{where}: {value:g} is out of range: allowed {self.range_text()}")
+        return value
+
     def range_text(self) -> str:
         if self.taper == "choice":
             return "one of " + ", ".join(map(str, self.choices))
@@ -87,5 +98,11 @@ PARAMETERS = (
     ParamInfo("listener_right", "Right listener azimuth", "deg", -180.0, 180.0, 22.5, "linear", 0.0, False),
     ParamInfo("gain", "Output gain (full scale per m/s of rim velocity)", "dB", -80.0, 24.0, -12.0,
               "linear", 0.010, False),
+    ParamInfo("transpose", "Bowl transposition", "semitones", -12.0, 12.0, 0.0, "linear", 0.0),
 )
 BY_ID = {p.id: p for p in PARAMETERS}
+
+
+def one_pole_coefficient(time_s: float, sample_rate: float) -> float:
+    """Per-sample coefficient of a one-pole smoother with time constant ``time_s`` (s; 0: none)."""
+    return 1.0 if time_s <= 0 else 1.0 - math.exp(-1.0 / (time_s * sample_rate))
