@@ -19,14 +19,15 @@ from __future__ import annotations
 import difflib
 import math
 import os
-import tomllib
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from .model import Bowl, Puja
+from .params import BY_ID
 from .shell import hemispherical_mass_fraction, ring_mass_fraction
+from .tomlfile import InputError, Table, read_toml
 
 SCHEMA_VERSION = 2
 READABLE_VERSIONS = (1, 2)
@@ -34,7 +35,7 @@ DEFAULT_BOWL = "inacio-bowl2"
 DEFAULT_PUJA = "soft"
 
 
-class PresetError(ValueError):
+class PresetError(InputError):
     """A preset file or name that cannot be used; the message says why."""
 
 
@@ -87,82 +88,13 @@ def _resolve(name_or_path, kind: str) -> Path:
     raise PresetError(f"unknown {kind[:-1]} preset {text!r}{hint} (available: {', '.join(names)})")
 
 
-class _Reader:
-    """Typed, range-checked access to one table of a preset file."""
-
-    def __init__(self, path: Path, table: dict, prefix: str, allowed: set[str]):
-        self.path, self.table, self.prefix = path, table, prefix
-        for key in table:
-            if key not in allowed:
-                close = difflib.get_close_matches(key, sorted(allowed), n=1)
-                hint = f" (did you mean '{prefix}{close[0]}'?)" if close else ""
-                raise self.error(key, table[key], f"unknown key{hint}; allowed keys: {', '.join(sorted(allowed))}")
-
-    def error(self, key, value, why) -> PresetError:
-        return PresetError(f"{self.path}: key '{self.prefix}{key}' = {value!r}: {why}")
-
-    def has(self, key) -> bool:
-        return key in self.table
-
-    def text(self, key, default=None) -> str:
-        if key not in self.table:
-            if default is None:
-                raise self.error(key, None, "missing (a string is required)")
-            return default
-        value = self.table[key]
-        if not isinstance(value, str):
-            raise self.error(key, value, "must be a string")
-        return value
-
-    def number(self, key, lo, hi, *, lo_open=False, hi_open=False, default=None, unit="") -> float:
-        if key not in self.table:
-            if default is None:
-                raise self.error(key, None, f"missing (a number {_range(lo, hi, lo_open, hi_open, unit)} is required)")
-            return default
-        value = self.table[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(key, value, f"must be a number {_range(lo, hi, lo_open, hi_open, unit)}")
-        self._check(key, value, float(value), lo, hi, lo_open, hi_open, unit)
-        return float(value)
-
-    def numbers(self, key, n, lo, hi, *, lo_open=False, hi_open=False, unit="", allow_scalar=True):
-        value = self.table[key]
-        if allow_scalar and isinstance(value, (int, float)) and not isinstance(value, bool):
-            items = [value] * n
-        elif isinstance(value, list):
-            items = value
-        else:
-            raise self.error(key, value, f"must be a list of {n} numbers" + (" or one number" if allow_scalar else ""))
-        if len(items) != n:
-            raise self.error(key, value, f"must have {n} values, one per mode order, got {len(items)}")
-        out = []
-        for i, item in enumerate(items):
-            if isinstance(item, bool) or not isinstance(item, (int, float)):
-                raise self.error(key, value, f"item {i} must be a number")
-            self._check(f"{key}[{i}]", value, float(item), lo, hi, lo_open, hi_open, unit)
-            out.append(float(item))
-        return np.array(out)
-
-    def _check(self, key, shown, x, lo, hi, lo_open, hi_open, unit):
-        ok = math.isfinite(x)
-        ok = ok and (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
-        if not ok:
-            raise self.error(key, shown, f"out of range: allowed {_range(lo, hi, lo_open, hi_open, unit)}")
-
-
-def _range(lo, hi, lo_open, hi_open, unit):
-    u = f" {unit}" if unit else ""
-    return f"{lo} {'<' if lo_open else '<='} value {'<' if hi_open else '<='} {hi}{u}"
+def _Reader(path, table, prefix, allowed):
+    """A :class:`singingbowl.tomlfile.Table` of a preset file (errors are :class:`PresetError`)."""
+    return Table(path, table, prefix, allowed, PresetError)
 
 
 def _load_toml(path: Path) -> dict:
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise PresetError(f"{path}: not valid TOML: {exc}") from None
-    except OSError as exc:
-        raise PresetError(f"{path}: cannot read: {exc.strerror}") from None
+    return read_toml(path, PresetError, "preset")
 
 
 def _top(path: Path, data: dict, table: str) -> dict:
@@ -332,9 +264,9 @@ def load_playing(name_or_path) -> dict:
     out = {
         "name": p.text("name", path.stem), "description": p.text("description", ""),
         "bowl": p.text("bowl"), "puja": p.text("puja"), "side": p.text("side", "external"),
-        "force_n": p.number("force_n", 0.0, 20.0, default=3.0, unit="N"),
-        "speed_m_per_s": p.number("speed_m_per_s", -2.0, 2.0, default=0.3, unit="m/s"),
-        "strike_m_per_s": p.number("strike_m_per_s", 0.0, 5.0, default=0.0, unit="m/s"),
+        "force_n": p.parameter("force_n", BY_ID["force"]),
+        "speed_m_per_s": p.parameter("speed_m_per_s", BY_ID["speed"]),
+        "strike_m_per_s": p.parameter("strike_m_per_s", BY_ID["strike"], default=0.0),
         "duration_s": p.number("duration_s", 0.0, 3600.0, lo_open=True, default=12.0, unit="s"),
     }
     if out["side"] not in ("external", "internal"):

@@ -27,16 +27,20 @@ from __future__ import annotations
 
 import logging
 import math
+import queue
 import threading
-import tomllib
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from pathlib import Path
 
-from singingbowl import PresetError, load_bowl
+from singingbowl import load_bowl
+from singingbowl.params import BY_ID
+from singingbowl.tomlfile import Table, read_toml
 
 from .control import ControlError
 
 log = logging.getLogger("singingbowl.midi")
+
+MIDI_QUEUE_LIMIT = 65536  # messages waiting for the MIDI thread; more are dropped and counted
 
 
 class MidiFileError(ValueError):
@@ -70,52 +74,62 @@ class MidiMap:
     aftertouch_force: bool = True
 
     def validate(self, where="MIDI map"):
-        def bad(key, value, allowed):
-            raise ValueError(f"{where}: key '{key}' = {value!r}: allowed {allowed}")
+        """Check every field (the ranges of force, speed and strike come from
+        :data:`singingbowl.params.PARAMETERS`); returns ``self``."""
+        table = {f.name: getattr(self, f.name) for f in fields(self)}
+        table["bank"] = list(self.bank)
+        return _map_from_table(Table(where, table, "midi.", _MAP_KEYS, MidiMapError))
 
-        if not (self.channel == 0 or 1 <= self.channel <= 16):
-            bad("channel", self.channel, "0 (all) or 1 to 16")
-        if self.mode not in ("split", "strike", "rub"):
-            bad("mode", self.mode, "split, strike or rub")
-        if not 1 <= self.split_velocity <= 127:
-            bad("split_velocity", self.split_velocity, "1 to 127")
-        for key in ("force_cc", "speed_cc", "side_cc", "sustain_cc"):
-            if not 0 <= getattr(self, key) <= 127:
-                bad(key, getattr(self, key), "0 to 127")
-        if not 0 <= self.max_shift_semitones <= 12:
-            bad("max_shift_semitones", self.max_shift_semitones, "0 to 12")
-        for lo, hi, top in (("force_min_n", "force_max_n", 20), ("speed_min_m_per_s", "speed_max_m_per_s", 2),
-                            ("strike_speed_min_m_per_s", "strike_speed_max_m_per_s", 5)):
-            a, b = getattr(self, lo), getattr(self, hi)
-            if not 0 <= a <= b <= top:
-                bad(f"{lo}/{hi}", (a, b), f"0 <= {lo} <= {hi} <= {top}")
-        if not self.bank:
-            bad("bank", self.bank, "at least one bowl preset")
-        return self
+
+class MidiMapError(ValueError):
+    """A MIDI map that cannot be used; the message names the file, the key and the range."""
+
+
+_MAP_KEYS = {f.name for f in fields(MidiMap)}
+
+
+def _map_from_table(t: Table) -> MidiMap:
+    d = MidiMap()
+    force, speed, strike = BY_ID["force"], BY_ID["speed"], BY_ID["strike"]
+
+    def pair(lo_key, hi_key, info, lo_min):
+        lo = t.number(lo_key, lo_min, info.maximum, default=getattr(d, lo_key), unit=info.unit)
+        hi = t.number(hi_key, lo_min, info.maximum, default=getattr(d, hi_key), unit=info.unit)
+        if lo > hi:
+            raise t.error(lo_key, lo, f"must be <= {hi_key} = {hi:g}")
+        return lo, hi
+
+    f_lo, f_hi = pair("force_min_n", "force_max_n", force, force.minimum)
+    s_lo, s_hi = pair("speed_min_m_per_s", "speed_max_m_per_s", speed, 0.0)
+    k_lo, k_hi = pair("strike_speed_min_m_per_s", "strike_speed_max_m_per_s", strike, strike.minimum)
+    return MidiMap(
+        channel=t.integer("channel", 0, 16, default=d.channel, allowed="0 (all) or 1 to 16"),
+        mode=t.text("mode", d.mode, choices=("split", "strike", "rub")),
+        split_velocity=t.integer("split_velocity", 1, 127, default=d.split_velocity),
+        bank=t.texts("bank", d.bank),
+        puja=t.text("puja", d.puja),
+        strike_puja=t.text("strike_puja", d.strike_puja),
+        max_shift_semitones=t.number("max_shift_semitones", 0.0, 12.0, default=d.max_shift_semitones,
+                                     unit="semitones"),
+        strike_speed_min_m_per_s=k_lo, strike_speed_max_m_per_s=k_hi,
+        force_min_n=f_lo, force_max_n=f_hi, speed_min_m_per_s=s_lo, speed_max_m_per_s=s_hi,
+        rub_speed_m_per_s=t.number("rub_speed_m_per_s", 0.0, speed.maximum, default=d.rub_speed_m_per_s,
+                                   unit="m/s"),
+        force_cc=t.integer("force_cc", 0, 127, default=d.force_cc),
+        speed_cc=t.integer("speed_cc", 0, 127, default=d.speed_cc),
+        side_cc=t.integer("side_cc", 0, 127, default=d.side_cc),
+        sustain_cc=t.integer("sustain_cc", 0, 127, default=d.sustain_cc),
+        aftertouch_force=t.boolean("aftertouch_force", d.aftertouch_force),
+    )
 
 
 def load_midi_map(path=None) -> MidiMap:
     """The default map, or the default with the keys of a TOML file (table [midi])."""
-    mapping = MidiMap()
     if path is None:
-        return mapping
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ValueError(f"{path}: cannot read the MIDI map: {exc}") from None
-    table = data.get("midi", {})
-    known = {f.name for f in fields(MidiMap)}
-    for key in table:
-        if key not in known:
-            import difflib
-
-            close = difflib.get_close_matches(key, sorted(known), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise ValueError(f"{path}: unknown key 'midi.{key}'{hint}")
-    if "bank" in table:
-        table = dict(table, bank=tuple(table["bank"]))
-    return replace(mapping, **table).validate(str(path))
+        return MidiMap()
+    data = read_toml(path, MidiMapError, "MIDI map")
+    top = Table(path, data, "", {"midi"}, MidiMapError)
+    return _map_from_table(Table(path, top.table.get("midi", {}), "midi.", _MAP_KEYS, MidiMapError))
 
 
 class MidiMapper:
@@ -362,7 +376,10 @@ class MidiInput:
         self.handled = 0
         self.ignored = 0
         self.malformed = 0
+        self.dropped = 0  # messages the queue had no room for
         self._lock = threading.Lock()
+        self._queue = queue.SimpleQueue()
+        self._thread = None
         rtmidi, rtapi = _rtmidi(api)
         try:
             self.midi_in = rtmidi.MidiIn(rtapi=rtapi, name="singingbowl")
@@ -381,7 +398,22 @@ class MidiInput:
             self.port_name = ports[match[0]]
 
     def _callback(self, event, data=None):
-        raw, _delta = event
+        """rtmidi's callback (on the JACK process thread with the JACK backend):
+        it only copies the bytes into the queue; the mapping, preset loads and
+        logging happen on the MIDI thread, so that MIDI cannot hold up audio."""
+        if self._queue.qsize() >= MIDI_QUEUE_LIMIT:
+            self.dropped += 1
+            return
+        self._queue.put_nowait(bytes(event[0]))
+
+    def _work(self):
+        while True:
+            raw = self._queue.get()
+            if raw is None:
+                return
+            self._handle(raw)
+
+    def _handle(self, raw: bytes):
         try:
             msg = self._mido.Message.from_bytes(raw)
         except (ValueError, TypeError, IndexError):
@@ -397,7 +429,7 @@ class MidiInput:
                     self.processor.send(address, *args)
                 self.handled += 1
                 self.ignored += self.mapper.ignored - before
-        except (ControlError, PresetError, ValueError) as exc:
+        except (ControlError, ValueError) as exc:
             self.ignored += 1
             log.warning("MIDI %s ignored: %s", msg, exc)
         except Exception:  # never let a message stop the MIDI thread
@@ -405,6 +437,8 @@ class MidiInput:
             log.exception("MIDI %s ignored after an unexpected error", msg)
 
     def start(self):
+        self._thread = threading.Thread(target=self._work, name="singingbowl-midi", daemon=True)
+        self._thread.start()
         self.midi_in.set_callback(self._callback)
         return self
 
@@ -412,3 +446,6 @@ class MidiInput:
         self.midi_in.cancel_callback()
         self.midi_in.close_port()
         self.midi_in.delete()
+        self._queue.put(None)
+        if self._thread is not None:
+            self._thread.join(timeout=2)

@@ -41,19 +41,20 @@ the event, its line and the field.
 
 from __future__ import annotations
 
-import difflib
-import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from .control import ControlError, parse
 from singingbowl.params import BY_ID
+from singingbowl.tomlfile import Table, read_toml
+
+from .control import ControlError, parse
 
 RAMP_STEP_SAMPLES = 32
 SCORE_KEYS = {"duration_s", "voices", "bowl", "puja", "sample_rate"}
 EVENT_KEYS = {"time_s", "address", "value", "args", "ramp_s"}
 RAMPABLE = {"force": "force", "speed": "speed"}
+MAX_DURATION_S = 3600.0
+MAX_VOICES = 64
 
 
 class ScoreError(ValueError):
@@ -80,64 +81,46 @@ def _event_lines(text: str) -> list[int]:
 def load_score(path) -> Score:
     """Read and validate a score file."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ScoreError(f"{path}: cannot read: {exc.strerror}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScoreError(f"{path}: not valid TOML: {exc}") from None
-    unknown = set(data) - {"score", "event"}
-    if unknown:
-        raise ScoreError(f"{path}: unknown table(s) {sorted(unknown)}; a score has [score] and [[event]]")
-    head = data.get("score")
-    if not isinstance(head, dict):
+    data = read_toml(path, ScoreError, "score")
+    top = Table(path, data, "", {"score", "event"}, ScoreError)
+    if not top.has("score"):
         raise ScoreError(f"{path}: missing table [score] (with duration_s)")
-    for key in head:
-        if key not in SCORE_KEYS:
-            close = difflib.get_close_matches(key, sorted(SCORE_KEYS), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise ScoreError(f"{path}: [score] unknown field '{key}'{hint}")
-    duration = head.get("duration_s")
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 < duration <= 3600:
-        raise ScoreError(f"{path}: [score] field 'duration_s' = {duration!r}: a number of seconds, 0 < value <= 3600")
-    voices = head.get("voices", 1)
-    if isinstance(voices, bool) or not isinstance(voices, int) or not 1 <= voices <= 64:
-        raise ScoreError(f"{path}: [score] field 'voices' = {voices!r}: a whole number 1 to 64")
+    head = Table(path, data["score"], "score.", SCORE_KEYS, ScoreError)
+    duration = head.number("duration_s", 0.0, MAX_DURATION_S, lo_open=True, unit="s")
+    voices = head.integer("voices", 1, MAX_VOICES, default=1)
+    bowl = head.text("bowl", "") or None
+    puja = head.text("puja", "") or None
     events_raw = data.get("event", [])
-    if not isinstance(events_raw, list):
+    if not isinstance(events_raw, list) or not all(isinstance(ev, dict) for ev in events_raw):
         raise ScoreError(f"{path}: 'event' must be an array of tables [[event]]")
-    lines = _event_lines(text)
+    lines = _event_lines(data_text(path))
     events = []
-    for i, ev in enumerate(events_raw):
+    for i, raw in enumerate(events_raw):
         where = f"{path}: event {i + 1} (line {lines[i] if i < len(lines) else '?'})"
-        for key in ev:
-            if key not in EVENT_KEYS:
-                close = difflib.get_close_matches(key, sorted(EVENT_KEYS), n=1)
-                hint = f" (did you mean '{close[0]}'?)" if close else ""
-                raise ScoreError(f"{where}: unknown field '{key}'{hint}")
-        t = ev.get("time_s")
-        if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or not 0 <= t <= duration:
-            raise ScoreError(f"{where}: field 'time_s' = {t!r}: seconds from 0 to duration_s = {duration:g}")
-        address = ev.get("address")
-        if not isinstance(address, str):
-            raise ScoreError(f"{where}: field 'address' = {address!r}: an OSC-style address such as '/bowl/0/force'")
-        if "value" in ev and "args" in ev:
+        ev = Table(where, raw, "", EVENT_KEYS, ScoreError)
+        t = ev.number("time_s", 0.0, duration, unit=f"s (0 to duration_s = {duration:g})")
+        address = ev.text("address")
+        if ev.has("value") and ev.has("args"):
             raise ScoreError(f"{where}: give 'value' or 'args', not both")
-        args = tuple(ev["args"]) if "args" in ev else ((ev["value"],) if "value" in ev else ())
+        if ev.has("args") and not isinstance(raw["args"], list):
+            raise ev.error("args", raw["args"], "must be a list of arguments")
+        args = tuple(raw["args"]) if ev.has("args") else ((raw["value"],) if ev.has("value") else ())
         try:
             parse(address, args, voices)
         except ControlError as exc:
-            raise ScoreError(f"{where}: field '{'args' if 'args' in ev else 'value'}': {exc}") from None
-        ramp = ev.get("ramp_s", 0.0)
-        if isinstance(ramp, bool) or not isinstance(ramp, (int, float)) or not 0 <= ramp <= 3600:
-            raise ScoreError(f"{where}: field 'ramp_s' = {ramp!r}: seconds, 0 to 3600")
+            raise ev.error("args" if ev.has("args") else "value", args[0] if len(args) == 1 else list(args),
+                           str(exc)) from None
+        ramp = ev.number("ramp_s", 0.0, MAX_DURATION_S, default=0.0, unit="s")
         if ramp > 0 and not (address.rsplit("/", 1)[-1] in RAMPABLE or address == "/gain"):
-            raise ScoreError(f"{where}: field 'ramp_s': only force, speed and /gain can ramp, not {address}")
+            raise ev.error("ramp_s", ramp, f"only force, speed and /gain can ramp, not {address}")
         events.append((float(t), address, args, float(ramp)))
     events.sort(key=lambda e: e[0])
-    return Score(float(duration), voices, head.get("bowl"), head.get("puja"), events)
+    return Score(float(duration), voices, bowl, puja, events)
+
+
+def data_text(path) -> str:
+    """The file's text (for the line numbers of its events; read_toml has checked it)."""
+    return Path(path).read_bytes().decode("utf-8", errors="replace")
 
 
 def expand(score: Score, sample_rate: float) -> list:

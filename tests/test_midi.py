@@ -120,7 +120,7 @@ def test_map_file_changes_keys_and_rejects_unknown_ones(tmp_path):
     assert load_midi_map(good).mode == "strike"
     bad = tmp_path / "b.toml"
     bad.write_text('[midi]\nmod = "strike"\n')
-    with pytest.raises(ValueError, match="did you mean 'mode'"):
+    with pytest.raises(ValueError, match="did you mean 'midi.mode'"):
         load_midi_map(bad)
     bad.write_text('[midi]\nchannel = 17\n')
     with pytest.raises(ValueError, match="0 \\(all\\) or 1 to 16"):
@@ -147,11 +147,15 @@ def test_live_midi_over_jack_virtual_ports(jack_server):
     midi = MidiInput(proc, port="sb-keys", api="jack").start()
     try:
         time.sleep(0.3)
-        keys.send_message([0x90, 62, 30])  # soft note on: rub
-        keys.send_message([0xB0, 1, 127])  # mod wheel: force to the top
-        keys.send_message([0xF8])  # clock: ignored
-        keys.send_message([0x90, 200])  # malformed: ignored and counted
-        keys.send_message([0x80, 62, 0])  # note off: lift
+        # one message per JACK period: rtmidi's JACK *output* repeats or loses
+        # messages sent within one period (seen on the sending port, not ours)
+        for message in ([0x90, 62, 30],  # soft note on: rub
+                        [0xB0, 1, 127],  # mod wheel: force to the top
+                        [0xF8],  # clock: ignored
+                        [0x90, 200],  # malformed: ignored and counted
+                        [0x80, 62, 0]):  # note off: lift
+            keys.send_message(message)
+            time.sleep(0.02)
         deadline = time.monotonic() + 3
         while midi.handled < 3 and time.monotonic() < deadline:
             time.sleep(0.02)

@@ -35,13 +35,13 @@ def test_ramp_reaches_its_value():
 
 @pytest.mark.parametrize("body,fragment", [
     ('[score]\nduration_s = 5\n[[event]]\ntime_s = 1\naddress = "/bowl/0/force"\nvalue = -2\n',
-     "event 1 (line 3): field 'value': /bowl/0/force: -2 is out of range"),
-    ('[score]\nduration_s = 5\n[[event]]\ntime_s = 9\naddress = "/bowl/0/press"\n', "field 'time_s' = 9"),
+     "event 1 (line 3): key 'value' = -2: /bowl/0/force: -2 is out of range: allowed 0 to 20 N"),
+    ('[score]\nduration_s = 5\n[[event]]\ntime_s = 9\naddress = "/bowl/0/press"\n', "key 'time_s' = 9"),
     ('[score]\nduration_s = 5\n[[event]]\ntime_s = 1\nadress = "/bowl/0/press"\n', "did you mean 'address'"),
-    ('[score]\nduration = 5\n', "did you mean 'duration_s'"),
+    ('[score]\nduration = 5\n', "did you mean 'score.duration_s'"),
     ('[score]\nduration_s = 5\n[[event]]\ntime_s = 1\naddress = "/bowl/0/press"\nramp_s = 2\n',
      "only force, speed and /gain can ramp"),
-    ('[scor]\n', "unknown table"),
+    ('[scor]\n', "unknown key (did you mean 'score'?)"),
 ])
 def test_bad_scores_name_the_event_line_and_field(tmp_path, body, fragment):
     path = tmp_path / "s.toml"
