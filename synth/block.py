@@ -278,7 +278,7 @@ def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
     ctrl[v, K_VGAIN] = g
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def render_block(a, out, frames):
     """Render ``frames`` samples of every voice into ``out`` (frames x channels, float32).
 

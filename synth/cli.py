@@ -15,10 +15,19 @@ from pathlib import Path
 
 import numpy as np
 
+from singingbowl.params import BY_ID
+
 DEFAULTS = {
-    "bowl": "inacio-bowl2", "puja": "soft", "side": "external", "force": 3.0, "speed": 0.3,
+    "bowl": "inacio-bowl2", "puja": "soft", "side": "external", "force": BY_ID["force"].default,
+    "speed": BY_ID["speed"].default,
     "seconds": 12.0, "sample_rate": 48000.0,
 }
+
+
+def _param(option, pid):
+    """An argparse type for a declared parameter: its range from singingbowl.params."""
+    info = BY_ID[pid]
+    return _ranged(f"{option} ({info.unit})" if info.unit else option, info.minimum, info.maximum)
 
 
 def _ranged(name, lo, hi, kind=float, lo_open=False):
@@ -46,9 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--puja", default=None, help="puja preset name or .toml file (default soft)")
     r.add_argument("--side", choices=["external", "internal"], default=None,
                    help="rub outside (sings) or inside the rim (default external)")
-    r.add_argument("--force", type=_ranged("--force (N)", 0.0, 100.0), default=None,
+    r.add_argument("--force", type=_param("--force", "force"), default=None,
                    help="normal force F_N, N (default 3; 0 with --strike alone)")
-    r.add_argument("--speed", type=_ranged("--speed (m/s)", -5.0, 5.0), default=None,
+    r.add_argument("--speed", type=_param("--speed", "speed"), default=None,
                    help="puja speed along the rim, m/s, signed (default 0.3; 0 with --strike alone)")
     r.add_argument("--seconds", type=_ranged("--seconds", 0.0, 3600.0, lo_open=True),
                    default=None, help="duration, s (default 12)")
@@ -60,9 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--scheme", choices=["implicit", "explicit"], default="implicit",
                    help="contact/friction time stepping (default %(default)s; explicit is the paper's, use --dt 1e-6)")
     r.add_argument("--no-convective", action="store_true", help="leave out the convective terms of Eq. 11")
-    r.add_argument("--strike", type=_ranged("--strike (m/s)", 0.0, 10.0), default=None,
+    r.add_argument("--strike", type=_param("--strike", "strike"), default=None,
                    help="launch the puja at the rim at this speed, m/s (with --force the rub starts from the strike)")
-    r.add_argument("--listener", type=_ranged("--listener (deg)", -360.0, 360.0), nargs="+", metavar="DEG",
+    r.add_argument("--listener", type=_param("--listener", "listener_left"), nargs="+", metavar="DEG",
                    help="listener azimuths, degrees (default -22.5 22.5: stereo)")
     r.add_argument("--format", choices=["float", "pcm24", "pcm16"], default="float",
                    help="sample format (default %(default)s)")
@@ -90,8 +99,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--voices", type=_ranged("--voices", 1, 64, int), default=8, help="voices (default 8)")
     p.add_argument("--bowl", default=DEFAULTS["bowl"], help="bowl preset of every voice at start")
     p.add_argument("--puja", default=DEFAULTS["puja"], help="puja preset of every voice at start")
-    p.add_argument("--gain-db", type=_ranged("--gain-db", -80.0, 24.0), default=-12.0,
-                   help="output gain, dB (default -12)")
+    p.add_argument("--gain-db", type=_param("--gain-db", "gain"), default=BY_ID["gain"].default,
+                   help="output gain, dB (default %(default)s)")
     p.add_argument("--osc-port", type=_ranged("--osc-port", 0, 65535, int), help="listen for OSC on this UDP port")
     p.add_argument("--osc-host", default="127.0.0.1", help="OSC address to listen on (default 127.0.0.1)")
     p.add_argument("--midi-port", metavar="NAME", help="open this MIDI input port (part of its name)")

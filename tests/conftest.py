@@ -35,3 +35,10 @@ def rng():
 
 
 from jackserver import jack_server  # noqa: E402,F401  (fixture for the real-time tests)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every test that runs on the JACK server carries the ``realtime`` marker."""
+    for item in items:
+        if "jack_server" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.realtime)
