@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 
 from singingbowl import BowlEngine
+from singingbowl.layout import C_MASS, C_STIFF, state_layout
 
 
 def damped(bowl, zeta=0.02):
@@ -25,7 +26,14 @@ def run_engine(bowl, puja, seconds, *, force=3.0, speed=0.3, side="external", sa
 
 def modal_energies(engine):
     """Energy per mode pair (J) from the engine's state."""
-    n = engine.bowl.n_modes
-    st, c = engine.state, engine.coef
-    qa, va, qb, vb = st[:n], st[n:2 * n], st[2 * n:3 * n], st[3 * n:4 * n]
-    return 0.5 * (c[0, 6] * va**2 + c[0, 8] * qa**2 + c[1, 6] * vb**2 + c[1, 8] * qb**2)
+    qa, va, qb, vb = (modal_block(engine, key) for key in ("qa", "va", "qb", "vb"))
+    c = engine.coef
+    return 0.5 * (c[0, C_MASS] * va**2 + c[0, C_STIFF] * qa**2 + c[1, C_MASS] * vb**2 + c[1, C_STIFF] * qb**2)
+
+
+def modal_block(engine_or_state, key, n=None):
+    """The N values of block ``key`` ("qa", "va", "qb", "vb", "cos_n", "sin_n") of a state vector."""
+    state = getattr(engine_or_state, "state", engine_or_state)
+    n = engine_or_state.bowl.n_modes if n is None else n
+    start = getattr(state_layout(n), key)
+    return state[start:start + n]

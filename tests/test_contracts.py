@@ -248,3 +248,20 @@ def test_ranges_come_from_the_parameter_table(tmp_path, capsys):
                        f'force_n = {force.maximum + 1}\n')
     with pytest.raises(sb.PresetError, match=f"<= {force.maximum}"):
         sb.presets.load_playing(playing)
+
+
+def test_the_kernels_fused_energy_pass_agrees_with_rim_helpers():
+    """The kernel computes the modal energy and rim displacement in its own fused
+    pass (for speed); they agree with the one reference copy in singingbowl.rim."""
+    from singingbowl.rim import modal_energy, rim_displacement
+
+    e = engine()
+    e.launch(1.0)
+    n = 4800
+    _, diag = e.run(np.full(n, 3.0), np.full(n, 0.3))
+    names = sb.layout.DIAG_NAMES
+    e_kernel = diag[names.index("energy_modal"), -1]
+    assert e_kernel == pytest.approx(modal_energy(e.state, e.coef, e.bowl.n_modes), rel=1e-12)
+    delta = diag[names.index("penetration"), -1]
+    L = e.layout
+    assert delta == pytest.approx(rim_displacement(e.state, L.n) - e.state[L.z], rel=1e-9, abs=1e-18)

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from singingbowl.layout import P_SIDE
 from singingbowl.synth import commands as C
 from singingbowl.synth.control import ControlError
 from singingbowl.synth.processor import Processor
@@ -80,7 +81,7 @@ def test_gain_change_is_smoothed(proc):
 
 def test_side_switch_lifts_moves_and_presses_again(proc):
     out = play(proc, 9.0, RUB + [(int(4.0 * FS), "/bowl/0/side", ("internal",))])
-    assert proc.pool.arrays.params[0, 8] == -1.0, "now inside"
+    assert proc.pool.arrays.params[0, P_SIDE] == -1.0, "now inside"
     assert proc.pool.ctrl[0, C.K_ON_RIM] == 1.0, "and pressing again"
     level = lambda a, b: np.abs(out[int(a * FS):int(b * FS)]).max()
     assert level(8.5, 9.0) < 0.5 * level(3.5, 4.0), "inside it stops singing"

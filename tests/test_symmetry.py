@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import singingbowl as sb
+from helpers import modal_block
 
 
 def test_reversing_the_travel_mirrors_the_motion(bowl2):
@@ -11,9 +12,13 @@ def test_reversing_the_travel_mirrors_the_motion(bowl2):
     fwd = sb.simulate(bowl2, "soft", speed=0.3, duration=1.0, listener=[30.0, -30.0])
     rev = sb.simulate(bowl2, "soft", speed=-0.3, duration=1.0, listener=[30.0, -30.0])
     n = bowl2.n_modes
-    scale = np.abs(fwd.state[:4 * n]).max()
-    np.testing.assert_allclose(rev.state[:2 * n], fwd.state[:2 * n], atol=1e-9 * scale, rtol=0)
-    np.testing.assert_allclose(rev.state[2 * n:4 * n], -fwd.state[2 * n:4 * n], atol=1e-9 * scale, rtol=0)
+    family_a = {k: modal_block(fwd.state, k, n) for k in ("qa", "va")}
+    scale = max(np.abs(modal_block(fwd.state, k, n)).max() for k in ("qa", "va", "qb", "vb"))
+    for k in ("qa", "va"):
+        np.testing.assert_allclose(modal_block(rev.state, k, n), family_a[k], atol=1e-9 * scale, rtol=0)
+    for k in ("qb", "vb"):
+        np.testing.assert_allclose(modal_block(rev.state, k, n), -modal_block(fwd.state, k, n), atol=1e-9 * scale,
+                                   rtol=0)
     np.testing.assert_allclose(rev.listener[0], fwd.listener[1], atol=1e-9 * np.abs(fwd.listener).max())
     np.testing.assert_allclose(rev["friction_force"], -fwd["friction_force"], atol=1e-9 * 3)
     np.testing.assert_allclose(rev["radial_force"], fwd["radial_force"], atol=1e-9 * 3)

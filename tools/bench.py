@@ -1,6 +1,6 @@
 """Kernel speed: wall time per simulated second, and compile/cache start-up time.
 
-Usage: python tools/bench.py [--seconds S] [--out bench.json]
+Usage: python tools/bench.py [--seconds S] [--out bench.json] [--against GITREF [--rounds K]]
 
 Reports, in one run, for one bowl (inacio-bowl2, soft puja, external rub):
 - the reference step (explicit, dt = 1e-6 s, output at 50 kHz, 20 sub-steps),
@@ -8,6 +8,12 @@ Reports, in one run, for one bowl (inacio-bowl2, soft puja, external rub):
 as seconds of wall time per simulated second, the speed-up over real time and
 nanoseconds per sub-step; and the start-up time of a fresh process (import and
 first call: compile, or load from Numba's cache).
+
+``--against GITREF`` compares with another commit in the same run: the kernel
+timings of this tree and of a worktree of GITREF run in alternating child
+processes, ``--rounds`` times each (this shared machine's speed drifts by
+several per cent within minutes), and the report gives each setting's best
+time for both and their ratio.
 """
 
 from __future__ import annotations
@@ -69,18 +75,66 @@ def startup_time(cold: bool) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+SETTINGS = (
+    ("reference", 50000.0, 20, "explicit", True),
+    ("reference (no diagnostics)", 50000.0, 20, "explicit", False),
+    ("live default", 48000.0, DEFAULT_SUBSTEPS, "implicit", False),
+    ("live default + diagnostics", 48000.0, DEFAULT_SUBSTEPS, "implicit", True),
+    ("implicit at dt=1e-6", 50000.0, 20, "implicit", False),
+)
+
+
+def kernel_rows(seconds):
+    return [time_setting(name, fs, m, scheme, seconds, diag) for name, fs, m, scheme, diag in SETTINGS]
+
+
+def _child_rows(tree, seconds):
+    code = (f"import json, sys; sys.path.insert(0, {tree!r}); sys.argv = ['bench'];"
+            f"import importlib.util as u; s = u.spec_from_file_location('b', {os.path.abspath(__file__)!r});"
+            f"b = u.module_from_spec(s); s.loader.exec_module(b); print(json.dumps(b.kernel_rows({seconds})))")
+    env = dict(os.environ, PYTHONPATH=tree)
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=tree, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def compare(ref, rounds, seconds):
+    """Best ns per sub-step per setting for this tree and a worktree of ``ref``, alternating."""
+    import tempfile
+
+    root = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+    base = tempfile.mkdtemp(prefix="sb-bench-base-")
+    subprocess.run(["git", "-C", root, "worktree", "add", "--detach", base, ref], check=True, capture_output=True)
+    try:
+        best = {"this": {}, ref: {}}
+        for _ in range(rounds):
+            for label, tree in (("this", root), (ref, base)):
+                for row in _child_rows(tree, seconds):
+                    old = best[label].get(row["setting"], float("inf"))
+                    best[label][row["setting"]] = min(old, row["ns_per_substep"])
+        rows = [{"setting": name, "ns_per_substep_this": best["this"][name], f"ns_per_substep_{ref}": best[ref][name],
+                 "ratio_this_over_ref": best["this"][name] / best[ref][name]} for name, *_ in SETTINGS]
+        return {"against": ref, "rounds": rounds, "rows": rows}
+    finally:
+        subprocess.run(["git", "-C", root, "worktree", "remove", "--force", base], capture_output=True)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per timing")
     parser.add_argument("--out", default="bench.json", help="JSON report path")
+    parser.add_argument("--against", metavar="GITREF", help="also time this commit, alternating, and give ratios")
+    parser.add_argument("--rounds", type=int, default=4, help="alternations with --against (default 4)")
     args = parser.parse_args(argv)
-    rows = [
-        time_setting("reference", 50000.0, 20, "explicit", args.seconds, True),
-        time_setting("reference (no diagnostics)", 50000.0, 20, "explicit", args.seconds, False),
-        time_setting("live default", 48000.0, DEFAULT_SUBSTEPS, "implicit", args.seconds, False),
-        time_setting("live default + diagnostics", 48000.0, DEFAULT_SUBSTEPS, "implicit", args.seconds, True),
-        time_setting("implicit at dt=1e-6", 50000.0, 20, "implicit", args.seconds, False),
-    ]
+    if args.against:
+        report = compare(args.against, args.rounds, args.seconds)
+        for r in report["rows"]:
+            print(f"{r['setting']:28s} this {r['ns_per_substep_this']:6.1f} ns  {args.against} "
+                  f"{r[f'ns_per_substep_{args.against}']:6.1f} ns  ratio {r['ratio_this_over_ref']:.3f}")
+        with open(args.out, "w") as fh:
+            json.dump(report, fh, indent=2)
+        print(f"wrote {args.out}")
+        return
+    rows = kernel_rows(args.seconds)
     startup = {"cold_compile_s": startup_time(True), "warm_cache_s": startup_time(False)}
     report = {"bowl": "inacio-bowl2 (7 pairs)", "puja": "soft", "cpu_count": os.cpu_count(),
               "settings": rows, "startup": startup,
