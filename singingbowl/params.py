@@ -92,10 +92,16 @@ PARAMETERS = (
     ParamInfo("side", "Rubbing side", "", -1.0, 1.0, 1.0, "choice", 0.0, choices=("external", "internal")),
     ParamInfo("contact", "Puja on the rim", "", 0.0, 1.0, 0.0, "toggle", 0.050),
     ParamInfo("strike", "Strike speed", "m/s", 0.0, 5.0, 1.0, "linear", 0.0),
+    # 9 deg: n theta for n = 2..8 is 18..72 deg, so both members of every pair
+    # (cos n theta: A, sin n theta: B) take at least a tenth of a strike's energy
+    ParamInfo("contact_angle", "Where the puja meets the rim, in the bowl's frame", "deg", -180.0, 180.0, 9.0,
+              "linear", 0.0),
     ParamInfo("bowl", "Bowl preset", "", taper="choice"),
     ParamInfo("puja", "Puja preset", "", taper="choice"),
-    ParamInfo("listener_left", "Left listener azimuth", "deg", -180.0, 180.0, -22.5, "linear", 0.0, False),
-    ParamInfo("listener_right", "Right listener azimuth", "deg", -180.0, 180.0, 22.5, "linear", 0.0, False),
+    # +-81 deg: n alpha stays 9 deg or more from a node of cos or sin for n = 2..8,
+    # so each channel hears both members of every pair (see docs/physics.md)
+    ParamInfo("listener_left", "Left listener azimuth", "deg", -180.0, 180.0, -81.0, "linear", 0.0, False),
+    ParamInfo("listener_right", "Right listener azimuth", "deg", -180.0, 180.0, 81.0, "linear", 0.0, False),
     ParamInfo("gain", "Output gain (full scale per m/s of rim velocity)", "dB", -80.0, 24.0, -12.0,
               "linear", 0.010, False),
     ParamInfo("transpose", "Bowl transposition", "semitones", -12.0, 12.0, 0.0, "linear", 0.0),

@@ -9,6 +9,7 @@ import numpy as np
 from .engine import BowlEngine
 from .layout import DIAG_NAMES, N_DIAG, STATUS_OK
 from .model import Bowl, Listener, Puja
+from .params import BY_ID
 from .presets import load_bowl, load_puja
 
 
@@ -78,7 +79,7 @@ def _per_sample(name, value, n):
 
 def simulate(bowl="inacio-bowl2", puja="soft", *, side="external", force=3.0, speed=0.3,
              duration=1.0, sample_rate=48000.0, dt=None, substeps=None, scheme="implicit",
-             convective=True, listener=None, strike=None, state=None, block_size=None,
+             convective=True, listener=None, strike=None, contact_angle=None, state=None, block_size=None,
              diagnostics=True, progress=None) -> SimulationResult:
     """Rub or strike a bowl and return what a listener hears and what the model did.
 
@@ -109,11 +110,19 @@ def simulate(bowl="inacio-bowl2", puja="soft", *, side="external", force=3.0, sp
     convective : bool
         Include the convective terms of Eq. 11.
     listener : Listener or sequence of float, optional
-        Listener azimuths in degrees (default stereo at -22.5 and +22.5).
+        Listener azimuths in degrees, in the bowl's frame (default stereo at
+        -81 and +81: see :class:`singingbowl.Listener`).
     strike : float, optional
         Launch the puja at the rim with this speed, m/s (a strike; with
         ``force > 0`` the rub starts from the strike). Without it, the puja
         starts at rest on the rim and the push starts at t = 0.
+    contact_angle : float, optional
+        Where the puja meets the rim at the start, degrees in the bowl's frame
+        (the A family's radial shape is cos n theta): the strike lands there
+        and the rub starts there. Default 9 degrees
+        (:data:`singingbowl.params.BY_ID` ``["contact_angle"]``): every pair
+        n = 2..8 is then struck on both members. Not with ``state`` (a resumed
+        run continues from its own angle).
     state : np.ndarray, optional
         State to resume from (``SimulationResult.state``).
     block_size : int, optional
@@ -141,7 +150,12 @@ def simulate(bowl="inacio-bowl2", puja="soft", *, side="external", force=3.0, sp
     if np.any(force < 0):
         raise ValueError("force: the normal force F_N must be >= 0 N (use side to choose the direction)")
     if state is not None:
+        if contact_angle is not None:
+            raise ValueError("contact_angle: a resumed run continues from the angle in its state; give one or the other")
         engine.set_state(state)
+    else:
+        angle = BY_ID["contact_angle"].default if contact_angle is None else contact_angle
+        engine.contact_angle = np.deg2rad(BY_ID["contact_angle"].check(angle, "contact_angle (deg)"))
     if strike is not None:
         engine.launch(float(strike))
     e0 = engine.energy()
@@ -165,6 +179,8 @@ def simulate(bowl="inacio-bowl2", puja="soft", *, side="external", force=3.0, sp
         "duration_s": n / sample_rate, "force_n": force, "speed_m_per_s": speed,
         "strike_m_per_s": float("nan") if strike is None else float(strike),
         "listener_azimuths_deg": np.asarray(engine.listener.azimuths_deg), "initial_energy_j": e0,
+        "contact_angle_deg": float("nan") if state is not None else float(np.rad2deg(
+            np.arctan2(np.sin(np.deg2rad(angle)), np.cos(np.deg2rad(angle))))),
         "radius_m": bowl.radius_m, "orders": np.asarray(bowl.orders),
         "contact_stiffness_n_per_m": puja.contact_stiffness_n_per_m,
         "contact_damping_n_s_per_m": puja.contact_damping_n_s_per_m, "puja_mass_kg": puja.mass_kg,

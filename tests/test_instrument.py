@@ -67,9 +67,11 @@ def test_pressing_makes_it_sing_and_lifting_lets_it_ring(proc):
 
 def test_force_change_is_smoothed_no_click(proc):
     out = play(proc, 5.0, RUB + [(int(4.5 * FS), "/bowl/0/force", (6.0,))])
-    steady = np.abs(np.diff(out[int(4.0 * FS):int(4.5 * FS), 0])).max()
-    around = np.abs(np.diff(out[int(4.5 * FS):int(4.6 * FS), 0])).max()
-    assert around < 1.5 * steady
+    def slope(a, b):  # largest sample step relative to the level: a click stands out
+        x = out[int(a * FS):int(b * FS), 0]
+        return np.abs(np.diff(x)).max() / np.abs(x).max()
+
+    assert slope(4.5, 4.6) < 1.5 * slope(4.4, 4.5)
 
 
 def test_gain_change_is_smoothed(proc):

@@ -9,8 +9,9 @@ from helpers import modal_block
 
 def test_reversing_the_travel_mirrors_the_motion(bowl2):
     """theta -> -theta maps family A to itself and B to -B (cos even, sin odd)."""
-    fwd = sb.simulate(bowl2, "soft", speed=0.3, duration=1.0, listener=[30.0, -30.0])
-    rev = sb.simulate(bowl2, "soft", speed=-0.3, duration=1.0, listener=[30.0, -30.0])
+    # mirror about theta = 0: the puja starts there
+    fwd = sb.simulate(bowl2, "soft", speed=0.3, duration=1.0, listener=[30.0, -30.0], contact_angle=0.0)
+    rev = sb.simulate(bowl2, "soft", speed=-0.3, duration=1.0, listener=[30.0, -30.0], contact_angle=0.0)
     n = bowl2.n_modes
     family_a = {k: modal_block(fwd.state, k, n) for k in ("qa", "va")}
     scale = max(np.abs(modal_block(fwd.state, k, n)).max() for k in ("qa", "va", "qb", "vb"))
