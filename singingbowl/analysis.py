@@ -83,20 +83,54 @@ def dominant_frequency(x, sample_rate, f_lo=20.0):
     return float(k * sample_rate / n)
 
 
-def beat_frequency(x, sample_rate, carrier_hz, f_max=20.0):
-    """Frequency (Hz) of the amplitude modulation of ``x`` around ``carrier_hz``.
-
-    The envelope is the magnitude of the analytic signal after a band-pass
-    round the carrier (FFT mask +-30 %); its dominant frequency is returned.
-    """
+def band_envelope(x, sample_rate, f_lo, f_hi):
+    """Envelope of the part of ``x`` between ``f_lo`` and ``f_hi`` (Hz): the
+    magnitude of its analytic signal (FFT band mask), in the units of ``x``."""
     x = np.asarray(x, dtype=np.float64)
     n = len(x)
     spec = np.fft.fft(x)
     f = np.fft.fftfreq(n, 1 / sample_rate)
-    mask = (f > 0.7 * carrier_hz) & (f < 1.3 * carrier_hz)
-    analytic = np.fft.ifft(np.where(mask, 2 * spec, 0))
-    env = np.abs(analytic)
-    env_spec = np.abs(np.fft.rfft((env - env.mean()) * np.hanning(n)))
+    mask = (f > f_lo) & (f < f_hi)
+    return np.abs(np.fft.ifft(np.where(mask, 2 * spec, 0)))
+
+
+def band_power(x, sample_rate, f_lo, f_hi):
+    """Mean power of the part of ``x`` between ``f_lo`` and ``f_hi`` (Hz), units of x squared."""
+    x = np.asarray(x, dtype=np.float64)
+    spec = np.abs(np.fft.rfft(x)) ** 2
+    f = np.fft.rfftfreq(len(x), 1 / sample_rate)
+    sel = (f > f_lo) & (f < f_hi)
+    return float(2 * spec[sel].sum() / len(x) ** 2)
+
+
+def band_centroid(x, sample_rate, f_lo, f_hi):
+    """Power-weighted mean frequency (Hz) of ``x`` between ``f_lo`` and ``f_hi``:
+    the pitch a listener hears of a beating pair (the time average of the
+    instantaneous frequency weighted by the squared envelope)."""
+    x = np.asarray(x, dtype=np.float64)
+    spec = np.abs(np.fft.rfft(x * np.hanning(len(x)))) ** 2
+    f = np.fft.rfftfreq(len(x), 1 / sample_rate)
+    sel = (f > f_lo) & (f < f_hi)
+    return float((spec[sel] * f[sel]).sum() / spec[sel].sum())
+
+
+def beat_frequency(x, sample_rate, carrier_hz, f_max=20.0, band=None):
+    """Frequency (Hz) of the amplitude modulation of ``x`` around ``carrier_hz``.
+
+    The envelope is the magnitude of the analytic signal after a band-pass
+    round the carrier (FFT mask ``band = (f_lo, f_hi)``, default +-30 %); the
+    dominant frequency of its logarithm, less a quadratic trend (the decay of
+    a strike, the growth of a rub), is returned.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n = len(x)
+    f_lo, f_hi = band if band is not None else (0.7 * carrier_hz, 1.3 * carrier_hz)
+    env = band_envelope(x, sample_rate, f_lo, f_hi)
+    # the modulation of the log envelope about its trend (a decay or growth)
+    t = np.arange(n) / sample_rate
+    log_env = np.log(env + 1e-30 * env.max() + 1e-300)
+    detrended = log_env - np.polyval(np.polyfit(t, log_env, 2), t)
+    env_spec = np.abs(np.fft.rfft(detrended * np.hanning(n)))
     fe = np.fft.rfftfreq(n, 1 / sample_rate)
     env_spec[(fe < 0.2) | (fe > f_max)] = 0
     k = int(np.argmax(env_spec))

@@ -194,10 +194,10 @@ class Listener:
     """Fixed listeners round the bowl.
 
     Azimuths are in the bowl's frame (the A family's radial shape is
-    cos n theta). The default pair, -81 and +81 degrees, keeps every order
-    n = 2..8 at least 9 degrees (in n alpha) from a node of either member, so
-    that both channels hear both members of every pair and a split pair beats
-    in both (in opposite phase: stereo beating).
+    cos n theta). The default pair, -27 and +27 degrees, with the default
+    contact angle of 9 degrees: each channel hears the weaker member of every
+    pair n = 2..8 within 10 dB of the stronger, so every split pair beats in
+    both channels, in opposite phase (B changes sign between them).
 
     Each channel hears the radial rim velocity at azimuth ``alpha`` weighted
     per mode by the bowl's ``radiation_weight``; see ``docs/physics.md`` for
@@ -205,7 +205,7 @@ class Listener:
     Nyquist frequency are left out of the listener to avoid aliasing.
     """
 
-    azimuths_deg: tuple = (-81.0, 81.0)
+    azimuths_deg: tuple = (-27.0, 27.0)
     max_fraction_of_nyquist: float = 0.95
 
     def mode_weights(self, bowl: Bowl, sample_rate: float) -> np.ndarray:

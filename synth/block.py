@@ -31,10 +31,11 @@ import math  # noqa: E402
 
 from singingbowl.kernel import advance_bowl  # noqa: E402
 from singingbowl.layout import P_SIDE, STATUS_OK  # noqa: E402
-from singingbowl.rim import modal_energy, place_puja, reset_state  # noqa: E402
+from singingbowl.rim import modal_energy, place_puja, reset_state, set_contact_angle  # noqa: E402
 
 from .commands import (  # noqa: E402
     CMD_FORCE,
+    CMD_ANGLE,
     CMD_GAIN,
     CMD_LIFT,
     CMD_LISTENER,
@@ -54,6 +55,7 @@ from .commands import (  # noqa: E402
     G_GAP_M,
     G_LIFT_SAMPLES,
     K_FORCE,
+    K_ANGLE,
     K_FORCE_T,
     K_ON_RIM,
     K_PHASE,
@@ -193,6 +195,14 @@ def _apply_command(code, v, value, a):
                 ctrl[v, K_PEND_STRIKE] = value  # strike the new bowl, once loaded
             else:
                 _strike(states[v], n, side, value)
+    elif code == CMD_ANGLE:
+        # the contact point moves only with the puja off the rim (no jump
+        # under a pressing puja); the bowl keeps ringing in its own frame
+        if ctrl[v, K_ON_RIM] == 0.0 or ctrl[v, K_PHASE] == PHASE_FADING:
+            set_contact_angle(states[v], n, a.orders[v], value)
+            ctrl[v, K_ANGLE] = value
+        else:
+            stats[S_BAD_COMMANDS] += 1
     elif code == CMD_LOAD:
         slot = int(value)
         if slot < 0 or slot >= a.slot_busy.shape[0]:
@@ -239,6 +249,7 @@ def _end_phase(v, a):
     # load's fade short: the preset still loads), and reset the voice
     _load_slot(a, v)
     reset_state(states[v], n)
+    set_contact_angle(states[v], n, a.orders[v], ctrl[v, K_ANGLE])
     ctrl[v, K_FORCE] = 0.0
     ctrl[v, K_VGAIN_T] = 1.0
     ctrl[v, K_SIDE_T] = params[v, P_SIDE]

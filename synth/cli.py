@@ -71,8 +71,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-convective", action="store_true", help="leave out the convective terms of Eq. 11")
     r.add_argument("--strike", type=_param("--strike", "strike"), default=None,
                    help="launch the puja at the rim at this speed, m/s (with --force the rub starts from the strike)")
+    angle = r.add_mutually_exclusive_group()
+    angle.add_argument("--contact-angle", type=_param("--contact-angle", "contact_angle"), metavar="DEG",
+                       help="where the puja meets the rim at the start, degrees in the bowl's frame: the strike "
+                            "lands there and the rub starts there (default 9: both members of every pair ring)")
+    angle.add_argument("--strike-angle", type=_param("--strike-angle", "contact_angle"), metavar="DEG",
+                       dest="contact_angle", help="the same, named for strikes")
     r.add_argument("--listener", type=_param("--listener", "listener_left"), nargs="+", metavar="DEG",
-                   help="listener azimuths, degrees (default -22.5 22.5: stereo)")
+                   help="listener azimuths, degrees in the bowl's frame (default -27 27: stereo)")
     r.add_argument("--format", choices=["float", "pcm24", "pcm16"], default="float",
                    help="sample format (default %(default)s)")
     r.add_argument("--gain-db", type=_ranged("--gain-db", -120.0, 120.0), default=0.0,
@@ -242,6 +248,7 @@ def _render(args, parser) -> int:
             args.bowl, args.puja, side=args.side, force=force, speed=speed, duration=args.seconds,
             sample_rate=float(args.sample_rate), dt=args.dt, substeps=args.substeps, scheme=args.scheme,
             convective=not args.no_convective, listener=args.listener, strike=args.strike,
+            contact_angle=args.contact_angle,
             block_size=4800, diagnostics=args.diagnostics is not None,
             progress=ProgressBar() if show else None,
         )

@@ -17,6 +17,7 @@ CMD_LOAD = 7  # value: preset slot; fade the voice out, load the slot, reset the
 CMD_GAIN = 8  # value: master gain, linear
 CMD_PANIC = 9  # every voice: fade out, lift and reset
 CMD_LISTENER = 10  # voice: output channel, value: its listener azimuth, rad
+CMD_ANGLE = 11  # value: contact angle in the bowl's frame, rad (taken while the puja is off the rim)
 
 RING_SIZE = 4096  # commands; a producer that finds it full drops and counts
 
@@ -35,8 +36,9 @@ RING_SIZE = 4096  # commands; a producer that finds it full drops and counts
     K_VGAIN_T,  # voice gain target
     K_RESETS,  # times this voice went unstable and was reset
     K_PEND_STRIKE,  # strike speed waiting for a preset load to finish, m/s
-) = range(13)
-N_CTRL = 13
+    K_ANGLE,  # contact angle the voice returns to after a load or reset, rad
+) = range(14)
+N_CTRL = 14
 
 PHASE_PLAY = 0.0
 PHASE_LIFTING = 1.0  # force easing off before the puja leaves the rim

@@ -5,9 +5,11 @@ Addresses (``<i>`` is a voice number or ``*`` for every voice)::
     /bowl/<i>/force  f        normal force, N (0 to 20)
     /bowl/<i>/speed  f        puja speed, m/s, signed (-2 to 2)
     /bowl/<i>/side   s|f      "external" / "internal" (or +1 / -1)
-    /bowl/<i>/press           put the puja on the rim and push
+    /bowl/<i>/press  [f]      put the puja on the rim and push [at this contact angle, deg]
     /bowl/<i>/lift            ease off and lift the puja
-    /bowl/<i>/strike f        strike at this speed, m/s (0 to 5)
+    /bowl/<i>/strike f [f]    strike at this speed, m/s (0 to 5) [at this contact angle, deg]
+    /bowl/<i>/angle  f        contact angle for the next press or strike, deg in the bowl's
+                              frame (-180 to 180; taken while the puja is off the rim)
     /bowl/<i>/preset s [s [f]] bowl preset name, optional puja preset name and
                               transposition in semitones (-12 to 12)
     /bowl/<i>/puja   s        puja preset name (same bowl)
@@ -100,6 +102,19 @@ def _voices(address, token, n_voices):
     return [v]
 
 
+def _angle(address, args, index):
+    """The contact angle argument (deg), as the list of its value in rad."""
+    info = BY_ID["contact_angle"]
+    deg = _number(address, args, index, "contact angle")
+    if not info.in_range(deg):
+        raise ControlError(f"{address}: contact angle {deg:g} is out of range: allowed {info.range_text()}")
+    return [math.radians(deg)]
+
+
+def _with_angle(angle, voice):
+    return [Command(C.CMD_ANGLE, voice, a) for a in angle]
+
+
 def parse(address: str, args, n_voices: int) -> list:
     """Actions for a control message.
 
@@ -132,7 +147,7 @@ def parse(address: str, args, n_voices: int) -> list:
         return [SetListener(az)]
     if len(parts) != 4 or parts[0] != "" or parts[1] != "bowl":
         raise ControlError(f"{address}: unknown address (known: /bowl/<i>/force|speed|side|press|lift|strike|"
-                           "preset|puja, /listener, /gain, /panic)")
+                           "preset|puja|angle, /listener, /gain, /panic)")
     voices = _voices(address, parts[2], n_voices)
     what = parts[3]
     if what == "force":
@@ -155,14 +170,26 @@ def parse(address: str, args, n_voices: int) -> list:
                 raise ControlError(f"{address}: side must be external or internal (or +1 / -1), got {value:g}")
             sign = value
         return [Command(C.CMD_SIDE, v, sign) for v in voices]
-    if what in ("press", "lift"):
+    if what == "lift":
         if args:
             raise ControlError(f"{address}: takes no arguments, got {len(args)}")
-        code = C.CMD_PRESS if what == "press" else C.CMD_LIFT
-        return [Command(code, v) for v in voices]
+        return [Command(C.CMD_LIFT, v) for v in voices]
+    if what == "press":
+        if len(args) > 1:
+            raise ControlError(f"{address}: takes at most one argument (contact angle, deg), got {len(args)}")
+        angle = _angle(address, args, 0) if args else []
+        return [c for v in voices for c in _with_angle(angle, v) + [Command(C.CMD_PRESS, v)]]
+    if what == "angle":
+        if len(args) != 1:
+            raise ControlError(f"{address}: needs one argument, the contact angle in degrees "
+                               f"({BY_ID['contact_angle'].range_text()})")
+        return [c for v in voices for c in _with_angle(_angle(address, args, 0), v)]
     if what == "strike":
+        if len(args) > 2:
+            raise ControlError(f"{address}: at most 2 arguments (speed m/s, contact angle deg), got {len(args)}")
         value = _ranged(address, args, "strike")
-        return [Command(C.CMD_STRIKE, v, value) for v in voices]
+        angle = _angle(address, args, 1) if len(args) > 1 else []
+        return [c for v in voices for c in _with_angle(angle, v) + [Command(C.CMD_STRIKE, v, value)]]
     if what == "preset":
         bowl = _text(address, args, 0, "bowl preset")
         puja = _text(address, args, 1, "puja preset") if len(args) > 1 else None
@@ -176,7 +203,7 @@ def parse(address: str, args, n_voices: int) -> list:
         puja = _text(address, args, 0, "puja preset")
         return [LoadPreset(v, None, puja) for v in voices]
     raise ControlError(f"{address}: unknown control {what!r} (known: force, speed, side, press, lift, strike, "
-                       "preset, puja)")
+                       "angle, preset, puja)")
 
 
 _TRANSPOSED = {}

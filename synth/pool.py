@@ -19,7 +19,7 @@ from singingbowl.contracts import check_array
 from singingbowl.engine import DEFAULT_SUBSTEPS, side_sign
 from singingbowl.layout import N_COEF_ROWS, P_SIDE, W_INV_N, W_N
 from singingbowl.model import Bowl, Puja
-from singingbowl.rim import place_puja, reset_state
+from singingbowl.rim import place_puja, reset_state, set_contact_angle
 from singingbowl.params import BY_ID, one_pole_coefficient
 
 from . import commands as C
@@ -135,6 +135,9 @@ class VoicePool:
         a.coefs[v], a.orders[v], a.params[v], a.works[v], a.weights[v] = self._engine_rows(bowl, puja, side)
         listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
         reset_state(a.states[v], self.n_modes)
+        angle = np.deg2rad(BY_ID["contact_angle"].default)
+        a.ctrl[v, C.K_ANGLE] = angle
+        set_contact_angle(a.states[v], self.n_modes, a.orders[v], angle)
         place_puja(a.states[v], self.n_modes, side_sign(side) * GAP_M, 0.0)
 
     # -- control ------------------------------------------------------------

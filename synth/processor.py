@@ -185,6 +185,8 @@ class Processor:
                     self._values[("gain", None)] = round(20 * np.log10(max(action.value, 1e-300)), 9)
                 elif action.code in (C.CMD_PRESS, C.CMD_LIFT):
                     self._values[("contact", action.voice)] = 1.0 if action.code == C.CMD_PRESS else 0.0
+                elif action.code == C.CMD_ANGLE:
+                    self._values[("contact_angle", action.voice)] = round(float(np.degrees(action.value)), 9)
                 elif key is not None:
                     self._values[(key, action.voice)] = action.value
             elif isinstance(action, LoadPreset):
@@ -217,6 +219,8 @@ class Processor:
             self.send(f"/bowl/{target}/side", value if isinstance(value, str) else float(value))
         elif pid in ("bowl", "puja"):
             self.send(f"/bowl/{target}/{'preset' if pid == 'bowl' else 'puja'}", value)
+        elif pid == "contact_angle":
+            self.send(f"/bowl/{target}/angle", float(value))
         elif pid == "transpose":
             for v in range(self.n_voices) if voice is None else [voice]:
                 self.send(f"/bowl/{v}/preset", self._values[("bowl", v)], self._values[("puja", v)], float(value))
@@ -260,6 +264,7 @@ class Processor:
             self.send(f"/bowl/{v}/force", float(vs["force"]))
             self.send(f"/bowl/{v}/speed", float(vs["speed"]))
             self.send(f"/bowl/{v}/side", vs["side"])
+            self.send(f"/bowl/{v}/angle", float(vs.get("contact_angle", BY_ID["contact_angle"].default)))
             self.send(f"/bowl/{v}/{'press' if vs['contact'] else 'lift'}")
             self._values[("strike", v)] = float(vs["strike"]) if "strike" in vs else None
         if apply_now:
