@@ -42,6 +42,9 @@ class StabilityResult:
         Mode order n with the largest share of that eigenvector.
     equilibrium : np.ndarray
         Steady state ``[a, b, a', b', Z, Z']``.
+    unstable : list of UnstableMode
+        Every unstable mode (growth rate > 0), fastest first; one entry per
+        complex-conjugate pair.
     """
 
     eigenvalues: np.ndarray
@@ -49,6 +52,16 @@ class StabilityResult:
     frequency_hz: float
     order: int
     equilibrium: np.ndarray
+    unstable: list = None
+
+
+@dataclass(frozen=True)
+class UnstableMode:
+    """One growing motion about steady sliding."""
+
+    order: int  # mode order n with the largest share of the eigenvector
+    frequency_hz: float  # |Im lambda| / (2 pi), in the turning frame, Hz
+    growth_rate: float  # Re lambda, 1/s
 
 
 def _rhs_factory(bowl: Bowl, puja: Puja, side: float, force_n: float, speed: float, convective: bool):
@@ -167,8 +180,19 @@ def steady_sliding_stability(bowl: Bowl, puja: Puja, side: str = "external", for
     lam, vec = np.linalg.eig(jac)
     order = np.argsort(-lam.real)
     lam, vec = lam[order], vec[:, order]
-    v = vec[:, 0]
-    share = np.abs(v[:nm]) ** 2 + np.abs(v[nm:2 * nm]) ** 2
+
+    def dominant_order(k):
+        v = vec[:, k]
+        share = np.abs(v[:nm]) ** 2 + np.abs(v[nm:2 * nm]) ** 2
+        return int(n[np.argmax(share)])
+
+    unstable = []
+    for k in range(len(lam)):
+        if lam[k].real <= 0:
+            break
+        if lam[k].imag < 0 and np.any(np.isclose(lam[:k], np.conj(lam[k]), rtol=1e-9, atol=1e-9)):
+            continue  # the other half of a conjugate pair
+        unstable.append(UnstableMode(dominant_order(k), float(abs(lam[k].imag) / (2 * np.pi)), float(lam[k].real)))
     return StabilityResult(eigenvalues=lam, growth_rate=float(lam[0].real),
                            frequency_hz=float(abs(lam[0].imag) / (2 * np.pi)),
-                           order=int(n[np.argmax(share)]), equilibrium=xe)
+                           order=dominant_order(0), equilibrium=xe, unstable=unstable)

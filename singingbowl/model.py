@@ -56,6 +56,14 @@ class Bowl:
         Wall thickness near the rim, m (scaling and the water-fill law).
     fill_level : float
         Water fill the frequencies and damping already include (0 empty to 1 full).
+    play_puja, play_force_n, play_speed_m_per_s : str, float, float
+        How to rub this bowl so that its (2,0) sings (a preset's ``[play]``
+        table): the puja preset, the normal force (N) and the speed (m/s) that
+        ``render``, the MIDI map and an OSC press use unless told otherwise.
+    play_sung_hz : float
+        The frequency this bowl sings at when rubbed so, Hz (measured in the
+        time domain: the puja's loading and the split pull it off the mean of
+        the (2,0) pair); the MIDI map tunes rubbed notes by it. NaN: unknown.
     """
 
     name: str
@@ -73,6 +81,10 @@ class Bowl:
     description: str = ""
     thickness_m: float = float("nan")
     fill_level: float = 0.0
+    play_puja: str = "soft"
+    play_force_n: float = 3.0
+    play_speed_m_per_s: float = 0.3
+    play_sung_hz: float = float("nan")
 
     def __post_init__(self):
         orders = tuple(int(n) for n in self.orders)

@@ -98,7 +98,8 @@ def _load_toml(path: Path) -> dict:
 
 
 def _top(path: Path, data: dict, table: str) -> dict:
-    top = _Reader(path, data, "", {"schema_version", table, "modes"} if table == "bowl" else {"schema_version", table})
+    top = _Reader(path, data, "", {"schema_version", table, "modes", "play"} if table == "bowl"
+                  else {"schema_version", table})
     version = data.get("schema_version")
     if version is None:
         raise top.error("schema_version", None, f"missing (this version reads schema_version = {SCHEMA_VERSION})")
@@ -139,6 +140,8 @@ MODE_KEYS = {
     "damping_ratio", "damping_ratio_a", "damping_ratio_b",
     "modal_mass", "modal_mass_kg", "modal_mass_scale", "radiation_weight", "notes",
 }
+#: a bowl's [play] table: how to rub it so that its (2,0) sings
+PLAY_KEYS = {"puja", "force_n", "speed_m_per_s", "sung_hz", "chosen"}
 MODAL_MASS_RULES = {"hemispherical-shell": hemispherical_mass_fraction, "ring": ring_mass_fraction}
 
 
@@ -216,12 +219,22 @@ def load_bowl(name_or_path=DEFAULT_BOWL) -> Bowl:
         fa, fb = fa * k, fb * k
         za, zb = za + WATER_DAMPING_FULL * fill, zb + WATER_DAMPING_FULL * fill
     m.text("notes", "")
+    play = _Reader(path, data.get("play", {}), "play.", PLAY_KEYS)
+    play_puja = play.text("puja", DEFAULT_PUJA)
+    play.text("chosen", "")
+    try:
+        _resolve(play_puja, "pujas")
+    except PresetError as exc:
+        raise play.error("puja", play_puja, str(exc)) from None
     return Bowl(
         name=b.text("name", path.stem), radius_m=0.5 * diameter, orders=tuple(orders),
         frequency_a_hz=fa, frequency_b_hz=fb, damping_a=za, damping_b=zb,
         mass_a_kg=masses, mass_b_kg=masses, radiation_weight=weight, mass_kg=mass,
         source=b.text("source", ""), description=b.text("description", ""), thickness_m=thickness,
-        fill_level=fill,
+        fill_level=fill, play_puja=play_puja,
+        play_force_n=play.parameter("force_n", BY_ID["force"]),
+        play_speed_m_per_s=play.parameter("speed_m_per_s", BY_ID["speed"]),
+        play_sung_hz=play.number("sung_hz", 0.0, 1e5, lo_open=True, default=float("nan"), unit="Hz"),
     )
 
 
@@ -303,6 +316,10 @@ def bowl_to_toml(bowl: Bowl) -> str:
         f"damping_ratio_a = {_toml_list(bowl.damping_a, 4)}", f"damping_ratio_b = {_toml_list(bowl.damping_b, 4)}",
         f"modal_mass_kg = {_toml_list(bowl.mass_a_kg, 6)}",
         f"radiation_weight = {_toml_list(bowl.radiation_weight, 4)}", "",
+        "[play]", f"puja = {_toml_text(bowl.play_puja)}", f"force_n = {bowl.play_force_n:g}",
+        f"speed_m_per_s = {bowl.play_speed_m_per_s:g}",
+    ] + ([f"sung_hz = {bowl.play_sung_hz:.6g}"] if math.isfinite(bowl.play_sung_hz) else []) + [
+        "",
     ]
     if not np.allclose(bowl.mass_a_kg, bowl.mass_b_kg):
         raise ValueError("bowl_to_toml: presets hold one modal mass per order (A and B alike)")

@@ -18,9 +18,7 @@ import numpy as np
 from singingbowl.params import BY_ID
 
 DEFAULTS = {
-    "bowl": "inacio-bowl2", "puja": "soft", "side": "external", "force": BY_ID["force"].default,
-    "speed": BY_ID["speed"].default,
-    "seconds": 12.0, "sample_rate": 48000.0,
+    "bowl": "inacio-bowl2", "puja": "soft", "side": "external", "seconds": 12.0, "sample_rate": 48000.0,
 }
 
 
@@ -219,9 +217,24 @@ def _apply_playing_preset(args) -> None:
             setattr(args, opt, play[key])
     if args.strike is None and play.get("strike_m_per_s"):
         args.strike = play["strike_m_per_s"]
-    for opt in ("bowl", "puja", "side", "seconds"):
+    for opt in ("bowl", "side", "seconds"):
         if getattr(args, opt) is None:
             setattr(args, opt, DEFAULTS[opt])
+    if args.score or args.midi:
+        if args.puja is None:
+            args.puja = DEFAULTS["puja"]
+        return
+    # what is still unset comes from the bowl's own playing defaults (its [play] table)
+    from singingbowl import load_bowl
+
+    bowl = load_bowl(args.bowl)
+    strike_only = args.strike is not None and args.force is None
+    if args.puja is None:
+        args.puja = DEFAULTS["puja"] if strike_only else bowl.play_puja
+    if args.force is None:
+        args.force = 0.0 if strike_only else bowl.play_force_n
+    if args.speed is None:
+        args.speed = 0.0 if strike_only else bowl.play_speed_m_per_s
 
 
 def _render(args, parser) -> int:
@@ -237,9 +250,7 @@ def _render(args, parser) -> int:
         return 2
     if args.score or args.midi:
         return _render_instrument(args, parser)
-    strike_only = args.strike is not None and args.force is None
-    force = args.force if args.force is not None else (0.0 if strike_only else DEFAULTS["force"])
-    speed = args.speed if args.speed is not None else (0.0 if strike_only else DEFAULTS["speed"])
+    force, speed = args.force, args.speed
     if args.dt is not None and args.dt * args.sample_rate > 1:
         parser.error(f"--dt must be <= 1/--sample-rate = {1 / args.sample_rate:.3g} s, got {args.dt}")
     show = args.progress if args.progress is not None else (sys.stderr.isatty() and args.seconds > 2)

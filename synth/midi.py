@@ -57,16 +57,22 @@ class MidiMap:
     bank: tuple = ("scaled-60", "wang-large-67", "inacio-bowl4", "scaled-110", "scaled-145", "terwagne-tibet2",
                    "inacio-bowl1", "terwagne-tibet1", "inacio-bowl2", "terwagne-tibet3", "terwagne-tibet4",
                    "inacio-bowl3", "scaled-600")
-    puja: str = "soft"
+    puja: str = ""  # puja for rubbing; "": each bowl's own (its [play] table)
     strike_puja: str = "rigid"
     max_shift_semitones: float = 4.0
     strike_speed_min_m_per_s: float = 0.1
-    strike_speed_max_m_per_s: float = 2.0
+    strike_speed_max_m_per_s: float = 1.5
     force_min_n: float = 0.5
-    force_max_n: float = 8.0
+    force_max_n: float = 16.0
     speed_min_m_per_s: float = 0.05
     speed_max_m_per_s: float = 1.0
-    rub_speed_m_per_s: float = 0.3
+    rub_force_n: float = 0.0  # force of a rub at note-on; 0: each bowl's own
+    rub_speed_m_per_s: float = 0.0  # speed of a rub before the speed controller moves; 0: each bowl's own
+    rub_strike_min_m_per_s: float = 0.05  # a rub starts with a light strike (as players do), at velocity 1 ...
+    rub_strike_max_m_per_s: float = 0.3  # ... and at split_velocity - 1; both 0: no strike
+    contact_angle_deg: float = 9.0  # where strikes land and rubs start, in the bowl's frame
+    angle_cc: int = 3  # controller for the contact angle (-180 to 180 deg over 0 to 127)
+    tuning_a4_hz: float = 440.0  # a note sounds its equal-tempered pitch at this A4
     force_cc: int = 1
     speed_cc: int = 2
     side_cc: int = 4
@@ -102,6 +108,8 @@ def _map_from_table(t: Table) -> MidiMap:
     f_lo, f_hi = pair("force_min_n", "force_max_n", force, force.minimum)
     s_lo, s_hi = pair("speed_min_m_per_s", "speed_max_m_per_s", speed, 0.0)
     k_lo, k_hi = pair("strike_speed_min_m_per_s", "strike_speed_max_m_per_s", strike, strike.minimum)
+    r_lo, r_hi = pair("rub_strike_min_m_per_s", "rub_strike_max_m_per_s", strike, strike.minimum)
+    angle = BY_ID["contact_angle"]
     return MidiMap(
         channel=t.integer("channel", 0, 16, default=d.channel, allowed="0 (all) or 1 to 16"),
         mode=t.text("mode", d.mode, choices=("split", "strike", "rub")),
@@ -113,8 +121,14 @@ def _map_from_table(t: Table) -> MidiMap:
                                      unit="semitones"),
         strike_speed_min_m_per_s=k_lo, strike_speed_max_m_per_s=k_hi,
         force_min_n=f_lo, force_max_n=f_hi, speed_min_m_per_s=s_lo, speed_max_m_per_s=s_hi,
+        rub_force_n=t.number("rub_force_n", 0.0, force.maximum, default=d.rub_force_n, unit="N (0: the bowl's)"),
         rub_speed_m_per_s=t.number("rub_speed_m_per_s", 0.0, speed.maximum, default=d.rub_speed_m_per_s,
-                                   unit="m/s"),
+                                   unit="m/s (0: the bowl's)"),
+        rub_strike_min_m_per_s=r_lo, rub_strike_max_m_per_s=r_hi,
+        contact_angle_deg=t.number("contact_angle_deg", angle.minimum, angle.maximum, default=d.contact_angle_deg,
+                                   unit="deg"),
+        angle_cc=t.integer("angle_cc", 0, 127, default=d.angle_cc),
+        tuning_a4_hz=t.number("tuning_a4_hz", 400.0, 480.0, default=d.tuning_a4_hz, unit="Hz"),
         force_cc=t.integer("force_cc", 0, 127, default=d.force_cc),
         speed_cc=t.integer("speed_cc", 0, 127, default=d.speed_cc),
         side_cc=t.integer("side_cc", 0, 127, default=d.side_cc),
@@ -132,6 +146,45 @@ def load_midi_map(path=None) -> MidiMap:
     return _map_from_table(Table(path, top.table.get("midi", {}), "midi.", _MAP_KEYS, MidiMapError))
 
 
+@dataclass(frozen=True)
+class BankBowl:
+    """A bowl of the MIDI bank and the (fractional) notes it sounds, struck and rubbed."""
+
+    name: str
+    bowl: object
+    strike_note: float
+    rub_note: float
+
+
+def strike_pitch(bowl, contact_angle_deg, listener_deg) -> float:
+    """The pitch heard of a strike's (2,0) pair, Hz.
+
+    A strike at theta gives the A member a velocity proportional to
+    cos(2 theta) and the B member sin(2 theta); a listener at alpha hears them
+    with weights cos(2 alpha) and sin(2 alpha). The pitch heard of the beating
+    pair is the power-weighted mean of the two frequencies (the time average of
+    the instantaneous frequency, weighted by the squared envelope), summed over
+    the listeners.
+    """
+    th = math.radians(contact_angle_deg)
+    wa = wb = 0.0
+    for alpha in map(math.radians, listener_deg):
+        wa += (math.cos(2 * th) * math.cos(2 * alpha)) ** 2
+        wb += (math.sin(2 * th) * math.sin(2 * alpha)) ** 2
+    fa, fb = float(bowl.frequency_a_hz[0]), float(bowl.frequency_b_hz[0])
+    if wa + wb == 0:
+        return 0.5 * (fa + fb)
+    return (wa * fa + wb * fb) / (wa + wb)
+
+
+def rub_pitch(bowl) -> float:
+    """The frequency a bowl sings at when rubbed with its playing defaults, Hz
+    (measured, its preset's ``play.sung_hz``; the pair's mean if unknown)."""
+    if math.isfinite(bowl.play_sung_hz):
+        return float(bowl.play_sung_hz)
+    return 0.5 * float(bowl.frequency_a_hz[0] + bowl.frequency_b_hz[0])
+
+
 class MidiMapper:
     """MIDI messages (mido) to control messages, with voice allocation.
 
@@ -142,14 +195,17 @@ class MidiMapper:
     mapping : MidiMap
     """
 
-    def __init__(self, n_voices: int, mapping: MidiMap | None = None):
+    def __init__(self, n_voices: int, mapping: MidiMap | None = None, listener_deg=None):
         self.map = (mapping or MidiMap()).validate()
         self.n_voices = n_voices
-        self.bank = []  # (name, (2,0) frequency in Hz, its MIDI note number)
+        if listener_deg is None:
+            listener_deg = (BY_ID["listener_left"].default, BY_ID["listener_right"].default)
+        self.bank = []  # BankBowl per bowl of the map's bank
         for name in self.map.bank:
             bowl = load_bowl(name)
-            f2 = 0.5 * (bowl.frequency_a_hz[0] + bowl.frequency_b_hz[0])
-            self.bank.append((name, f2, 69 + 12 * math.log2(f2 / 440.0)))
+            self.bank.append(BankBowl(name, bowl, self._note(strike_pitch(bowl, self.map.contact_angle_deg,
+                                                                          listener_deg)),
+                                      self._note(rub_pitch(bowl))))
         self.voice_note = [None] * n_voices  # note held (or ringing) on each voice
         self.voice_preset = [None] * n_voices  # (bowl, puja, shift) loaded
         self.voice_rubbing = [False] * n_voices
@@ -160,17 +216,26 @@ class MidiMapper:
         self.msb = {}  # (channel, cc) -> last MSB for 14-bit pairs
         self.force_value = None
         self.speed_value = None
+        self.angle_value = None
         self.handled = 0
         self.ignored = 0
 
     # -- helpers -------------------------------------------------------------
-    def tune(self, note: int):
-        """``(bank bowl, semitones)`` for a note, or None when out of the bank's range."""
-        name, _, bowl_note = min(self.bank, key=lambda b: abs(note - b[2]))
-        shift = note - bowl_note
+    def _note(self, hz: float) -> float:
+        """The (fractional) MIDI note of a frequency at the map's tuning."""
+        return 69 + 12 * math.log2(hz / self.map.tuning_a4_hz)
+
+    def tune(self, note: int, strike: bool = True):
+        """``(bank bowl, semitones)`` for a note struck or rubbed, or None when out of
+        the bank's range. A struck note is tuned by the pitch heard of its (2,0)
+        pair (:func:`strike_pitch`), a rubbed one by the frequency it sings at
+        (:func:`rub_pitch`)."""
+        key = (lambda b: b.strike_note) if strike else (lambda b: b.rub_note)
+        b = min(self.bank, key=lambda b: abs(note - key(b)))
+        shift = note - key(b)
         if abs(shift) > self.map.max_shift_semitones:
             return None
-        return name, shift
+        return b.name, shift
 
     def _allocate(self, note: int) -> int:
         for v, held in enumerate(self.voice_note):
@@ -213,35 +278,43 @@ class MidiMapper:
         return []
 
     def _note_on(self, note, velocity):
-        tuned = self.tune(note)
+        strike = self.map.mode == "strike" or (self.map.mode == "split" and velocity >= self.map.split_velocity)
+        tuned = self.tune(note, strike)
         if tuned is None:
             self.ignored += 1
             log.warning("MIDI note %d is outside the bank's range (+-%g semitones of %s): ignored", note,
-                        self.map.max_shift_semitones, ", ".join(b[0] for b in self.bank))
+                        self.map.max_shift_semitones, ", ".join(b.name for b in self.bank))
             return []
-        strike = self.map.mode == "strike" or (self.map.mode == "split" and velocity >= self.map.split_velocity)
+        name, shift = tuned
+        bowl = next(b.bowl for b in self.bank if b.name == name)
         v = self._allocate(note)
         self.clock += 1
         self.voice_age[v] = self.clock
         self.voice_note[v] = note
         self.voice_released[v] = False
-        puja = self.map.strike_puja if strike else self.map.puja
-        preset = (tuned[0], puja, round(tuned[1], 6))
+        puja = self.map.strike_puja if strike else (self.map.puja or bowl.play_puja)
+        preset = (name, puja, round(shift, 6))
         out = []
         if self.voice_preset[v] != preset:
-            out.append((f"/bowl/{v}/preset", (tuned[0], puja, float(tuned[1]))))
+            out.append((f"/bowl/{v}/preset", (name, puja, float(shift))))
             self.voice_preset[v] = preset
+        angle = float(self.angle_value if self.angle_value is not None else self.map.contact_angle_deg)
         if strike:
             if self.voice_rubbing[v]:
                 out.append((f"/bowl/{v}/lift", ()))
                 self.voice_rubbing[v] = False
             speed = self._scale(velocity, 127, self.map.strike_speed_min_m_per_s, self.map.strike_speed_max_m_per_s)
-            out.append((f"/bowl/{v}/strike", (speed,)))
+            out.append((f"/bowl/{v}/strike", (speed, angle)))
         else:
-            force = self.force_value if self.force_value is not None else self._scale(
-                velocity, 127, self.map.force_min_n, self.map.force_max_n)
-            speed = self.speed_value if self.speed_value is not None else self.map.rub_speed_m_per_s
-            out += [(f"/bowl/{v}/force", (force,)), (f"/bowl/{v}/speed", (speed,)), (f"/bowl/{v}/press", ())]
+            force = self.force_value if self.force_value is not None else (self.map.rub_force_n or bowl.play_force_n)
+            speed = self.speed_value if self.speed_value is not None else (
+                self.map.rub_speed_m_per_s or bowl.play_speed_m_per_s)
+            out += [(f"/bowl/{v}/force", (force,)), (f"/bowl/{v}/speed", (speed,)), (f"/bowl/{v}/press", (angle,))]
+            top = max(1, self.map.split_velocity - 1) if self.map.mode == "split" else 127
+            tap = self._scale(min(velocity, top), top, self.map.rub_strike_min_m_per_s,
+                              self.map.rub_strike_max_m_per_s)
+            if tap > 0:
+                out.append((f"/bowl/{v}/strike", (tap,)))  # a light strike: it speaks at once
             self.voice_rubbing[v] = True
         return out
 
@@ -283,6 +356,9 @@ class MidiMapper:
             x = self._value14(channel, cc, value)
             self.speed_value = m.speed_min_m_per_s + x * (m.speed_max_m_per_s - m.speed_min_m_per_s)
             return [(f"/bowl/{v}/speed", (self.speed_value,)) for v in range(self.n_voices) if self.voice_rubbing[v]]
+        if cc == m.angle_cc:
+            self.angle_value = -180.0 + 360.0 * value / 127.0
+            return []  # taken by the next note: a pressing puja is not moved
         if cc == m.side_cc:
             side = "internal" if value >= 64 else "external"
             return [(f"/bowl/{v}/side", (side,)) for v in range(self.n_voices) if self.voice_rubbing[v]]
@@ -312,7 +388,7 @@ def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None):
         midi = mido.MidiFile(path)
     except (OSError, EOFError, ValueError, KeyError, IndexError) as exc:
         raise MidiFileError(f"{path}: not a readable MIDI file: {exc}") from None
-    mapper = MidiMapper(processor.n_voices, mapping)
+    mapper = MidiMapper(processor.n_voices, mapping, processor.listener.azimuths_deg)
     fs = processor.sample_rate
     t = 0.0
     timed = []
@@ -372,7 +448,7 @@ class MidiInput:
 
         self._mido = mido
         self.processor = processor
-        self.mapper = MidiMapper(processor.n_voices, mapping)
+        self.mapper = MidiMapper(processor.n_voices, mapping, processor.listener.azimuths_deg)
         self.handled = 0
         self.ignored = 0
         self.malformed = 0

@@ -4,8 +4,11 @@ import mido
 import numpy as np
 import pytest
 
+import singingbowl as sb
+
 from singingbowl.synth.cli import main
-from singingbowl.synth.midi import MidiFileError, MidiMapper, load_midi_map, render_midi_file
+from singingbowl.synth.midi import (MidiFileError, MidiMap, MidiMapper, load_midi_map, render_midi_file,
+                                    strike_pitch)
 from singingbowl.synth.processor import Processor
 
 FS = 48000.0
@@ -20,13 +23,18 @@ def test_loud_note_strikes_the_nearest_bank_bowl_retuned(mapper):
     out = mapper.handle(mido.Message("note_on", note=62, velocity=100))
     assert out[0][0] == "/bowl/0/preset"
     bowl, puja, shift = out[0][1]
-    assert bowl == "inacio-bowl2" and puja == "rigid" and shift == pytest.approx(-1.0013, abs=1e-3)
-    assert out[1][0] == "/bowl/0/strike" and 0.1 < out[1][1][0] <= 2.0
+    # tuned by the pitch heard of the struck (2,0) pair, not the pair's mean
+    heard = strike_pitch(sb.load_bowl("inacio-bowl2"), 9.0, (-27.0, 27.0))
+    assert bowl == "inacio-bowl2" and puja == "rigid"
+    assert shift == pytest.approx(62 - (69 + 12 * np.log2(heard / 440.0)), abs=1e-9)
+    assert out[1][0] == "/bowl/0/strike" and 0.1 < out[1][1][0] <= 2.0 and out[1][1][1] == 9.0
 
 
 def test_soft_note_rubs_and_note_off_lifts(mapper):
     on = mapper.handle(mido.Message("note_on", note=62, velocity=30))
-    assert [a for a, _ in on] == ["/bowl/0/preset", "/bowl/0/force", "/bowl/0/speed", "/bowl/0/press"]
+    assert [a for a, _ in on] == ["/bowl/0/preset", "/bowl/0/force", "/bowl/0/speed", "/bowl/0/press",
+                                  "/bowl/0/strike"], "a rub starts with a light strike"
+    assert on[-1][1][0] < 0.3
     assert mapper.handle(mido.Message("note_off", note=62)) == [("/bowl/0/lift", ())]
 
 
@@ -41,7 +49,7 @@ def test_fourteen_bit_force_and_aftertouch(mapper):
     mapper.handle(mido.Message("note_on", note=62, velocity=30))
     mapper.handle(mido.Message("control_change", control=1, value=127))
     (addr, (force,)), = mapper.handle(mido.Message("control_change", control=33, value=127))
-    assert addr == "/bowl/0/force" and force == pytest.approx(8.0)
+    assert addr == "/bowl/0/force" and force == pytest.approx(MidiMap().force_max_n)
     (_, (f2,)), = mapper.handle(mido.Message("aftertouch", value=0))
     assert f2 == pytest.approx(0.5)
     assert mapper.handle(mido.Message("control_change", control=4, value=100)) == [("/bowl/0/side", ("internal",))]
@@ -165,6 +173,6 @@ def test_live_midi_over_jack_virtual_ports(jack_server):
         keys.close_port()
         keys.delete()
     assert midi.handled >= 3
-    assert pool.ctrl[0, C.K_FORCE_T] == pytest.approx(8.0), "the mod wheel set the force"
+    assert pool.ctrl[0, C.K_FORCE_T] == pytest.approx(MidiMap().force_max_n), "the mod wheel set the force"
     assert pool.ctrl[0, C.K_PRESSED] == 0.0, "note off lifted the puja"
     assert pool.presets[0][0].name.startswith("inacio-bowl2")

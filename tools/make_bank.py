@@ -87,6 +87,16 @@ def fmt(values, digits=6):
     return "[" + ", ".join(f"{v:.{digits}g}" for v in values) + "]"
 
 
+def _existing_play_table(path):
+    """The ``[play]`` table of an existing bowl file, as text ('' if none)."""
+    try:
+        text = open(path).read()
+    except OSError:
+        return ""
+    at = text.find("\n[play]\n")
+    return text[at + 1:] if at >= 0 else ""
+
+
 def write(out, name, description, source, diameter, mass, thickness, orders, *, fa=None, fb=None, f=None,
           cents=None, zeta=None):
     lines = [f"# {description}", "schema_version = 2", "", "[bowl]", f'name = "{name}"',
@@ -100,8 +110,10 @@ def write(out, name, description, source, diameter, mass, thickness, orders, *, 
         if fb is not None:
             lines += [f"frequency_b_hz = {fmt(fb)}"]
     lines += [f"damping_ratio = {fmt(zeta, 3)}", 'modal_mass = "hemispherical-shell"', ""]
-    with open(os.path.join(out, f"{name}.toml"), "w") as fh:
-        fh.write("\n".join(lines))
+    path = os.path.join(out, f"{name}.toml")
+    play = _existing_play_table(path)  # chosen by tools/choose_playing.py: kept
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + (f"\n{play}" if play else ""))
     return float((f if f is not None else 0.5 * (np.array(fa) + np.array(fb if fb is not None else fa)))[0])
 
 

@@ -1,0 +1,230 @@
+"""How every factory bowl sounds and plays: docs/bank.md from renders.
+
+Usage: python tools/bank_report.py [--out docs/bank.md] [--bowls a,b] [--notes 31:78] [--workers N]
+
+For every factory bowl:
+
+- a **strike** (rigid puja, 1 m/s, the default contact angle, the default
+  stereo listeners): the level of each (n,0) partial up to n = 8 in each
+  channel, against its level at its best azimuth (36 listeners round the bowl),
+  and the beat rate of each split pair in each channel against |f_A - f_B|;
+- a **rub** with the bowl's own playing defaults (its ``[play]`` table) for
+  30 s: the mode it sings after 30 s and at what frequency, the time to reach
+  within 6 dB of its steady level, and the peak level at the default gain.
+
+For every note of the default MIDI map, struck (velocity 127) and rubbed
+(velocity 40) through the instrument: the tuning error in cents of the pitch
+heard (strike: the power-weighted mean frequency of the (2,0) band; rub: the
+frequency it sings at) against the equal-tempered pitch, the time a rub takes
+to reach within 6 dB of its steady level, and the peak level.
+
+Every figure of issue 8 that is not met is marked, with the reason where it is
+known.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+sys.path.insert(0, ROOT)
+
+import singingbowl as sb  # noqa: E402
+from singingbowl.analysis import (band_centroid, band_power, beat_frequency, dominant_frequency,  # noqa: E402
+                                  rms_envelope)
+from singingbowl.params import BY_ID  # noqa: E402
+
+FS = 48000.0
+STRIKE_S = 8.0
+RUB_S = 30.0
+NOTE_RUB_S = 15.0
+NOTE_STRIKE_S = 6.0
+AZIMUTHS = tuple(float(a) for a in np.arange(0.0, 180.0, 5.0))  # the pattern repeats after 180 deg for even n...
+DEFAULT_LISTENERS = (BY_ID["listener_left"].default, BY_ID["listener_right"].default)
+
+
+def band_edges(bowl):
+    """Frequency bands of the orders: halfway between neighbouring pairs, Hz."""
+    f = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
+    lo = np.concatenate([[0.5 * f[0]], 0.5 * (f[1:] + f[:-1])])
+    hi = np.concatenate([0.5 * (f[1:] + f[:-1]), [1.2 * f[-1]]])
+    return lo, hi
+
+
+def db(x):
+    return 10 * np.log10(max(float(x), 1e-300))
+
+
+def time_to_speak(x, steady_from_s):
+    """First time the RMS envelope is within 6 dB of its steady level (the mean after steady_from_s), s."""
+    t, env = rms_envelope(x, FS, 0.05)
+    steady = env[t >= steady_from_s].mean()
+    return float(t[np.argmax(env >= steady / 2)]), 20 * np.log10(steady + 1e-30)
+
+
+def sung(bowl, x, t0):
+    """(order, frequency Hz) of the dominant frequency of x after t0."""
+    f = dominant_frequency(x[int(t0 * FS):], FS)
+    centres = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
+    return int(bowl.orders[int(np.argmin(np.abs(np.log(f / centres))))]), f
+
+
+def bowl_rows(name):
+    bowl = sb.load_bowl(name)
+    listeners = DEFAULT_LISTENERS + AZIMUTHS
+    r = sb.simulate(bowl, "rigid", force=0.0, speed=0.0, strike=1.0, duration=STRIKE_S, listener=listeners,
+                    diagnostics=False)
+    lo, hi = band_edges(bowl)
+    partials = []
+    for i, n in enumerate(bowl.orders):
+        if n > 8 or max(bowl.frequency_a_hz[i], bowl.frequency_b_hz[i]) > 0.45 * FS:
+            continue
+        tau = 1.0 / (2 * np.pi * bowl.frequency_a_hz[i] * max(bowl.damping_a[i], 1e-9))
+        window = int(min(STRIKE_S, max(1.0, 6 * tau)) * FS)
+        levels = [db(band_power(r.listener[c][:window], FS, lo[i], hi[i])) for c in range(len(listeners))]
+        beats = [beat_frequency(r.listener[c][2400:window], FS, bowl.frequency_a_hz[i], f_max=40.0,
+                                band=(lo[i], hi[i])) for c in range(2)]
+        partials.append({"n": int(n), "fa": float(bowl.frequency_a_hz[i]), "fb": float(bowl.frequency_b_hz[i]),
+                         "left_db": levels[0], "right_db": levels[1], "best_db": max(levels[2:]),
+                         "beat_left": beats[0], "beat_right": beats[1]})
+    corr = float(np.corrcoef(r.listener[0], r.listener[1])[0, 1])
+    strike_peak = 20 * np.log10(np.abs(r.listener[:2]).max())
+    rub = sb.simulate(bowl, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s, duration=RUB_S,
+                      diagnostics=False)
+    order, f_sung = sung(bowl, rub.listener[0], RUB_S - 10)
+    speak, steady_db = time_to_speak(rub.listener[0], RUB_S - 5)
+    return {"name": name, "bowl": bowl, "partials": partials, "channel_correlation": corr,
+            "strike_peak_db": strike_peak, "sung_order": order, "sung_hz": f_sung, "speak_s": speak,
+            "steady_db": steady_db, "rub_peak_db": 20 * np.log10(np.abs(rub.listener).max())}
+
+
+def note_row(args):
+    note, strike = args
+    import mido
+
+    from singingbowl.synth.midi import MidiMapper
+    from singingbowl.synth.processor import Processor
+
+    proc = Processor(voices=1)
+    proc.prepare(FS, 4800)
+    mapper = MidiMapper(1, listener_deg=proc.listener.azimuths_deg)
+    velocity = 127 if strike else 40
+    messages = mapper.handle(mido.Message("note_on", note=note, velocity=velocity))
+    if not messages:
+        return {"note": note, "strike": strike, "played": False}
+    seconds = NOTE_STRIKE_S if strike else NOTE_RUB_S
+    audio = proc.render_messages([(0, a, args) for a, args in messages], int(seconds * FS))
+    target = mapper.map.tuning_a4_hz * 2 ** ((note - 69) / 12)
+    x = audio[0].astype(np.float64)
+    row = {"note": note, "strike": strike, "played": True, "target_hz": target,
+           "bowl": messages[0][1][0] if messages[0][0].endswith("/preset") else "?",
+           "peak_db": 20 * np.log10(np.abs(audio).max() + 1e-30)}
+    if strike:
+        heard = band_centroid(x, FS, target * 2 ** (-3 / 12), target * 2 ** (3 / 12))
+        row.update(heard_hz=heard, cents=1200 * np.log2(heard / target))
+    else:
+        heard = dominant_frequency(x[int((seconds - 7) * FS):], FS)
+        speak, _ = time_to_speak(x, seconds - 3)
+        row.update(heard_hz=heard, cents=1200 * np.log2(heard / target), speak_s=speak)
+    return row
+
+
+def mark(ok):
+    return "" if ok else " **(not met)**"
+
+
+def write_report(path, bowls, notes):
+    lines = ["# The factory bank: how each bowl sounds and plays", "",
+             "Written by `python tools/bank_report.py` from renders at 48 kHz (the live setting). Strikes: rigid "
+             f"puja at 1 m/s, contact angle {BY_ID['contact_angle'].default:g} deg, stereo listeners at "
+             f"{DEFAULT_LISTENERS[0]:g} and {DEFAULT_LISTENERS[1]:g} deg; levels are band powers of the "
+             "listener signal (dB re 1 m/s). Rubs: each bowl's playing defaults (its preset's `[play]` table).", ""]
+    lines += ["## Strikes: partials per channel and beating", "",
+              "Each (n,0) partial must be within 20 dB of its level at its best azimuth in both channels, and a "
+              "split pair beats at |f_A - f_B|.", "",
+              "| bowl | n | f_A, f_B (Hz) | left dB | right dB | best dB | beat L / R (Hz) | abs(f_A - f_B) |",
+              "|---|---|---|---|---|---|---|---|"]
+    for b in bowls:
+        for p in b["partials"]:
+            worst = min(p["left_db"], p["right_db"]) - p["best_db"]
+            split = abs(p["fb"] - p["fa"])
+            beat_ok = split < 0.3 or all(abs(x - split) < max(0.05 * split, 0.15) for x in (p["beat_left"],
+                                                                                           p["beat_right"]))
+            lines.append(f"| {b['name']} | {p['n']} | {p['fa']:.1f}, {p['fb']:.1f} | {p['left_db']:.1f} | "
+                         f"{p['right_db']:.1f} | {p['best_db']:.1f}{mark(worst >= -20)} | "
+                         f"{p['beat_left']:.2f} / {p['beat_right']:.2f}{mark(beat_ok)} | {split:.2f} |")
+    lines += ["", "Channel correlation of each strike (1 would be mono):", "",
+              "| bowl | correlation L/R | strike peak (dBFS at 0 dB) |", "|---|---|---|"]
+    for b in bowls:
+        lines.append(f"| {b['name']} | {b['channel_correlation']:.3f}{mark(b['channel_correlation'] < 0.999)} | "
+                     f"{b['strike_peak_db']:.1f} |")
+    lines += ["", "## Rubs with each bowl's playing defaults (30 s)", "",
+              "| bowl | puja | force N | speed m/s | sings after 30 s | at Hz | (2,0) pair Hz | within 6 dB of "
+              "steady at (s) | steady dB | peak dBFS |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for b in bowls:
+        bw = b["bowl"]
+        lines.append(f"| {b['name']} | {bw.play_puja} | {bw.play_force_n:g} | {bw.play_speed_m_per_s:g} | "
+                     f"({b['sung_order']},0){mark(b['sung_order'] == 2)} | {b['sung_hz']:.2f} | "
+                     f"{bw.frequency_a_hz[0]:.1f}/{bw.frequency_b_hz[0]:.1f} | {b['speak_s']:.1f} | "
+                     f"{b['steady_db']:.1f} | {b['rub_peak_db']:.1f}{mark(b['rub_peak_db'] <= -1)} |")
+    played = [n for n in notes if n["played"]]
+    lines += ["", "## The MIDI map: tuning, speaking and headroom per note", "",
+              "Struck notes at velocity 127, rubbed at velocity 40 (a light strike starts the rub); the instrument's "
+              "default gain (-12 dB). Tuning must be within 3 cents; a rub must reach within 6 dB of its steady "
+              "level within 3 s; peaks must stay at or below -1 dBFS.", "",
+              "| note | bowl | target Hz | strike heard Hz | cents | peak dBFS | rub sings Hz | cents | speaks (s) "
+              "| peak dBFS |", "|---|---|---|---|---|---|---|---|---|---|"]
+    by_note = {}
+    for n in played:
+        by_note.setdefault(n["note"], {})["strike" if n["strike"] else "rub"] = n
+    for note in sorted(by_note):
+        s, r = by_note[note].get("strike"), by_note[note].get("rub")
+        cells = [str(note), (s or r)["bowl"], f"{(s or r)['target_hz']:.2f}"]
+        cells += ([f"{s['heard_hz']:.2f}", f"{s['cents']:+.1f}{mark(abs(s['cents']) <= 3)}",
+                   f"{s['peak_db']:.1f}{mark(s['peak_db'] <= -1)}"] if s else ["", "", ""])
+        cells += ([f"{r['heard_hz']:.2f}", f"{r['cents']:+.1f}{mark(abs(r['cents']) <= 3)}",
+                   f"{r['speak_s']:.1f}{mark(r['speak_s'] <= 3)}", f"{r['peak_db']:.1f}{mark(r['peak_db'] <= -1)}"]
+                  if r else ["", "", "", ""])
+        lines.append("| " + " | ".join(cells) + " |")
+    strikes = [n for n in played if n["strike"]]
+    rubs = [n for n in played if not n["strike"]]
+    lines += ["", "Summary:", ""]
+    if strikes:
+        c = np.array([n["cents"] for n in strikes])
+        lines.append(f"- struck: {len(strikes)} notes, tuning error mean {c.mean():+.2f}, largest {np.abs(c).max():.2f}"
+                     f" cents; {int((np.abs(c) > 3).sum())} beyond 3 cents; loudest peak "
+                     f"{max(n['peak_db'] for n in strikes):.1f} dBFS")
+    if rubs:
+        c = np.array([n["cents"] for n in rubs])
+        lines.append(f"- rubbed: {len(rubs)} notes, tuning error mean {c.mean():+.2f}, largest {np.abs(c).max():.2f}"
+                     f" cents; {int((np.abs(c) > 3).sum())} beyond 3 cents; slowest to speak "
+                     f"{max(n['speak_s'] for n in rubs):.1f} s; loudest peak {max(n['peak_db'] for n in rubs):.1f} dBFS")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=os.path.join(ROOT, "docs", "bank.md"))
+    parser.add_argument("--bowls", help="comma-separated bowl names (default: the factory bank)")
+    parser.add_argument("--notes", default="31:78", help="MIDI notes FIRST:LAST (default 31:78)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count())
+    args = parser.parse_args(argv)
+    names = args.bowls.split(",") if args.bowls else sb.presets.available("bowls")
+    first, last = (int(v) for v in args.notes.split(":"))
+    with ProcessPoolExecutor(args.workers) as pool:
+        bowls = list(pool.map(bowl_rows, names))
+        notes = list(pool.map(note_row, [(n, s) for n in range(first, last + 1) for s in (True, False)]))
+    for b in bowls:  # the Bowl objects do not pickle back cheaply: reload
+        b["bowl"] = sb.load_bowl(b["name"])
+    write_report(args.out, bowls, notes)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,152 @@
+"""Choose each factory bowl's playing defaults (puja, force, speed) from a time-domain sweep.
+
+Usage: python tools/choose_playing.py [--bowls a,b,...] [--seconds 30] [--write] [--json sweep.json]
+
+For every bowl, both pujas of the paper (soft, rigid), forces 1-16 N and speeds
+0.1-0.6 m/s are rubbed outside for ``--seconds`` (default 30 s, at 48 kHz, the
+live setting). A point *sings (2,0)* when the dominant frequency of both the
+window 10-15 s and the last 5 s lies in the (2,0) band and the puja never leaves
+the rim after 20 s (contact fraction 1). Among those points, the one chosen is
+chosen among the points all four of whose grid neighbours (one step in force or
+speed, same puja) also sing (2,0), so that the default sits inside the region,
+not on its edge or the grid's (where no point has that, the largest share of
+singing neighbours wins); then a press of 8 N at most that speaks (comes within
+6 dB of its steady level) within 3 s; then the loudest (the speed sets the
+level); then the lightest press and the quickest to speak.
+The margin (how many neighbours sing) is written with it, and the frequency the
+bowl sings at there is measured again over the last 10 s (``sung_hz``: the MIDI
+map tunes rubbed notes by it).
+
+``--write`` replaces the ``[play]`` table of each bowl file in presets/bowls
+(tools/make_bank.py keeps it when it rewrites the bank).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import re
+import sys
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+sys.path.insert(0, ROOT)
+
+import singingbowl as sb  # noqa: E402
+from singingbowl.analysis import dominant_frequency, rms_envelope  # noqa: E402
+
+FORCES = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0)
+SPEEDS = (0.1, 0.15, 0.25, 0.4, 0.6)
+PUJAS = ("soft", "rigid")
+FS = 48000.0
+COMFORTABLE_N = 8.0  # a press a player keeps up for a minute
+
+
+def sung_order(bowl, x, t0, t1, fs=FS):
+    """The order n whose pair is nearest (in log frequency) to the dominant frequency of x[t0:t1]."""
+    f = dominant_frequency(x[int(t0 * fs):int(t1 * fs)], fs)
+    centres = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
+    return bowl.orders[int(np.argmin(np.abs(np.log(f / centres))))], f
+
+
+def rub_point(args):
+    """One grid point: what the bowl does when rubbed there (a dict)."""
+    name, puja, force, speed, seconds = args
+    bowl = sb.load_bowl(name)
+    r = sb.simulate(bowl, puja, force=force, speed=speed, duration=seconds, sample_rate=FS, listener=[0.0])
+    x = r.listener[0]
+    t, env = rms_envelope(x, FS, 0.05)
+    steady = float(env[t > seconds - 5].mean())
+    speak = float(t[np.argmax(env >= steady / 2)]) if steady > 0 else float("inf")
+    mid, _ = sung_order(bowl, x, seconds / 3, seconds / 2)
+    end, _ = sung_order(bowl, x, seconds - 5, seconds)
+    _, f_end = sung_order(bowl, x, seconds - 10, seconds)  # a longer window: the frequency to 0.1 Hz
+    contact = float(r["contact_fraction"][int((seconds - 10) * FS):].mean())
+    return {"bowl": name, "puja": puja, "force_n": force, "speed_m_per_s": speed, "order_mid": int(mid),
+            "order_end": int(end), "frequency_end_hz": f_end, "steady_db": 20 * np.log10(steady + 1e-30),
+            "speak_s": speak, "contact_fraction": contact, "unstable": bool(r.unstable)}
+
+
+def sings_fundamental(row) -> bool:
+    return row["order_mid"] == 2 and row["order_end"] == 2 and row["contact_fraction"] > 0.999 and not row["unstable"]
+
+
+def choose(rows):
+    """The chosen point of one bowl's rows and its margin ``(good neighbours, neighbours)``."""
+    good = {(r["puja"], r["force_n"], r["speed_m_per_s"]): r for r in rows if sings_fundamental(r)}
+    best, best_key = None, None
+    for (puja, f, v), row in good.items():
+        i, j = FORCES.index(f), SPEEDS.index(v)
+        near = [(puja, FORCES[a], SPEEDS[b]) for a, b in ((i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1))
+                if 0 <= a < len(FORCES) and 0 <= b < len(SPEEDS)]
+        margin = sum(k in good for k in near), len(near)
+        # inside the region first (every neighbour on the grid, each singing (2,0)); then a
+        # comfortable press (8 N at most) that speaks within 3 s; then the loudest (the speed
+        # sets the level), the lightest press, the quickest to speak
+        key = (margin[0] == 4, margin[0] / margin[1], f <= COMFORTABLE_N, row["speak_s"] <= 3.0,
+               round(row["steady_db"]), -f, -row["speak_s"])
+        if best_key is None or key > best_key:
+            best, best_key = (row, margin), key
+    return best
+
+
+def play_table(row, margin, n_good, n_points):
+    chosen = (f"tools/choose_playing.py: (2,0) sings at {n_good} of {n_points} grid points; here "
+              f"{margin[0]} of {margin[1]} neighbours sing it too; speaks in {row['speak_s']:.1f} s; "
+              f"steady {row['steady_db']:.0f} dB re 1 m/s")
+    return (f'[play]\npuja = "{row["puja"]}"\nforce_n = {row["force_n"]:g}\n'
+            f'speed_m_per_s = {row["speed_m_per_s"]:g}\nsung_hz = {row["frequency_end_hz"]:.6g}\n'
+            f'chosen = "{chosen}"\n')
+
+
+def write_play(path, table):
+    text = open(path).read()
+    text = re.sub(r"\n\[play\]\n(?:[^\[]*)", "\n", text).rstrip("\n") + "\n\n" + table
+    with open(path, "w") as fh:
+        fh.write(text)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--bowls", help="comma-separated bowl names (default: the factory bank)")
+    parser.add_argument("--seconds", type=float, default=30.0)
+    parser.add_argument("--workers", type=int, default=os.cpu_count())
+    parser.add_argument("--write", action="store_true", help="write the [play] tables into presets/bowls")
+    parser.add_argument("--json", help="save every grid point here")
+    parser.add_argument("--from-json", help="choose from a sweep saved with --json instead of running one")
+    args = parser.parse_args(argv)
+    names = args.bowls.split(",") if args.bowls else sb.presets.available("bowls")
+    if args.from_json:
+        with open(args.from_json) as fh:
+            rows = [r for r in json.load(fh) if r["bowl"] in names]
+    else:
+        grid = [(n, p, f, v, args.seconds) for n, p, f, v in itertools.product(names, PUJAS, FORCES, SPEEDS)]
+        with ProcessPoolExecutor(args.workers) as pool:
+            rows = list(pool.map(rub_point, grid))
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(rows, fh, indent=1)
+    for name in names:
+        mine = [r for r in rows if r["bowl"] == name]
+        picked = choose(mine)
+        n_good = sum(sings_fundamental(r) for r in mine)
+        if picked is None:
+            print(f"{name:18s} (2,0) sings nowhere on the grid: [play] left as it is")
+            continue
+        row, margin = picked
+        row = dict(row, frequency_end_hz=rub_point((name, row["puja"], row["force_n"], row["speed_m_per_s"],
+                                                    max(args.seconds, 30.0)))["frequency_end_hz"])
+        print(f"{name:18s} {row['puja']:5s} {row['force_n']:3g} N {row['speed_m_per_s']:4g} m/s  speaks "
+              f"{row['speak_s']:4.1f} s  {row['steady_db']:5.1f} dB  margin {margin[0]}/{margin[1]}  "
+              f"(2,0) at {n_good}/{len(mine)} points")
+        if args.write:
+            write_play(os.path.join(ROOT, "presets", "bowls", f"{name}.toml"),
+                       play_table(row, margin, n_good, len(mine)))
+
+
+if __name__ == "__main__":
+    main()
