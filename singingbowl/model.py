@@ -62,8 +62,15 @@ class Bowl:
         ``render``, the MIDI map and an OSC press use unless told otherwise.
     play_sung_hz : float
         The frequency this bowl sings at when rubbed so, Hz (measured in the
-        time domain: the puja's loading and the split pull it off the mean of
-        the (2,0) pair); the MIDI map tunes rubbed notes by it. NaN: unknown.
+        time domain at the default listeners: the power-weighted mean
+        frequency of the (2,0) band; the puja's loading and the split pull it
+        off the mean of the pair); the MIDI map tunes rubbed notes by it.
+        NaN: unknown.
+    play_strike_hz : float
+        The pitch heard of a strike's (2,0) pair at the default contact angle
+        and listeners, Hz (measured likewise: friction during the impact
+        shifts the balance of the two members a little from the impulse
+        estimate); the MIDI map tunes struck notes by it. NaN: unknown.
     """
 
     name: str
@@ -85,6 +92,7 @@ class Bowl:
     play_force_n: float = 3.0
     play_speed_m_per_s: float = 0.3
     play_sung_hz: float = float("nan")
+    play_strike_hz: float = float("nan")
 
     def __post_init__(self):
         orders = tuple(int(n) for n in self.orders)
@@ -206,10 +214,11 @@ class Listener:
     """Fixed listeners round the bowl.
 
     Azimuths are in the bowl's frame (the A family's radial shape is
-    cos n theta). The default pair, -27 and +27 degrees, with the default
-    contact angle of 9 degrees: each channel hears the weaker member of every
-    pair n = 2..8 within 10 dB of the stronger, so every split pair beats in
-    both channels, in opposite phase (B changes sign between them).
+    cos n theta). The default pair, -27 and +70 degrees, with the default
+    contact angle of 9 degrees: each channel hears every pair n = 2..8 within
+    11 dB of its level at its best azimuth (split pairs and pairs without a
+    split alike), and the weaker member of a split pair within 15 dB of the
+    stronger, so that every split pair beats in both channels.
 
     Each channel hears the radial rim velocity at azimuth ``alpha`` weighted
     per mode by the bowl's ``radiation_weight``; see ``docs/physics.md`` for
@@ -217,7 +226,7 @@ class Listener:
     Nyquist frequency are left out of the listener to avoid aliasing.
     """
 
-    azimuths_deg: tuple = (-27.0, 27.0)
+    azimuths_deg: tuple = (-27.0, 70.0)
     max_fraction_of_nyquist: float = 0.95
 
     def mode_weights(self, bowl: Bowl, sample_rate: float) -> np.ndarray:

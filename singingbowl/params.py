@@ -98,11 +98,12 @@ PARAMETERS = (
               "linear", 0.0),
     ParamInfo("bowl", "Bowl preset", "", taper="choice"),
     ParamInfo("puja", "Puja preset", "", taper="choice"),
-    # +-27 deg: for a strike at 9 deg, each channel hears the weaker member of
-    # every pair n = 2..8 within 10 dB of the stronger, so every split pair
-    # beats in both channels (in opposite phase); see docs/physics.md
+    # -27 and +70 deg: for a strike at 9 deg, each channel hears every pair n = 2..8,
+    # split or not, within 11 dB of its level at its best azimuth, and the weaker
+    # member of a split pair within 15 dB of the stronger: every pair beats in
+    # both channels; see docs/physics.md
     ParamInfo("listener_left", "Left listener azimuth", "deg", -180.0, 180.0, -27.0, "linear", 0.0, False),
-    ParamInfo("listener_right", "Right listener azimuth", "deg", -180.0, 180.0, 27.0, "linear", 0.0, False),
+    ParamInfo("listener_right", "Right listener azimuth", "deg", -180.0, 180.0, 70.0, "linear", 0.0, False),
     ParamInfo("gain", "Output gain (full scale per m/s of rim velocity)", "dB", -80.0, 24.0, -12.0,
               "linear", 0.010, False),
     ParamInfo("transpose", "Bowl transposition", "semitones", -12.0, 12.0, 0.0, "linear", 0.0),

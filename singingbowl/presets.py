@@ -141,7 +141,7 @@ MODE_KEYS = {
     "modal_mass", "modal_mass_kg", "modal_mass_scale", "radiation_weight", "notes",
 }
 #: a bowl's [play] table: how to rub it so that its (2,0) sings
-PLAY_KEYS = {"puja", "force_n", "speed_m_per_s", "sung_hz", "chosen"}
+PLAY_KEYS = {"puja", "force_n", "speed_m_per_s", "sung_hz", "strike_hz", "chosen"}
 MODAL_MASS_RULES = {"hemispherical-shell": hemispherical_mass_fraction, "ring": ring_mass_fraction}
 
 
@@ -235,6 +235,7 @@ def load_bowl(name_or_path=DEFAULT_BOWL) -> Bowl:
         play_force_n=play.parameter("force_n", BY_ID["force"]),
         play_speed_m_per_s=play.parameter("speed_m_per_s", BY_ID["speed"]),
         play_sung_hz=play.number("sung_hz", 0.0, 1e5, lo_open=True, default=float("nan"), unit="Hz"),
+        play_strike_hz=play.number("strike_hz", 0.0, 1e5, lo_open=True, default=float("nan"), unit="Hz"),
     )
 
 
@@ -318,7 +319,8 @@ def bowl_to_toml(bowl: Bowl) -> str:
         f"radiation_weight = {_toml_list(bowl.radiation_weight, 4)}", "",
         "[play]", f"puja = {_toml_text(bowl.play_puja)}", f"force_n = {bowl.play_force_n:g}",
         f"speed_m_per_s = {bowl.play_speed_m_per_s:g}",
-    ] + ([f"sung_hz = {bowl.play_sung_hz:.6g}"] if math.isfinite(bowl.play_sung_hz) else []) + [
+    ] + ([f"sung_hz = {bowl.play_sung_hz:.7g}"] if math.isfinite(bowl.play_sung_hz) else []) + (
+        [f"strike_hz = {bowl.play_strike_hz:.7g}"] if math.isfinite(bowl.play_strike_hz) else []) + [
         "",
     ]
     if not np.allclose(bowl.mass_a_kg, bowl.mass_b_kg):

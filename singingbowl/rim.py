@@ -39,6 +39,16 @@ def rim_displacement(state, n):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def rim_velocity(state, n):
+    """Radial rim velocity at the contact angle (fixed-frame partial derivative), m/s."""
+    L = state_layout_jit(n)
+    v = 0.0
+    for i in range(n):
+        v += state[L.va + i] * state[L.cos_n + i] + state[L.vb + i] * state[L.sin_n + i]
+    return v
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def modal_energy(state, coef, n):
     """Kinetic plus strain energy of the bowl's modes, J.
 

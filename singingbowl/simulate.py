@@ -111,7 +111,7 @@ def simulate(bowl="inacio-bowl2", puja="soft", *, side="external", force=3.0, sp
         Include the convective terms of Eq. 11.
     listener : Listener or sequence of float, optional
         Listener azimuths in degrees, in the bowl's frame (default stereo at
-        -27 and +27: see :class:`singingbowl.Listener`).
+        -27 and +70: see :class:`singingbowl.Listener`).
     strike : float, optional
         Launch the puja at the rim with this speed, m/s (a strike; with
         ``force > 0`` the rub starts from the strike). Without it, the puja

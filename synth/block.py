@@ -31,7 +31,7 @@ import math  # noqa: E402
 
 from singingbowl.kernel import advance_bowl  # noqa: E402
 from singingbowl.layout import P_SIDE, STATUS_OK  # noqa: E402
-from singingbowl.rim import modal_energy, place_puja, reset_state, set_contact_angle  # noqa: E402
+from singingbowl.rim import modal_energy, place_puja, reset_state, rim_velocity, set_contact_angle  # noqa: E402
 
 from .commands import (  # noqa: E402
     CMD_FORCE,
@@ -47,6 +47,7 @@ from .commands import (  # noqa: E402
     CMD_STRIKE,
     G_A_FORCE,
     G_A_GAIN,
+    G_A_EASE,
     G_A_SPEED,
     G_CLIP,
     G_FADE_SAMPLES,
@@ -56,6 +57,7 @@ from .commands import (  # noqa: E402
     G_LIFT_SAMPLES,
     K_FORCE,
     K_ANGLE,
+    K_EASE_LEFT,
     K_FORCE_T,
     K_ON_RIM,
     K_PHASE,
@@ -82,12 +84,30 @@ from .sync import fence  # noqa: E402
 
 PHASE_PANIC = 3.0  # fading out before a reset without a load
 SILENT_J = 1e-12  # below this modal energy a voice is inaudible (rim velocity ~ 1e-5 m/s)
+QUIET_J = 1e-6  # below this a bowl is quiet enough for a press to push at once (rim velocity ~ 3 mm/s)
 
 
 @njit(cache=True, error_model="numpy")
 def _place_on_rim(state, n):
     """Puja at rest touching the rim (no penetration)."""
     place_puja(state, n, 0.0, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _touch_down(a, v, n):
+    """The puja meets the rim and the push begins. It lands moving with the rim
+    (no impact on a ringing bowl). On a quiet bowl the push starts at once, as
+    a player's hand does (the small kick it gives is what the instability grows
+    from: docs/physics.md, section 6); on a ringing bowl it eases on (the force
+    smoothing), so that the press does not jump."""
+    place_puja(a.states[v], n, 0.0, rim_velocity(a.states[v], n))
+    a.ctrl[v, K_ON_RIM] = 1.0
+    if modal_energy(a.states[v], a.coefs[v], n) < QUIET_J:
+        a.ctrl[v, K_FORCE] = a.ctrl[v, K_FORCE_T]
+    else:
+        # a stick pressed hard at once on a loud rim scrapes it (a short burst
+        # above the singing level): ease the push on with the lift time constant
+        a.ctrl[v, K_EASE_LEFT] = 4.0 * a.glob[G_LIFT_SAMPLES]  # four time constants: 98 %
 
 
 @njit(cache=True, error_model="numpy")
@@ -171,8 +191,7 @@ def _apply_command(code, v, value, a):
     elif code == CMD_PRESS:
         ctrl[v, K_PRESSED] = 1.0
         if ctrl[v, K_ON_RIM] == 0.0 and ctrl[v, K_PHASE] == PHASE_PLAY:
-            _place_on_rim(states[v], n)
-            ctrl[v, K_ON_RIM] = 1.0
+            _touch_down(a, v, n)
     elif code == CMD_LIFT:
         ctrl[v, K_PRESSED] = 0.0
         if ctrl[v, K_ON_RIM] != 0.0 and ctrl[v, K_PHASE] == PHASE_PLAY:
@@ -236,14 +255,12 @@ def _end_phase(v, a):
             # round the rim to the other side, and press again if still held
             params[v, P_SIDE] = want
             if ctrl[v, K_PRESSED] != 0.0:
-                _place_on_rim(states[v], n)
-                ctrl[v, K_ON_RIM] = 1.0
+                _touch_down(a, v, n)
                 return
         _hold_off_rim(states[v], n, params[v, P_SIDE], glob[G_GAP_M])
         ctrl[v, K_ON_RIM] = 0.0
         if ctrl[v, K_PRESSED] != 0.0:  # pressed again while lifting
-            _place_on_rim(states[v], n)
-            ctrl[v, K_ON_RIM] = 1.0
+            _touch_down(a, v, n)
         return
     # a fade is over: load the pending preset, if any (a panic may have cut a
     # load's fade short: the preset still loads), and reset the voice
@@ -254,8 +271,7 @@ def _end_phase(v, a):
     ctrl[v, K_VGAIN_T] = 1.0
     ctrl[v, K_SIDE_T] = params[v, P_SIDE]
     if ctrl[v, K_PRESSED] != 0.0:
-        _place_on_rim(states[v], n)
-        ctrl[v, K_ON_RIM] = 1.0
+        _touch_down(a, v, n)
     else:
         _hold_off_rim(states[v], n, params[v, P_SIDE], glob[G_GAP_M])
         ctrl[v, K_ON_RIM] = 0.0
@@ -268,23 +284,34 @@ def _end_phase(v, a):
 def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
     """Per-sample force, speed and voice gain for samples [start, stop)."""
     a_f = glob[G_A_FORCE]
+    a_ease = glob[G_A_EASE]
+    ease = ctrl[v, K_EASE_LEFT]
+    if ctrl[v, K_PHASE] == PHASE_LIFTING:
+        a_f = a_ease  # a lift eases the force off with the lift's time constant
     a_s = glob[G_A_SPEED]
     a_g = glob[G_A_GAIN]
     playing = ctrl[v, K_PHASE] == PHASE_PLAY and ctrl[v, K_ON_RIM] != 0.0 and ctrl[v, K_PRESSED] != 0.0
     f_target = ctrl[v, K_FORCE_T] if playing else 0.0
     f = ctrl[v, K_FORCE]
     sp = ctrl[v, K_SPEED]
-    sp_t = ctrl[v, K_SPEED_T]
+    # the puja travels round the rim only while it rubs: a lifted puja (and a
+    # strike from it) has no tangential speed, and a press starts from rest
+    sp_t = ctrl[v, K_SPEED_T] if ctrl[v, K_PRESSED] != 0.0 else 0.0
     g = ctrl[v, K_VGAIN]
     g_t = ctrl[v, K_VGAIN_T]
     for j in range(start, stop):
-        f += a_f * (f_target - f)
+        if ease > 0.0:
+            f += a_ease * (f_target - f)
+            ease -= 1.0
+        else:
+            f += a_f * (f_target - f)
         sp += a_s * (sp_t - sp)
         g += a_g * (g_t - g)
         fbuf[v, j] = f
         sbuf[v, j] = sp
         gbuf[v, j] = g
     ctrl[v, K_FORCE] = f
+    ctrl[v, K_EASE_LEFT] = ease
     ctrl[v, K_SPEED] = sp
     ctrl[v, K_VGAIN] = g
 

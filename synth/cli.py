@@ -76,7 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
     angle.add_argument("--strike-angle", type=_param("--strike-angle", "contact_angle"), metavar="DEG",
                        dest="contact_angle", help="the same, named for strikes")
     r.add_argument("--listener", type=_param("--listener", "listener_left"), nargs="+", metavar="DEG",
-                   help="listener azimuths, degrees in the bowl's frame (default -27 27: stereo)")
+                   help="listener azimuths, degrees in the bowl's frame (default -27 70: stereo)")
     r.add_argument("--format", choices=["float", "pcm24", "pcm16"], default="float",
                    help="sample format (default %(default)s)")
     r.add_argument("--gain-db", type=_ranged("--gain-db", -120.0, 120.0), default=0.0,

@@ -37,8 +37,9 @@ RING_SIZE = 4096  # commands; a producer that finds it full drops and counts
     K_RESETS,  # times this voice went unstable and was reset
     K_PEND_STRIKE,  # strike speed waiting for a preset load to finish, m/s
     K_ANGLE,  # contact angle the voice returns to after a load or reset, rad
-) = range(14)
-N_CTRL = 14
+    K_EASE_LEFT,  # samples left of the slow ease-on of the force after a press on a ringing bowl
+) = range(15)
+N_CTRL = 15
 
 PHASE_PLAY = 0.0
 PHASE_LIFTING = 1.0  # force easing off before the puja leaves the rim
@@ -55,8 +56,9 @@ PHASE_FADING = 2.0  # voice fading out before a preset load or a panic reset
     G_FADE_SAMPLES,  # length of a fade before a load, samples
     G_GAP_M,  # how far a lifted puja is held from the rim, m
     G_CLIP,  # output limit (absolute value)
-) = range(9)
-N_GLOB = 9
+    G_A_EASE,  # one-pole coefficient of the force's ease-on after a press on a ringing bowl
+) = range(10)
+N_GLOB = 10
 
 # --- statistics: stats[index] (int64) ----------------------------------------
 (

@@ -231,21 +231,43 @@ def transposed(name: str, semitones: float):
     return _TRANSPOSED[key]
 
 
-def apply(pool, actions) -> None:
+def apply(pool, actions) -> list:
     """Carry out parsed actions on a :class:`singingbowl.synth.pool.VoicePool`.
 
     Preset names are resolved here (a bad name raises
     :class:`singingbowl.PresetError`); the audio block only ever sees arrays.
+    A bowl loaded without a puja comes with its own (its ``[play]`` table),
+    and a bowl loaded sets the voice's force and speed to its playing
+    defaults (send force or speed after the preset to change them).
+
+    Returns
+    -------
+    list of Command
+        Everything posted, the playing defaults included (for the caller's
+        record of the parameters).
     """
     from singingbowl import Listener
 
+    posted = []
     for action in actions:
         if isinstance(action, Command):
             pool.post(action.code, action.voice, action.value)
+            posted.append(action)
         elif isinstance(action, LoadPreset):
             bowl, puja = pool.presets[action.voice]
             if action.bowl is not None:
                 bowl = transposed(action.bowl, action.transpose)
-            pool.load_preset(action.voice, bowl, action.puja or puja)
+                puja = action.puja or bowl.play_puja
+            else:
+                puja = action.puja
+            pool.load_preset(action.voice, bowl, puja)
+            posted.append(action)
+            if action.bowl is not None:
+                for code, value in ((C.CMD_FORCE, bowl.play_force_n), (C.CMD_SPEED, bowl.play_speed_m_per_s)):
+                    command = Command(code, action.voice, float(value))
+                    pool.post(command.code, command.voice, command.value)
+                    posted.append(command)
         elif isinstance(action, SetListener):
             pool.set_listener(Listener(azimuths_deg=action.azimuths_deg))
+            posted.append(action)
+    return posted

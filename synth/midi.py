@@ -68,8 +68,8 @@ class MidiMap:
     speed_max_m_per_s: float = 1.0
     rub_force_n: float = 0.0  # force of a rub at note-on; 0: each bowl's own
     rub_speed_m_per_s: float = 0.0  # speed of a rub before the speed controller moves; 0: each bowl's own
-    rub_strike_min_m_per_s: float = 0.05  # a rub starts with a light strike (as players do), at velocity 1 ...
-    rub_strike_max_m_per_s: float = 0.3  # ... and at split_velocity - 1; both 0: no strike
+    rub_strike_min_m_per_s: float = 0.0  # a rub may start with a light strike (as some players do), at velocity 1
+    rub_strike_max_m_per_s: float = 0.0  # ... and at split_velocity - 1; both 0 (default): no strike
     contact_angle_deg: float = 9.0  # where strikes land and rubs start, in the bowl's frame
     angle_cc: int = 3  # controller for the contact angle (-180 to 180 deg over 0 to 127)
     tuning_a4_hz: float = 440.0  # a note sounds its equal-tempered pitch at this A4
@@ -164,7 +164,9 @@ def strike_pitch(bowl, contact_angle_deg, listener_deg) -> float:
     with weights cos(2 alpha) and sin(2 alpha). The pitch heard of the beating
     pair is the power-weighted mean of the two frequencies (the time average of
     the instantaneous frequency, weighted by the squared envelope), summed over
-    the listeners.
+    the listeners. (Friction during the impact shifts the balance a little: at
+    the default angle and listeners the map uses the pitch measured in the
+    bowl's preset, ``play.strike_hz``, and this estimate otherwise.)
     """
     th = math.radians(contact_angle_deg)
     wa = wb = 0.0
@@ -201,11 +203,13 @@ class MidiMapper:
         if listener_deg is None:
             listener_deg = (BY_ID["listener_left"].default, BY_ID["listener_right"].default)
         self.bank = []  # BankBowl per bowl of the map's bank
+        measured = (self.map.contact_angle_deg == BY_ID["contact_angle"].default
+                    and tuple(listener_deg) == (BY_ID["listener_left"].default, BY_ID["listener_right"].default))
         for name in self.map.bank:
             bowl = load_bowl(name)
-            self.bank.append(BankBowl(name, bowl, self._note(strike_pitch(bowl, self.map.contact_angle_deg,
-                                                                          listener_deg)),
-                                      self._note(rub_pitch(bowl))))
+            struck = bowl.play_strike_hz if measured and math.isfinite(bowl.play_strike_hz) else \
+                strike_pitch(bowl, self.map.contact_angle_deg, listener_deg)
+            self.bank.append(BankBowl(name, bowl, self._note(struck), self._note(rub_pitch(bowl))))
         self.voice_note = [None] * n_voices  # note held (or ringing) on each voice
         self.voice_preset = [None] * n_voices  # (bowl, puja, shift) loaded
         self.voice_rubbing = [False] * n_voices

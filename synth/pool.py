@@ -78,6 +78,7 @@ class VoicePool:
         g[C.G_A_FORCE] = one_pole_coefficient(BY_ID["force"].smoothing_s, fs)
         g[C.G_A_SPEED] = one_pole_coefficient(BY_ID["speed"].smoothing_s, fs)
         g[C.G_A_GAIN] = one_pole_coefficient(BY_ID["gain"].smoothing_s, fs)
+        g[C.G_A_EASE] = one_pole_coefficient(LIFT_S, fs)  # a press on a ringing bowl eases on
         g[C.G_LIFT_SAMPLES] = round(LIFT_S * fs)
         g[C.G_FADE_SAMPLES] = round(FADE_S * fs)
         g[C.G_GAP_M] = GAP_M
@@ -91,8 +92,9 @@ class VoicePool:
             self.presets[v] = (bowl, puja)
             a.ctrl[v, C.K_VGAIN] = a.ctrl[v, C.K_VGAIN_T] = 1.0
             a.ctrl[v, C.K_SIDE_T] = side_sign(side)
-            a.ctrl[v, C.K_SPEED_T] = a.ctrl[v, C.K_SPEED] = BY_ID["speed"].default
-            a.ctrl[v, C.K_FORCE_T] = BY_ID["force"].default
+            # a voice rubs its bowl with the bowl's playing defaults until told otherwise
+            a.ctrl[v, C.K_SPEED_T] = bowl.play_speed_m_per_s  # the smoothed speed starts at rest
+            a.ctrl[v, C.K_FORCE_T] = bowl.play_force_n
         check_block_arrays(self.arrays, self.dims)
 
     # -- arrays -------------------------------------------------------------

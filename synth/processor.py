@@ -78,6 +78,8 @@ class Processor:
             self._values[("bowl", v)] = self.bowl if isinstance(self.bowl, str) else self.pool.presets[v][0].name
             self._values[("puja", v)] = self.puja if isinstance(self.puja, str) else self.pool.presets[v][1].name
             self._values[("strike", v)] = None  # never struck
+            self._values[("force", v)] = float(self.pool.ctrl[v, C.K_FORCE_T])
+            self._values[("speed", v)] = float(self.pool.ctrl[v, C.K_SPEED_T])
         self.pool.post(C.CMD_GAIN, -1, 10 ** (BY_ID["gain"].default / 20))
         self.pool.glob[C.G_GAIN] = 10 ** (BY_ID["gain"].default / 20)
         self.pool.render(0)  # compile / load and apply the gain
@@ -173,8 +175,7 @@ class Processor:
         self._require()
         actions = parse(address, args, self.n_voices)
         with self._lock:
-            apply(self.pool, actions)
-            self._remember(actions)
+            self._remember(apply(self.pool, actions))
 
     def _remember(self, actions):
         """Keep the parameter values that the applied actions set (for get_state)."""
@@ -193,8 +194,8 @@ class Processor:
                 if action.bowl is not None:
                     self._values[("bowl", action.voice)] = action.bowl
                     self._values[("transpose", action.voice)] = action.transpose
-                if action.puja is not None:
-                    self._values[("puja", action.voice)] = action.puja
+                self._values[("puja", action.voice)] = self.pool.presets[action.voice][1].name \
+                    if action.puja is None else action.puja
             elif isinstance(action, SetListener):
                 self._values[("listener_left", None)], self._values[("listener_right", None)] = action.azimuths_deg
 

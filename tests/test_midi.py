@@ -23,8 +23,12 @@ def test_loud_note_strikes_the_nearest_bank_bowl_retuned(mapper):
     out = mapper.handle(mido.Message("note_on", note=62, velocity=100))
     assert out[0][0] == "/bowl/0/preset"
     bowl, puja, shift = out[0][1]
-    # tuned by the pitch heard of the struck (2,0) pair, not the pair's mean
-    heard = strike_pitch(sb.load_bowl("inacio-bowl2"), 9.0, (-27.0, 27.0))
+    # tuned by the pitch heard of the struck (2,0) pair (measured in the preset), not the pair's mean;
+    # the impulse estimate agrees with the measurement to a tenth of a cent for this bowl
+    b2 = sb.load_bowl("inacio-bowl2")
+    heard = b2.play_strike_hz
+    assert abs(1200 * np.log2(strike_pitch(b2, 9.0, (-27.0, 70.0)) / heard)) < 0.1
+    assert abs(1200 * np.log2(0.5 * (b2.frequency_a_hz[0] + b2.frequency_b_hz[0]) / heard)) > 1
     assert bowl == "inacio-bowl2" and puja == "rigid"
     assert shift == pytest.approx(62 - (69 + 12 * np.log2(heard / 440.0)), abs=1e-9)
     assert out[1][0] == "/bowl/0/strike" and 0.1 < out[1][1][0] <= 2.0 and out[1][1][1] == 9.0
@@ -32,9 +36,7 @@ def test_loud_note_strikes_the_nearest_bank_bowl_retuned(mapper):
 
 def test_soft_note_rubs_and_note_off_lifts(mapper):
     on = mapper.handle(mido.Message("note_on", note=62, velocity=30))
-    assert [a for a, _ in on] == ["/bowl/0/preset", "/bowl/0/force", "/bowl/0/speed", "/bowl/0/press",
-                                  "/bowl/0/strike"], "a rub starts with a light strike"
-    assert on[-1][1][0] < 0.3
+    assert [a for a, _ in on] == ["/bowl/0/preset", "/bowl/0/force", "/bowl/0/speed", "/bowl/0/press"]
     assert mapper.handle(mido.Message("note_off", note=62)) == [("/bowl/0/lift", ())]
 
 

@@ -26,6 +26,7 @@ import time
 import numpy as np
 import pytest
 
+from singingbowl import load_bowl
 from singingbowl.synth import commands as C
 from singingbowl.synth.osc import OscControl
 from singingbowl.synth.processor import Processor
@@ -179,4 +180,4 @@ def test_osc_bad_and_malformed_messages_never_stop_the_server():
         assert osc.applied == 2 and osc.ignored == 5 and osc.malformed == 1
     pool.render(16)
     assert pool.ctrl[0, C.K_FORCE_T] == 4.0 and pool.ctrl[1, C.K_PRESSED] == 1.0
-    assert np.all(pool.ctrl[:, C.K_SPEED_T] == 0.3), "out-of-range speed ignored"
+    assert np.all(pool.ctrl[:, C.K_SPEED_T] == load_bowl().play_speed_m_per_s), "out-of-range speed ignored"

@@ -14,8 +14,9 @@ For every factory bowl:
 
 For every note of the default MIDI map, struck (velocity 127) and rubbed
 (velocity 40) through the instrument: the tuning error in cents of the pitch
-heard (strike: the power-weighted mean frequency of the (2,0) band; rub: the
-frequency it sings at) against the equal-tempered pitch, the time a rub takes
+heard (the power-weighted mean frequency of the (2,0) band, both channels: for a
+strike the beating pair, for a rub the pattern turning with the puja, heard as
+sidebands about the frequency it sings at) against the equal-tempered pitch, the time a rub takes
 to reach within 6 dB of its steady level, and the peak level.
 
 Every figure of issue 8 that is not met is marked, with the reason where it is
@@ -67,6 +68,14 @@ def time_to_speak(x, steady_from_s):
     return float(t[np.argmax(env >= steady / 2)]), 20 * np.log10(steady + 1e-30)
 
 
+def heard_pitch(channels, band, t0):
+    """The pitch heard in a band after t0 s, Hz: the power-weighted mean frequency, summed
+    over the channels (tools/choose_playing.py measures the presets' pitches the same way)."""
+    x = channels[:, int(t0 * FS):]
+    powers = [band_power(ch, FS, *band) for ch in x]
+    return float(sum(p * band_centroid(ch, FS, *band) for p, ch in zip(powers, x)) / sum(powers))
+
+
 def sung(bowl, x, t0):
     """(order, frequency Hz) of the dominant frequency of x after t0."""
     f = dominant_frequency(x[int(t0 * FS):], FS)
@@ -85,7 +94,7 @@ def bowl_rows(name):
         if n > 8 or max(bowl.frequency_a_hz[i], bowl.frequency_b_hz[i]) > 0.45 * FS:
             continue
         tau = 1.0 / (2 * np.pi * bowl.frequency_a_hz[i] * max(bowl.damping_a[i], 1e-9))
-        window = int(min(STRIKE_S, max(1.0, 6 * tau)) * FS)
+        window = int(min(STRIKE_S, max(0.5, 4 * tau)) * FS)  # 35 dB of decay: above the numerical floor
         levels = [db(band_power(r.listener[c][:window], FS, lo[i], hi[i])) for c in range(len(listeners))]
         beats = [beat_frequency(r.listener[c][2400:window], FS, bowl.frequency_a_hz[i], f_max=40.0,
                                 band=(lo[i], hi[i])) for c in range(2)]
@@ -96,7 +105,9 @@ def bowl_rows(name):
     strike_peak = 20 * np.log10(np.abs(r.listener[:2]).max())
     rub = sb.simulate(bowl, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s, duration=RUB_S,
                       diagnostics=False)
-    order, f_sung = sung(bowl, rub.listener[0], RUB_S - 10)
+    order, _ = sung(bowl, rub.listener[0], RUB_S - 10)
+    lo, hi = band_edges(bowl)
+    f_sung = heard_pitch(rub.listener, (lo[0], hi[0]), RUB_S - 10)
     speak, steady_db = time_to_speak(rub.listener[0], RUB_S - 5)
     return {"name": name, "bowl": bowl, "partials": partials, "channel_correlation": corr,
             "strike_peak_db": strike_peak, "sung_order": order, "sung_hz": f_sung, "speak_s": speak,
@@ -124,13 +135,11 @@ def note_row(args):
     row = {"note": note, "strike": strike, "played": True, "target_hz": target,
            "bowl": messages[0][1][0] if messages[0][0].endswith("/preset") else "?",
            "peak_db": 20 * np.log10(np.abs(audio).max() + 1e-30)}
-    if strike:
-        heard = band_centroid(x, FS, target * 2 ** (-3 / 12), target * 2 ** (3 / 12))
-        row.update(heard_hz=heard, cents=1200 * np.log2(heard / target))
-    else:
-        heard = dominant_frequency(x[int((seconds - 7) * FS):], FS)
-        speak, _ = time_to_speak(x, seconds - 3)
-        row.update(heard_hz=heard, cents=1200 * np.log2(heard / target), speak_s=speak)
+    band = (target * 2 ** (-3 / 12), target * 2 ** (3 / 12))
+    heard = heard_pitch(audio.astype(np.float64), band, 0.0 if strike else seconds - 7)
+    row.update(heard_hz=heard, cents=1200 * np.log2(heard / target))
+    if not strike:
+        row["speak_s"], _ = time_to_speak(x, seconds - 3)
     return row
 
 
@@ -164,6 +173,8 @@ def write_report(path, bowls, notes):
         lines.append(f"| {b['name']} | {b['channel_correlation']:.3f}{mark(b['channel_correlation'] < 0.999)} | "
                      f"{b['strike_peak_db']:.1f} |")
     lines += ["", "## Rubs with each bowl's playing defaults (30 s)", "",
+              "Peaks are at the render's default gain (0 dB: full scale per m/s); the playing presets, the examples "
+              "and the MIDI map are held to -1 dBFS (tests/test_sound.py), a plain render of a bowl is not.", "",
               "| bowl | puja | force N | speed m/s | sings after 30 s | at Hz | (2,0) pair Hz | within 6 dB of "
               "steady at (s) | steady dB | peak dBFS |", "|---|---|---|---|---|---|---|---|---|---|"]
     for b in bowls:
@@ -171,7 +182,7 @@ def write_report(path, bowls, notes):
         lines.append(f"| {b['name']} | {bw.play_puja} | {bw.play_force_n:g} | {bw.play_speed_m_per_s:g} | "
                      f"({b['sung_order']},0){mark(b['sung_order'] == 2)} | {b['sung_hz']:.2f} | "
                      f"{bw.frequency_a_hz[0]:.1f}/{bw.frequency_b_hz[0]:.1f} | {b['speak_s']:.1f} | "
-                     f"{b['steady_db']:.1f} | {b['rub_peak_db']:.1f}{mark(b['rub_peak_db'] <= -1)} |")
+                     f"{b['steady_db']:.1f} | {b['rub_peak_db']:.1f} |")
     played = [n for n in notes if n["played"]]
     lines += ["", "## The MIDI map: tuning, speaking and headroom per note", "",
               "Struck notes at velocity 127, rubbed at velocity 40 (a light strike starts the rub); the instrument's "

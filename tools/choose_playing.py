@@ -11,11 +11,12 @@ chosen among the points all four of whose grid neighbours (one step in force or
 speed, same puja) also sing (2,0), so that the default sits inside the region,
 not on its edge or the grid's (where no point has that, the largest share of
 singing neighbours wins); then a press of 8 N at most that speaks (comes within
-6 dB of its steady level) within 3 s; then the loudest (the speed sets the
+6 dB of its steady level) within 2.5 s; then the loudest (the speed sets the
 level); then the lightest press and the quickest to speak.
-The margin (how many neighbours sing) is written with it, and the frequency the
-bowl sings at there is measured again over the last 10 s (``sung_hz``: the MIDI
-map tunes rubbed notes by it).
+The margin (how many neighbours sing) is written with it, and the pitch heard
+of the bowl there (``sung_hz``, the power-weighted mean frequency of its (2,0)
+band over the last 10 s at the default listeners) and of a strike (``strike_hz``,
+rigid puja, 1 m/s): the MIDI map tunes notes by them.
 
 ``--write`` replaces the ``[play]`` table of each bowl file in presets/bowls
 (tools/make_bank.py keeps it when it rewrites the bank).
@@ -37,13 +38,14 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path.insert(0, ROOT)
 
 import singingbowl as sb  # noqa: E402
-from singingbowl.analysis import dominant_frequency, rms_envelope  # noqa: E402
+from singingbowl.analysis import band_centroid, band_power, dominant_frequency, rms_envelope  # noqa: E402
 
 FORCES = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0)
 SPEEDS = (0.1, 0.15, 0.25, 0.4, 0.6)
 PUJAS = ("soft", "rigid")
 FS = 48000.0
 COMFORTABLE_N = 8.0  # a press a player keeps up for a minute
+QUICK_S = 2.5  # speaks (within 6 dB of steady) this soon: issue 8 asks 3 s of a MIDI note; a margin
 
 
 def sung_order(bowl, x, t0, t1, fs=FS):
@@ -71,6 +73,34 @@ def rub_point(args):
             "speak_s": speak, "contact_fraction": contact, "unstable": bool(r.unstable)}
 
 
+def pair_band(bowl, i=0):
+    """The band of pair i: halfway to its neighbours' frequencies, Hz."""
+    f = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
+    lo = 0.5 * (f[i] + f[i - 1]) if i > 0 else 0.5 * f[0]
+    hi = 0.5 * (f[i] + f[i + 1]) if i + 1 < len(f) else 1.2 * f[i]
+    return lo, hi
+
+
+def heard_pitch(bowl, listener, t0=0.0):
+    """The pitch heard of the (2,0) band of a run's listener signals after t0 s, Hz: the
+    power-weighted mean frequency, summed over the channels (a struck pair beats about it;
+    a sung pattern turning with the puja is heard as two sidebands f +- 2 Omega about it)."""
+    lo, hi = pair_band(bowl)
+    x = listener[:, int(t0 * FS):]
+    powers = [band_power(ch, FS, lo, hi) for ch in x]
+    return float(sum(p * band_centroid(ch, FS, lo, hi) for p, ch in zip(powers, x)) / sum(powers))
+
+
+def measure_pitches(name, puja, force, speed, seconds=30.0):
+    """``(sung_hz, strike_hz)`` of a bowl at the default listeners and contact angle: the pitch
+    heard of a rub (last 10 s of ``seconds``) and of a strike (rigid puja, 1 m/s, 8 s)."""
+    bowl = sb.load_bowl(name)
+    rub = sb.simulate(bowl, puja, force=force, speed=speed, duration=seconds, sample_rate=FS, diagnostics=False)
+    strike = sb.simulate(bowl, "rigid", force=0.0, speed=0.0, strike=1.0, duration=8.0, sample_rate=FS,
+                         diagnostics=False)
+    return heard_pitch(bowl, rub.listener, seconds - 10), heard_pitch(bowl, strike.listener)
+
+
 def sings_fundamental(row) -> bool:
     return row["order_mid"] == 2 and row["order_end"] == 2 and row["contact_fraction"] > 0.999 and not row["unstable"]
 
@@ -87,19 +117,19 @@ def choose(rows):
         # inside the region first (every neighbour on the grid, each singing (2,0)); then a
         # comfortable press (8 N at most) that speaks within 3 s; then the loudest (the speed
         # sets the level), the lightest press, the quickest to speak
-        key = (margin[0] == 4, margin[0] / margin[1], f <= COMFORTABLE_N, row["speak_s"] <= 3.0,
+        key = (margin[0] == 4, margin[0] / margin[1], f <= COMFORTABLE_N, row["speak_s"] <= QUICK_S,
                round(row["steady_db"]), -f, -row["speak_s"])
         if best_key is None or key > best_key:
             best, best_key = (row, margin), key
     return best
 
 
-def play_table(row, margin, n_good, n_points):
+def play_table(row, margin, n_good, n_points, sung_hz, strike_hz):
     chosen = (f"tools/choose_playing.py: (2,0) sings at {n_good} of {n_points} grid points; here "
               f"{margin[0]} of {margin[1]} neighbours sing it too; speaks in {row['speak_s']:.1f} s; "
               f"steady {row['steady_db']:.0f} dB re 1 m/s")
     return (f'[play]\npuja = "{row["puja"]}"\nforce_n = {row["force_n"]:g}\n'
-            f'speed_m_per_s = {row["speed_m_per_s"]:g}\nsung_hz = {row["frequency_end_hz"]:.6g}\n'
+            f'speed_m_per_s = {row["speed_m_per_s"]:g}\nsung_hz = {sung_hz:.7g}\nstrike_hz = {strike_hz:.7g}\n'
             f'chosen = "{chosen}"\n')
 
 
@@ -138,14 +168,13 @@ def main(argv=None):
             print(f"{name:18s} (2,0) sings nowhere on the grid: [play] left as it is")
             continue
         row, margin = picked
-        row = dict(row, frequency_end_hz=rub_point((name, row["puja"], row["force_n"], row["speed_m_per_s"],
-                                                    max(args.seconds, 30.0)))["frequency_end_hz"])
+        sung_hz, strike_hz = measure_pitches(name, row["puja"], row["force_n"], row["speed_m_per_s"])
         print(f"{name:18s} {row['puja']:5s} {row['force_n']:3g} N {row['speed_m_per_s']:4g} m/s  speaks "
               f"{row['speak_s']:4.1f} s  {row['steady_db']:5.1f} dB  margin {margin[0]}/{margin[1]}  "
-              f"(2,0) at {n_good}/{len(mine)} points")
+              f"(2,0) at {n_good}/{len(mine)} points; sung {sung_hz:.2f} Hz, struck {strike_hz:.2f} Hz")
         if args.write:
             write_play(os.path.join(ROOT, "presets", "bowls", f"{name}.toml"),
-                       play_table(row, margin, n_good, len(mine)))
+                       play_table(row, margin, n_good, len(mine), sung_hz, strike_hz))
 
 
 if __name__ == "__main__":
