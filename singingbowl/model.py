@@ -71,6 +71,10 @@ class Bowl:
         and listeners, Hz (measured likewise: friction during the impact
         shifts the balance of the two members a little from the impulse
         estimate); the MIDI map tunes struck notes by it. NaN: unknown.
+    play_rub_tuning : tuple
+        ``(shifts, cents)``: how far, in cents, the bowl transposed by each
+        shift (semitones) sings from ``play_sung_hz`` times the transposition
+        (measured; empty: none). The MIDI map corrects rubbed notes by it.
     """
 
     name: str
@@ -93,6 +97,7 @@ class Bowl:
     play_speed_m_per_s: float = 0.3
     play_sung_hz: float = float("nan")
     play_strike_hz: float = float("nan")
+    play_rub_tuning: tuple = ()
 
     def __post_init__(self):
         orders = tuple(int(n) for n in self.orders)

@@ -141,7 +141,8 @@ MODE_KEYS = {
     "modal_mass", "modal_mass_kg", "modal_mass_scale", "radiation_weight", "notes",
 }
 #: a bowl's [play] table: how to rub it so that its (2,0) sings
-PLAY_KEYS = {"puja", "force_n", "speed_m_per_s", "sung_hz", "strike_hz", "chosen"}
+PLAY_KEYS = {"puja", "force_n", "speed_m_per_s", "sung_hz", "strike_hz", "rub_shift_semitones", "rub_cents",
+             "chosen"}
 MODAL_MASS_RULES = {"hemispherical-shell": hemispherical_mass_fraction, "ring": ring_mass_fraction}
 
 
@@ -222,6 +223,16 @@ def load_bowl(name_or_path=DEFAULT_BOWL) -> Bowl:
     play = _Reader(path, data.get("play", {}), "play.", PLAY_KEYS)
     play_puja = play.text("puja", DEFAULT_PUJA)
     play.text("chosen", "")
+    if play.has("rub_shift_semitones") != play.has("rub_cents"):
+        raise play.error("rub_cents", play.table.get("rub_cents"), "give rub_shift_semitones and rub_cents together")
+    tuning = ()
+    if play.has("rub_shift_semitones"):
+        shifts = play.numbers("rub_shift_semitones", len(play.table["rub_shift_semitones"]), -24.0, 24.0,
+                              unit="semitones", allow_scalar=False)
+        cents = play.numbers("rub_cents", len(shifts), -1200.0, 1200.0, unit="cents", allow_scalar=False)
+        if np.any(np.diff(shifts) <= 0):
+            raise play.error("rub_shift_semitones", list(shifts), "must be strictly ascending")
+        tuning = (tuple(shifts), tuple(cents))
     try:
         _resolve(play_puja, "pujas")
     except PresetError as exc:
@@ -236,6 +247,7 @@ def load_bowl(name_or_path=DEFAULT_BOWL) -> Bowl:
         play_speed_m_per_s=play.parameter("speed_m_per_s", BY_ID["speed"]),
         play_sung_hz=play.number("sung_hz", 0.0, 1e5, lo_open=True, default=float("nan"), unit="Hz"),
         play_strike_hz=play.number("strike_hz", 0.0, 1e5, lo_open=True, default=float("nan"), unit="Hz"),
+        play_rub_tuning=tuning,
     )
 
 

@@ -32,6 +32,8 @@ import threading
 from dataclasses import dataclass, fields
 from pathlib import Path
 
+import numpy as np
+
 from singingbowl import load_bowl
 from singingbowl.params import BY_ID
 from singingbowl.tomlfile import Table, read_toml
@@ -239,6 +241,11 @@ class MidiMapper:
         shift = note - key(b)
         if abs(shift) > self.map.max_shift_semitones:
             return None
+        if not strike and b.bowl.play_rub_tuning:
+            # a transposed bowl does not sing exactly its pitch times the transposition: the
+            # measured deviation (the preset's play.rub_cents), interpolated, is taken off
+            shifts, cents = b.bowl.play_rub_tuning
+            shift -= float(np.interp(shift, shifts, cents)) / 100.0
         return b.name, shift
 
     def _allocate(self, note: int) -> int:

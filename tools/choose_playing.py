@@ -16,7 +16,11 @@ level); then the lightest press and the quickest to speak.
 The margin (how many neighbours sing) is written with it, and the pitch heard
 of the bowl there (``sung_hz``, the power-weighted mean frequency of its (2,0)
 band over the last 10 s at the default listeners) and of a strike (``strike_hz``,
-rigid puja, 1 m/s): the MIDI map tunes notes by them.
+rigid puja, 1 m/s): the MIDI map tunes notes by them. A transposed bowl does not
+sing exactly its pitch times the transposition (the puja's speed does not scale,
+nor its loading), so the rub is measured again at the transpositions the default
+MIDI map plays each bowl at (``rub_shift_semitones``, ``rub_cents``): the map
+corrects its rubbed notes by them.
 
 ``--write`` replaces the ``[play]`` table of each bowl file in presets/bowls
 (tools/make_bank.py keeps it when it rewrites the bank).
@@ -28,7 +32,6 @@ import argparse
 import itertools
 import json
 import os
-import re
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
@@ -101,6 +104,35 @@ def measure_pitches(name, puja, force, speed, seconds=30.0):
     return heard_pitch(bowl, rub.listener, seconds - 10), heard_pitch(bowl, strike.listener)
 
 
+def rub_cents(name, shift):
+    """How far (cents) the bowl, transposed by ``shift`` semitones and rubbed with its
+    playing defaults, sings from its untransposed pitch heard times 2^(shift/12)."""
+    from singingbowl.synth.control import transposed
+
+    bowl = sb.load_bowl(name)
+    moved = transposed(name, shift)
+    r = sb.simulate(moved, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s, duration=15.0,
+                    sample_rate=FS, diagnostics=False)
+    return float(1200 * np.log2(heard_pitch(moved, r.listener, 7.0) / (bowl.play_sung_hz * 2 ** (shift / 12))))
+
+
+def rub_tuning_table(name, workers):
+    """``(shifts, cents)``: rub_cents at the shifts the default MIDI map plays this bowl at
+    (and at -4, 0, +4 semitones): the MIDI map corrects its rubbed notes by it."""
+    from singingbowl.synth.midi import MidiMapper
+
+    mapper = MidiMapper(1)
+    shifts = {-4.0, 0.0, 4.0}
+    for note in range(0, 128):  # the nominal shifts (before any correction) this bowl plays notes at
+        nearest = min(mapper.bank, key=lambda b: abs(note - b.rub_note))
+        if nearest.name == name and abs(note - nearest.rub_note) <= mapper.map.max_shift_semitones:
+            shifts.add(round(note - nearest.rub_note, 3) + 0.0)  # + 0.0: no -0.0 beside 0.0
+    shifts = sorted(shifts)
+    with ProcessPoolExecutor(workers) as pool:
+        cents = list(pool.map(rub_cents, [name] * len(shifts), shifts))
+    return shifts, cents
+
+
 def sings_fundamental(row) -> bool:
     return row["order_mid"] == 2 and row["order_end"] == 2 and row["contact_fraction"] > 0.999 and not row["unstable"]
 
@@ -124,18 +156,26 @@ def choose(rows):
     return best
 
 
-def play_table(row, margin, n_good, n_points, sung_hz, strike_hz):
+def _toml_numbers(values, digits=6):
+    return "[" + ", ".join(f"{v:.{digits}g}" for v in values) + "]"
+
+
+def play_table(row, margin, n_good, n_points, sung_hz, strike_hz, tuning=None):
     chosen = (f"tools/choose_playing.py: (2,0) sings at {n_good} of {n_points} grid points; here "
               f"{margin[0]} of {margin[1]} neighbours sing it too; speaks in {row['speak_s']:.1f} s; "
               f"steady {row['steady_db']:.0f} dB re 1 m/s")
     return (f'[play]\npuja = "{row["puja"]}"\nforce_n = {row["force_n"]:g}\n'
             f'speed_m_per_s = {row["speed_m_per_s"]:g}\nsung_hz = {sung_hz:.7g}\nstrike_hz = {strike_hz:.7g}\n'
-            f'chosen = "{chosen}"\n')
+            + (f"rub_shift_semitones = {_toml_numbers(tuning[0])}\nrub_cents = {_toml_numbers(tuning[1], 3)}\n"
+               if tuning else "")
+            + f'chosen = "{chosen}"\n')
 
 
 def write_play(path, table):
+    """Replace the bowl file's [play] table (its last) with ``table``."""
     text = open(path).read()
-    text = re.sub(r"\n\[play\]\n(?:[^\[]*)", "\n", text).rstrip("\n") + "\n\n" + table
+    at = text.find("\n[play]\n")
+    text = (text if at < 0 else text[:at]).rstrip("\n") + "\n\n" + table
     with open(path, "w") as fh:
         fh.write(text)
 
@@ -173,8 +213,12 @@ def main(argv=None):
               f"{row['speak_s']:4.1f} s  {row['steady_db']:5.1f} dB  margin {margin[0]}/{margin[1]}  "
               f"(2,0) at {n_good}/{len(mine)} points; sung {sung_hz:.2f} Hz, struck {strike_hz:.2f} Hz")
         if args.write:
-            write_play(os.path.join(ROOT, "presets", "bowls", f"{name}.toml"),
-                       play_table(row, margin, n_good, len(mine), sung_hz, strike_hz))
+            path = os.path.join(ROOT, "presets", "bowls", f"{name}.toml")
+            write_play(path, play_table(row, margin, n_good, len(mine), sung_hz, strike_hz))
+            tuning = rub_tuning_table(name, args.workers)  # needs the [play] table just written
+            write_play(path, play_table(row, margin, n_good, len(mine), sung_hz, strike_hz, tuning))
+            print(f"{'':18s} rubbed off its scaled pitch by {', '.join(f'{c:+.1f}' for c in tuning[1])} cents at "
+                  f"{', '.join(f'{x:+.2f}' for x in tuning[0])} semitones")
 
 
 if __name__ == "__main__":
