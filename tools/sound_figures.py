@@ -1,0 +1,109 @@
+"""Pictures of the sound for docs/sound/: strikes that beat in stereo, rubs that sing (2,0).
+
+Usage: python tools/sound_figures.py [--out docs/sound]
+
+For two factory bowls: a strike (rigid puja, 1 m/s, default contact angle and
+listeners) as a spectrogram of the left channel and the envelope of the (2,0),
+(3,0) and (4,0) bands in each channel (the pairs beat at |f_A - f_B|, the two
+channels differently); and a rub with the bowl's playing defaults, 20 s, as a
+spectrogram and the envelope of each channel (the (2,0) mode sings; the pattern
+turning with the puja beats at 2 n f_rev at a fixed listener).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+sys.path.insert(0, ROOT)
+
+import singingbowl as sb  # noqa: E402
+from singingbowl.analysis import band_envelope, rms_envelope  # noqa: E402
+
+FS = 48000.0
+BOWLS = ("inacio-bowl2", "terwagne-tibet3")
+
+
+def bands(bowl):
+    f = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
+    lo = np.concatenate([[0.5 * f[0]], 0.5 * (f[1:] + f[:-1])])
+    hi = np.concatenate([0.5 * (f[1:] + f[:-1]), [1.2 * f[-1]]])
+    return lo, hi
+
+
+def spectrogram(ax, x, fmax, title):
+    ax.specgram(x, NFFT=8192, Fs=FS, noverlap=6144, cmap="magma", vmin=-160, vmax=-20)
+    ax.set_ylim(0, fmax)
+    ax.set_ylabel("frequency (Hz)")
+    ax.set_title(title)
+
+
+def strike_figure(name, out):
+    import matplotlib.pyplot as plt
+
+    bowl = sb.load_bowl(name)
+    r = sb.simulate(bowl, "rigid", force=0.0, speed=0.0, strike=1.0, duration=8.0, diagnostics=False)
+    lo, hi = bands(bowl)
+    fig, axes = plt.subplots(4, 1, figsize=(10, 11), sharex=True)
+    spectrogram(axes[0], r.listener[0], 1.15 * bowl.frequency_b_hz[min(3, bowl.n_modes - 1)],
+                f"{name}: strike, left channel (rigid puja, 1 m/s at 9 deg)")
+    t = r.t
+    for k, ax in enumerate(axes[1:]):
+        for ch, (label, color) in enumerate((("left (-27 deg)", "tab:blue"), ("right (+70 deg)", "tab:orange"))):
+            env = band_envelope(r.listener[ch], FS, lo[k], hi[k])
+            ax.plot(t, 20 * np.log10(env + 1e-12), color=color, lw=0.8, label=label)
+        split = abs(bowl.frequency_b_hz[k] - bowl.frequency_a_hz[k])
+        ax.set_title(f"({bowl.orders[k]},0) band: f_A = {bowl.frequency_a_hz[k]:.1f} Hz, f_B = "
+                     f"{bowl.frequency_b_hz[k]:.1f} Hz, beats at |f_A - f_B| = {split:.2f} Hz")
+        ax.set_ylabel("envelope (dB re 1 m/s)")
+        ax.legend(loc="upper right")
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
+def rub_figure(name, out):
+    import matplotlib.pyplot as plt
+
+    bowl = sb.load_bowl(name)
+    r = sb.simulate(bowl, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s, duration=20.0,
+                    diagnostics=False)
+    fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    spectrogram(axes[0], r.listener[0], 1.15 * bowl.frequency_b_hz[min(2, bowl.n_modes - 1)],
+                f"{name}: rubbed outside, {bowl.play_puja} puja, {bowl.play_force_n:g} N, "
+                f"{bowl.play_speed_m_per_s:g} m/s (its playing defaults), left channel")
+    for ch, (label, color) in enumerate((("left (-27 deg)", "tab:blue"), ("right (+70 deg)", "tab:orange"))):
+        t, env = rms_envelope(r.listener[ch], FS, 0.01)
+        axes[1].plot(t, 20 * np.log10(env + 1e-12), color=color, lw=0.8, label=label)
+    f_rev = bowl.play_speed_m_per_s / (2 * np.pi * bowl.radius_m)
+    axes[1].set_title(f"RMS envelope (10 ms): (2,0) sings; a fixed listener hears it beat at 4 f_rev = "
+                      f"{4 * f_rev:.2f} Hz")
+    axes[1].set_ylabel("dB re 1 m/s")
+    axes[1].set_xlabel("time (s)")
+    axes[1].legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
+def main(argv=None):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=os.path.join(ROOT, "docs", "sound"))
+    args = parser.parse_args(argv)
+    os.makedirs(args.out, exist_ok=True)
+    for name in BOWLS:
+        strike_figure(name, os.path.join(args.out, f"strike-{name}.png"))
+        rub_figure(name, os.path.join(args.out, f"rub-{name}.png"))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
