@@ -76,4 +76,7 @@ def scale_bowl(bowl, *, diameter_m=None, fundamental_hz=None, thickness_m=None, 
         frequency_a_hz=bowl.frequency_a_hz * k_f, frequency_b_hz=bowl.frequency_b_hz * k_f,
         mass_a_kg=bowl.mass_a_kg * k_m, mass_b_kg=bowl.mass_b_kg * k_m, mass_kg=bowl.mass_kg * k_m,
         thickness_m=a1, source=source or f"scaled from {bowl.name} (thin-shell law)",
+        # the pitches heard were measured on the source bowl: unknown for this one until measured
+        # (tools/choose_playing.py); its playing defaults are kept as a starting point
+        play_sung_hz=float("nan"), play_strike_hz=float("nan"), play_rub_tuning=(),
     )

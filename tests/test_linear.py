@@ -46,3 +46,14 @@ def test_verdicts_depend_on_contact_damping_and_modal_mass_as_documented(bowl2, 
     heavy = replace(bowl2, mass_a_kg=bowl2.mass_a_kg * 2, mass_b_kg=bowl2.mass_b_kg * 2)
     assert g(heavy, replace(rigid, contact_damping_n_s_per_m=25.0)) > 0
     assert g(heavy, rigid, "external") > 0 and g(light, rigid, "external") > 0
+
+
+def test_the_linear_check_lists_every_unstable_mode(bowl2, soft):
+    """Outside, several orders grow at once, (2,0) fastest; inside, none does."""
+    out = sb.steady_sliding_stability(bowl2, soft, "external", 5.0, 0.4)
+    orders = [u.order for u in out.unstable]
+    assert orders[0] == 2 and {2, 3, 4} <= set(orders)
+    rates = [u.growth_rate for u in out.unstable]
+    assert rates == sorted(rates, reverse=True) and rates[0] == pytest.approx(out.growth_rate)
+    assert all(u.frequency_hz > 0 for u in out.unstable)
+    assert sb.steady_sliding_stability(bowl2, soft, "internal", 5.0, 0.4).unstable == []
