@@ -21,6 +21,17 @@ from .numba_flags import FASTMATH  # noqa: E402
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _at_contact(state, n, first_a, first_b):
+    """Sum over the modes of a family-A block times cos n theta_c plus the
+    family-B block times sin n theta_c (the radial shapes at the contact)."""
+    L = state_layout_jit(n)
+    y = 0.0
+    for i in range(n):
+        y += state[first_a + i] * state[L.cos_n + i] + state[first_b + i] * state[L.sin_n + i]
+    return y
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def rim_displacement(state, n):
     """Radial rim displacement Y^R at the contact angle, m.
 
@@ -32,20 +43,14 @@ def rim_displacement(state, n):
         Mode pairs N.
     """
     L = state_layout_jit(n)
-    y = 0.0
-    for i in range(n):
-        y += state[L.qa + i] * state[L.cos_n + i] + state[L.qb + i] * state[L.sin_n + i]
-    return y
+    return _at_contact(state, n, L.qa, L.qb)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def rim_velocity(state, n):
     """Radial rim velocity at the contact angle (fixed-frame partial derivative), m/s."""
     L = state_layout_jit(n)
-    v = 0.0
-    for i in range(n):
-        v += state[L.va + i] * state[L.cos_n + i] + state[L.vb + i] * state[L.sin_n + i]
-    return v
+    return _at_contact(state, n, L.va, L.vb)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -65,23 +70,6 @@ def modal_energy(state, coef, n):
         e += (coef[0, C_MASS, i] * va * va + coef[0, C_STIFF, i] * qa * qa
               + coef[1, C_MASS, i] * vb * vb + coef[1, C_STIFF, i] * qb * qb)
     return 0.5 * e
-
-
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def energy_and_rim(state, coef, n):
-    """``(modal_energy, rim_displacement)`` in one pass over the modes (J, m)."""
-    L = state_layout_jit(n)
-    e = 0.0
-    y = 0.0
-    for i in range(n):
-        qa = state[L.qa + i]
-        va = state[L.va + i]
-        qb = state[L.qb + i]
-        vb = state[L.vb + i]
-        e += (coef[0, C_MASS, i] * va * va + coef[0, C_STIFF, i] * qa * qa
-              + coef[1, C_MASS, i] * vb * vb + coef[1, C_STIFF, i] * qb * qb)
-        y += qa * state[L.cos_n + i] + qb * state[L.sin_n + i]
-    return 0.5 * e, y
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
