@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 #: largest TOML input read, bytes (a preset or score is a few kB)
-MAX_TOML_BYTES = 4 * 1024 * 1024
+MAX_TOML_BYTES = 1024 * 1024
 
 
 class InputError(ValueError):
@@ -34,7 +34,7 @@ def read_toml(path, error=InputError, what="file") -> dict:
     except OSError as exc:
         raise error(f"{path}: cannot read: {exc.strerror}") from None
     if len(raw) > MAX_TOML_BYTES:
-        raise error(f"{path}: too large for a {what} (over {MAX_TOML_BYTES // 1024 // 1024} MB)")
+        raise error(f"{path}: too large for a {what} (over {MAX_TOML_BYTES // 1024} kB)")
     if not raw.strip():
         raise error(f"{path}: the file is empty (expected a TOML {what})")
     if raw.startswith(b"\xef\xbb\xbf"):

@@ -26,6 +26,7 @@ reports them with its line.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 from . import commands as C
@@ -87,6 +88,20 @@ def _text(address, args, index, name):
     value = args[index]
     if not isinstance(value, str) or not value:
         raise ControlError(f"{address}: {name} must be a non-empty string, got {value!r}")
+    return value
+
+
+#: a preset name that arrives as a control message: a name in the factory bank or the
+#: user folder, never a path (no "/", "\\", "..", no ".toml", no leading "~" or ".")
+_PRESET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_+\-]*(\.[A-Za-z0-9_+\-]+)*\Z")
+MAX_NAME = 64
+
+
+def _preset_name(address, args, index, name):
+    value = _text(address, args, index, name)
+    if len(value) > MAX_NAME or not _PRESET_NAME.match(value) or value.lower().endswith(".toml"):
+        raise ControlError(f"{address}: {name} must be a preset name (letters, digits, '-', '_', '+', '.'; "
+                           f"at most {MAX_NAME}), not a path or file: {value[:80]!r}")
     return value
 
 
@@ -191,8 +206,8 @@ def parse(address: str, args, n_voices: int) -> list:
         angle = _angle(address, args, 1) if len(args) > 1 else []
         return [c for v in voices for c in _with_angle(angle, v) + [Command(C.CMD_STRIKE, v, value)]]
     if what == "preset":
-        bowl = _text(address, args, 0, "bowl preset")
-        puja = _text(address, args, 1, "puja preset") if len(args) > 1 else None
+        bowl = _preset_name(address, args, 0, "bowl preset")
+        puja = _preset_name(address, args, 1, "puja preset") if len(args) > 1 else None
         shift = _number(address, args, 2, "transposition") if len(args) > 2 else 0.0
         if not -12.0 <= shift <= 12.0:
             raise ControlError(f"{address}: transposition must be -12 to 12 semitones, got {shift:g}")
@@ -200,7 +215,7 @@ def parse(address: str, args, n_voices: int) -> list:
             raise ControlError(f"{address}: at most 3 arguments (bowl, puja, semitones), got {len(args)}")
         return [LoadPreset(v, bowl, puja, shift) for v in voices]
     if what == "puja":
-        puja = _text(address, args, 0, "puja preset")
+        puja = _preset_name(address, args, 0, "puja preset")
         return [LoadPreset(v, None, puja) for v in voices]
     raise ControlError(f"{address}: unknown control {what!r} (known: force, speed, side, press, lift, strike, "
                        "angle, preset, puja)")

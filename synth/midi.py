@@ -29,6 +29,7 @@ import logging
 import math
 import queue
 import threading
+from collections import Counter
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -42,6 +43,9 @@ from .control import ControlError
 
 log = logging.getLogger("singingbowl.midi")
 
+ALL_SOUND_OFF = 120  # channel mode messages (MIDI 1.0): silence at once
+RESET_ALL_CONTROLLERS = 121  # controllers back to their defaults, sustain released
+ALL_NOTES_OFF = 123  # every held note released (sustained ones ring on until the pedal is up)
 MIDI_QUEUE_LIMIT = 65536  # messages waiting for the MIDI thread; more are dropped and counted
 
 
@@ -225,6 +229,7 @@ class MidiMapper:
         self.angle_value = None
         self.handled = 0
         self.ignored = 0
+        self.ignored_kinds = Counter()  # message type -> messages ignored
 
     # -- helpers -------------------------------------------------------------
     def _note(self, hz: float) -> float:
@@ -283,9 +288,10 @@ class MidiMapper:
             force = self._scale(msg.value, 127, self.map.force_min_n, self.map.force_max_n)
             return [(f"/bowl/{v}/force", (force,)) for v, n in enumerate(self.voice_note)
                     if n == msg.note and self.voice_rubbing[v]]
-        if t in ("pitchwheel", "program_change"):
-            return []
+        # pitch bend and program change do nothing in this map (a note is tuned by the bank, a
+        # bowl chosen by the note): counted as ignored, by kind
         self.ignored += 1
+        self.ignored_kinds[t] += 1
         return []
 
     def _note_on(self, note, velocity):
@@ -349,6 +355,20 @@ class MidiMapper:
 
     def _control(self, channel, cc, value):
         m = self.map
+        if cc == ALL_SOUND_OFF:
+            for v in range(self.n_voices):
+                self.voice_rubbing[v] = False
+                self.voice_released[v] = True
+            return [("/panic", ())]
+        if cc == ALL_NOTES_OFF:
+            out = []
+            for note in sorted({n for n in self.voice_note if n is not None}):
+                out += self._note_off(note)
+            return out
+        if cc == RESET_ALL_CONTROLLERS:
+            self.force_value = self.speed_value = self.angle_value = None
+            self.msb.clear()
+            return self._control(channel, m.sustain_cc, 0)
         if cc == m.sustain_cc:
             down = value >= 64
             out = []

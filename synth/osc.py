@@ -1,61 +1,59 @@
-"""OSC control over UDP (python-osc), in the address space of :mod:`singingbowl.synth.control`.
+"""OSC control over UDP, in the address space of :mod:`singingbowl.synth.control`.
 
-One server thread handles the packets one after another, in the order they
-arrive (no thread per packet), and turns each message into commands for the
-voice pool. A bad message (unknown address, wrong type, missing argument,
-value out of range, unknown preset) is logged and ignored; a malformed packet
-is logged and counted. Nothing an OSC client sends can stop the server or
-reach the audio thread other than as a validated command.
+Every datagram is hostile: a control surface on a shared network is a real
+client. Two threads:
+
+- the **receiver** reads datagrams of up to 64 kB from the socket, parses each
+  with the bounded parser of :mod:`singingbowl.synth.oscwire` (it cannot loop
+  or recurse without bound, and never raises) and queues its messages;
+- the **control worker** applies the queued messages to the instrument in the
+  order they arrived (``Processor.send``): a preset load (which reads a file)
+  happens here, so it never holds up the receiver, and the audio thread only
+  ever sees validated commands through the lock-free ring.
+
+Nothing escapes either thread: every rejected datagram or message is counted
+by reason (:attr:`OscControl.rejected`), and logged at most once per reason per
+second with the count since the last line. Preset names over the network are
+names in the factory bank or the user folder, never paths
+(:mod:`singingbowl.synth.control`).
 """
 
 from __future__ import annotations
 
 import logging
+import queue
+import socket
 import threading
-
-from pythonosc import osc_packet
-from pythonosc.dispatcher import Dispatcher
-from pythonosc.osc_server import BlockingOSCUDPServer
+import time
+from collections import Counter
 
 from singingbowl import PresetError
 
 from .control import ControlError
+from .oscwire import MAX_DATAGRAM, OscParseError, parse_datagram
 
 log = logging.getLogger("singingbowl.osc")
 
-
-class _CountingDispatcher(Dispatcher):
-    """A dispatcher that reports malformed packets instead of dropping them silently."""
-
-    def __init__(self, owner):
-        super().__init__()
-        self.owner = owner
-
-    def call_handlers_for_packet(self, data, client_address):
-        try:
-            packet = osc_packet.OscPacket(data)
-        except osc_packet.ParseError as exc:
-            self.owner.malformed += 1
-            log.warning("OSC: malformed packet of %d bytes from %s ignored: %s", len(data), client_address[0], exc)
-            return []
-        for timed in packet.messages:  # bundles are applied at once, in order
-            self.owner.handle(timed.message.address, timed.message.params)
-        return []
+QUEUE_LIMIT = 65536  # messages waiting for the control worker; more are dropped and counted
+LOG_INTERVAL_S = 1.0
 
 
-class _Server(BlockingOSCUDPServer):
-    """The UDP server, counting the datagrams that are not OSC at all."""
+class RateLimitedLog:
+    """At most one log line per reason per interval, with the count since the last line."""
 
-    def __init__(self, address, dispatcher, owner):
-        self.owner = owner
-        super().__init__(address, dispatcher)
+    def __init__(self, logger, interval_s=LOG_INTERVAL_S):
+        self.logger, self.interval = logger, interval_s
+        self.last = {}
+        self.pending = Counter()
 
-    def verify_request(self, request, client_address):
-        ok = super().verify_request(request, client_address)
-        if not ok:
-            self.owner.malformed += 1
-            log.warning("OSC: a datagram from %s that is not OSC was ignored", client_address[0])
-        return ok
+    def warning(self, reason, text):
+        now = time.monotonic()
+        self.pending[reason] += 1
+        if now - self.last.get(reason, -1e9) >= self.interval:
+            n = self.pending.pop(reason)
+            more = f" ({n - 1} more like it since the last line)" if n > 1 else ""
+            self.logger.warning("OSC %s: %s%s", reason, text, more)
+            self.last[reason] = now
 
 
 class OscControl:
@@ -73,49 +71,118 @@ class OscControl:
 
     def __init__(self, processor, host="127.0.0.1", port=9000):
         self.processor = processor
-        self.received = 0
+        self.received = 0  # messages parsed from datagrams
         self.applied = 0
-        self.ignored = 0
-        self.malformed = 0
-        self._dispatcher = _CountingDispatcher(self)
+        self.rejected = Counter()  # reason -> datagrams or messages refused
+        self._log = RateLimitedLog(log)
         try:
-            self.server = _Server((host, port), self._dispatcher, self)
+            self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * MAX_DATAGRAM)
+            self.sock.bind((host, port))
         except OSError as exc:
             raise OSError(f"OSC: cannot listen on {host}:{port}: {exc.strerror}") from None
-        self.host, self.port = self.server.server_address[:2]
-        self._thread = None
+        self.sock.settimeout(0.05)
+        self.host, self.port = self.sock.getsockname()[:2]
+        self._queue = queue.SimpleQueue()
+        self._stop = threading.Event()
+        self._threads = []
+
+    # -- counters (the names of earlier versions) ------------------------------
+    @property
+    def ignored(self) -> int:
+        """Messages that were parsed but not applied."""
+        return sum(n for r, n in self.rejected.items() if r in MESSAGE_REASONS)
+
+    @property
+    def malformed(self) -> int:
+        """Datagrams that were not valid OSC."""
+        return sum(n for r, n in self.rejected.items() if r not in MESSAGE_REASONS)
+
+    def _reject(self, reason, text):
+        self.rejected[reason] += 1
+        self._log.warning(reason, text)
+
+    # -- the two threads ---------------------------------------------------------
+    def handle_datagram(self, data: bytes, sender="?") -> None:
+        """Parse one datagram and queue its messages (the receiver's work; never raises)."""
+        try:
+            messages = parse_datagram(data)
+        except OscParseError as exc:
+            self._reject(exc.reason, f"{len(data)}-byte datagram from {sender} ignored: {exc}")
+            return
+        except Exception as exc:  # noqa: BLE001 - a parser bug must not stop the receiver
+            self._reject("internal_error", f"{len(data)}-byte datagram from {sender}: {exc!r}")
+            return
+        for address, args in messages:
+            if self._queue.qsize() >= QUEUE_LIMIT:
+                self._reject("queue_full", f"{address} from {sender} dropped: the control worker is behind")
+                continue
+            self._queue.put((address, args))
 
     def handle(self, address, args) -> bool:
-        """Validate and apply one message; returns whether it was applied."""
+        """Validate and apply one message (the control worker's work); returns whether it was applied."""
         self.received += 1
         try:
             self.processor.send(address, *args)
-        except (ControlError, PresetError, ValueError) as exc:
-            self.ignored += 1
-            log.warning("OSC %s %s ignored: %s", address, list(args), exc)
+        except PresetError as exc:
+            self._reject("bad_preset", f"{address} {list(args)!r} ignored: {exc}")
             return False
-        except Exception:  # never let a message stop the server
-            self.ignored += 1
-            log.exception("OSC %s ignored after an unexpected error", address)
+        except (ControlError, ValueError, TypeError) as exc:
+            self._reject("bad_message", f"{address} {list(args)!r} ignored: {exc}")
+            return False
+        except Exception as exc:  # noqa: BLE001 - never let a message stop the worker
+            self._reject("internal_error", f"{address} ignored after an unexpected error: {exc!r}")
             return False
         self.applied += 1
         return True
 
+    def _receive(self):
+        while not self._stop.is_set():
+            try:
+                data, sender = self.sock.recvfrom(MAX_DATAGRAM + 1)
+            except socket.timeout:
+                continue
+            except OSError:
+                if self._stop.is_set():
+                    return
+                continue
+            self.handle_datagram(data, sender[0])
+
+    def _work(self):
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            self.handle(*item)
+
     def start(self):
-        self._thread = threading.Thread(target=self.server.serve_forever, kwargs={"poll_interval": 0.05},
-                                        name="singingbowl-osc", daemon=True)
-        self._thread.start()
+        self._threads = [threading.Thread(target=self._receive, name="singingbowl-osc", daemon=True),
+                         threading.Thread(target=self._work, name="singingbowl-osc-worker", daemon=True)]
+        for t in self._threads:
+            t.start()
         log.info("OSC listening on %s:%d", self.host, self.port)
         return self
 
+    def wait_idle(self, timeout=5.0) -> bool:
+        """Wait until every queued message has been handled (for tests and hosts)."""
+        deadline = time.monotonic() + timeout
+        while not self._queue.empty() and time.monotonic() < deadline:
+            time.sleep(0.005)
+        return self._queue.empty()
+
     def stop(self):
-        self.server.shutdown()
-        self.server.server_close()
-        if self._thread is not None:
-            self._thread.join(timeout=2)
+        self._stop.set()
+        self._queue.put(None)
+        for t in self._threads:
+            t.join(timeout=2)
+        self.sock.close()
 
     def __enter__(self):
         return self.start()
 
     def __exit__(self, *exc):
         self.stop()
+
+
+#: reasons that concern a parsed message (the others concern a whole datagram)
+MESSAGE_REASONS = {"bad_message", "bad_preset", "queue_full", "internal_error"}

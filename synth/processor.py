@@ -87,7 +87,7 @@ class Processor:
     def reset(self) -> None:
         """Every voice at rest with the puja lifted; presets and parameters kept."""
         self._require()
-        state = self.get_state()
+        state = self.get_state(vibration=False)
         self.prepare(self.sample_rate, self.max_block, self.live)
         self.set_state(state, apply_now=True)
         for v in range(self.n_voices):
@@ -233,8 +233,11 @@ class Processor:
         return self._values[(pid, voice if info.per_voice else None)]
 
     # -- state -------------------------------------------------------------
-    def get_state(self) -> dict:
-        """The whole instrument as a plain dict (presets and parameter values)."""
+    def get_state(self, vibration: bool = True) -> dict:
+        """The whole instrument as a plain dict (JSON or TOML can hold it): presets with their
+        transposition, parameter values, and with ``vibration`` the motion of every bowl and
+        puja and the state of every smoother and puja sequence (``"engine"``), so that a
+        restore into a fresh instance continues bit for bit."""
         self._require()
         with self._lock:
             voices = []
@@ -245,10 +248,17 @@ class Processor:
                     del vs["strike"]
                 voices.append(vs)
             glob = {p.id: self._values[(p.id, None)] for p in PARAMETERS if not p.per_voice}
-        return {"state_version": STATE_VERSION, "voices": voices, **glob}
+            state = {"state_version": STATE_VERSION, "voices": voices, **glob}
+            if vibration:
+                a = self.pool.arrays
+                state["engine"] = {"sample_rate_hz": self.sample_rate, "max_modes": self.max_modes,
+                                   "states": a.states.tolist(), "ctrl": a.ctrl.tolist(), "glob": a.glob.tolist()}
+        return state
 
     def set_state(self, state: dict, apply_now: bool = False) -> None:
-        """Restore :meth:`get_state`'s dict. Presets load with a short fade."""
+        """Restore :meth:`get_state`'s dict. Without its ``"engine"`` part, presets load with a
+        short fade and the bowls start at rest; with it, the instrument continues bit for bit
+        where the saved one was (same sample rate and ``max_modes``)."""
         self._require()
         if state.get("state_version") != STATE_VERSION:
             raise ValueError(f"state_version: expected {STATE_VERSION}, got {state.get('state_version')!r}")
@@ -268,9 +278,30 @@ class Processor:
             self.send(f"/bowl/{v}/angle", float(vs.get("contact_angle", BY_ID["contact_angle"].default)))
             self.send(f"/bowl/{v}/{'press' if vs['contact'] else 'lift'}")
             self._values[("strike", v)] = float(vs["strike"]) if "strike" in vs else None
-        if apply_now:
+        engine = state.get("engine")
+        if engine is not None:
+            self._restore_engine(engine)
+        elif apply_now:
             self.pool.render(0)
             # a restored state starts settled: no fades or ramps from the defaults
             p = self.pool
             p.glob[C.G_GAIN] = p.glob[C.G_GAIN_T]
             p.ctrl[:, C.K_SPEED] = p.ctrl[:, C.K_SPEED_T]
+
+    def _restore_engine(self, engine: dict) -> None:
+        """Put back the motion and the control state saved by get_state (the presets are loaded)."""
+        a = self.pool.arrays
+        if engine.get("sample_rate_hz") != self.sample_rate or engine.get("max_modes") != self.max_modes:
+            raise ValueError(f"engine: saved at {engine.get('sample_rate_hz')} Hz with max_modes "
+                             f"{engine.get('max_modes')}; this processor runs at {self.sample_rate} Hz with "
+                             f"{self.max_modes}")
+        arrays = {k: np.asarray(engine[k], dtype=np.float64) for k in ("states", "ctrl", "glob")}
+        for key, arr in arrays.items():
+            if arr.shape != getattr(a, key).shape or not np.all(np.isfinite(arr)):
+                raise ValueError(f"engine.{key}: expected {getattr(a, key).shape} finite values, got {arr.shape}")
+        # let the block take the preset loads just sent (a silent voice loads at once), then the saved
+        # motion and controls replace what the loads and commands set
+        self.pool.render(1, np.zeros((1, self.n_channels), dtype=np.float32))
+        a.states[:] = arrays["states"]
+        a.ctrl[:] = arrays["ctrl"]
+        a.glob[:] = arrays["glob"]

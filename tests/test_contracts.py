@@ -191,6 +191,10 @@ def test_preset_loads_from_two_threads_during_fades_are_never_mixed():
     assert np.all(pool.arrays.slot_busy[pool.arrays.pending[pool.arrays.pending >= 0]] == 1)
 
 
+def saved_without_vibration(state):
+    return {k: v for k, v in state.items() if k != "engine"}
+
+
 def test_state_round_trips_mid_note_with_transposition():
     """Save the instrument mid-note (a transposed bowl rubbing, another struck),
     restore into a fresh instance: the same presets, transposition and
@@ -213,10 +217,11 @@ def test_state_round_trips_mid_note_with_transposition():
 
     b = Processor(voices=3)
     b.prepare(FS, 256)
-    b.set_state(state, apply_now=True)
+    b.set_state(saved_without_vibration(state), apply_now=True)
     for _ in range(20):
         b.pool.render(256)  # the fade of the load is over
-    assert b.get_state() == state
+    saved = {k: v for k, v in state.items() if k != "engine"}
+    assert b.get_state(vibration=False) == saved
     pa, pb = a.pool.arrays, b.pool.arrays
     for name in ("coefs", "orders", "params", "weights", "lis_c", "lis_s", "azimuths"):
         assert np.array_equal(getattr(pa, name), getattr(pb, name)), name
@@ -265,3 +270,24 @@ def test_the_kernels_fused_energy_pass_agrees_with_rim_helpers():
     delta = diag[names.index("penetration"), -1]
     L = e.layout
     assert delta == pytest.approx(rim_displacement(e.state, L.n) - e.state[L.z], rel=1e-9, abs=1e-18)
+
+
+def test_a_restored_state_continues_bit_for_bit_in_a_fresh_instance():
+    """The vibration is saved too: a fresh instance restored mid-note renders exactly what
+    the original renders next (through JSON, as a host would store it)."""
+    import json
+
+    a = Processor(voices=2)
+    a.prepare(FS, 256)
+    a.send("/bowl/0/preset", "terwagne-tibet4", "rigid", 0.5)
+    a.send("/bowl/0/press")
+    a.send("/bowl/1/strike", 1.2, 40.0)
+    for _ in range(100):
+        a.pool.render(256)
+    state = json.loads(json.dumps(a.get_state()))
+    want = np.concatenate([a.pool.render(256).copy() for _ in range(40)])
+    b = Processor(voices=2)
+    b.prepare(FS, 256)
+    b.set_state(state)
+    got = np.concatenate([b.pool.render(256).copy() for _ in range(40)])
+    assert np.abs(want).max() > 1e-3 and np.array_equal(got, want)

@@ -178,3 +178,20 @@ def test_live_midi_over_jack_virtual_ports(jack_server):
     assert pool.ctrl[0, C.K_FORCE_T] == pytest.approx(MidiMap().force_max_n), "the mod wheel set the force"
     assert pool.ctrl[0, C.K_PRESSED] == 0.0, "note off lifted the puja"
     assert pool.presets[0][0].name.startswith("inacio-bowl2")
+
+
+def test_channel_mode_messages_do_what_the_midi_spec_says(mapper):
+    mapper.handle(mido.Message("note_on", note=62, velocity=30))  # a rub
+    mapper.handle(mido.Message("control_change", control=1, value=127))  # force up
+    assert mapper.handle(mido.Message("control_change", control=123, value=0)) == [("/bowl/0/lift", ())], \
+        "all notes off lifts the rubbing puja"
+    mapper.handle(mido.Message("note_on", note=62, velocity=30))
+    assert mapper.force_value is not None
+    mapper.handle(mido.Message("control_change", control=121, value=0))
+    assert mapper.force_value is None, "reset all controllers forgets the force controller"
+    assert mapper.handle(mido.Message("control_change", control=120, value=0)) == [("/panic", ())]
+    before = mapper.ignored
+    mapper.handle(mido.Message("pitchwheel", pitch=1000))
+    mapper.handle(mido.Message("program_change", program=3))
+    assert mapper.ignored == before + 2
+    assert mapper.ignored_kinds["pitchwheel"] == 1 and mapper.ignored_kinds["program_change"] == 1
