@@ -164,7 +164,7 @@ def _modal_step(state, coef, L, i, fa, fb):
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _free_puja_position(z0, zd0, force_n, pk):
     """The puja's position after a step under the player's push alone, m."""
-    return z0 + pk[0] * zd0 - pk[6] * pk[1] * force_n
+    return z0 + pk.h * zd0 - pk.hh2m * pk.side * force_n
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -181,16 +181,16 @@ def _explicit_forces(yr0, yt0, yr0v, yt0v, yr0th, yt0th, z0, zd0, omega, v_t, pk
         Forces on the bowl (N), slip (m/s), contact force magnitude (N),
         penetration (m).
     """
-    side = pk[1]
-    conv = pk[5]
+    side = pk.side
+    conv = pk.conv
     delta0 = side * (yr0 - z0)
     fc = 0.0
     if delta0 > 0.0:
-        fc = pk[2] * delta0 + pk[3] * side * (yr0v + conv * omega * yr0th - zd0)
+        fc = pk.kc * delta0 + pk.cc * side * (yr0v + conv * omega * yr0th - zd0)
         if fc < 0.0:
             fc = 0.0
     w = v_t - (yt0v + conv * omega * yt0th)
-    ft = friction_force(w, fc, pk[9], pk[10], pk[11], pk[12], pk[13])
+    ft = friction_force(w, fc, pk.mu_a, pk.mu_s, pk.mu_d, pk.inv_v0, pk.eps)
     return -side * fc, ft, w, fc, delta0
 
 
@@ -211,13 +211,13 @@ def _implicit_forces(yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, f
         Forces on the bowl (N), slip (m/s), contact force magnitude (N),
         start penetration (m) and the puja's free-step position (m).
     """
-    side = pk[1]
-    inv_h = pk[7]
-    hh2m = pk[6]
-    kappa = pk[8]
+    side = pk.side
+    inv_h = pk.inv_h
+    hh2m = pk.hh2m
+    kappa = pk.kappa
     zhat1 = _free_puja_position(z0, zd0, force_n, pk)
     delta0 = side * (yr0 - z0)
-    if pk[5] != 0.0:
+    if pk.conv != 0.0:
         delta0r = delta0
         yt0r = yt0
     else:
@@ -233,13 +233,13 @@ def _implicit_forces(yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, f
         #   f_c = p0 - kappa c_r f_c + kappa side srt f^T
         # slip at the end of the step, affine in f_c and f^T:
         #   w = w_hat + side srt f_c / h - stt f^T / h
-        p0 = 0.5 * pk[2] * (delta0 + dhat1) + pk[3] * (dhat1 - delta0r) * inv_h
+        p0 = 0.5 * pk.kc * (delta0 + dhat1) + pk.cc * (dhat1 - delta0r) * inv_h
         gain = 1.0 / (1.0 + kappa * (srr + hh2m))
         alpha = p0 * gain
         beta = kappa * side * srt * gain
         a_w = w_hat + side * srt * alpha * inv_h
         b_w = (stt - side * srt * beta) * inv_h
-        w, ft, fc = solve_contact_friction(a_w, b_w, alpha, beta, pk[9], pk[10], pk[11], pk[12], pk[13])
+        w, ft, fc = solve_contact_friction(a_w, b_w, alpha, beta, pk.mu_a, pk.mu_s, pk.mu_d, pk.inv_v0, pk.eps)
         if fc == 0.0:
             w = w_hat
     return -side * fc, ft, w, fc, delta0, zhat1
@@ -288,14 +288,15 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
     n_samples = force.shape[0]
     n_ch = out.shape[0]
     want_diag = diag.shape[1] > 0
-    iz = 4 * n
-    izd = iz + 1
-    iqa = 0
-    ic = iz + 4
-    is_ = ic + n
-    iva = n
-    iqb = 2 * n
-    ivb = 3 * n
+    L = state_layout_jit(n)
+    iz = L.z
+    izd = L.zdot
+    iqa = L.qa
+    ic = L.cos_n  # cos(n theta_c) per order, then sin(n theta_c)
+    is_ = L.sin_n
+    iva = L.va
+    iqb = L.qb
+    ivb = L.vb
     m_sub = int(par[P_SUBSTEPS])
     h = par[P_H]
     side = par[P_SIDE]
@@ -316,8 +317,10 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         stt_c += coef[0, C_G, i] * work[W_INV_N, i] * work[W_INV_N, i]
     # scalars for the force helpers, by name: a tuple lives in registers, so
     # nothing is re-read from memory that the state stores might alias
-    pk = (h, side, kc, par[P_CC], inv_mp, conv, hh2m, par[P_INV_H], par[P_KAPPA],
-          par[P_MU_A], par[P_MUS], par[P_MUD], 1.0 / par[P_V0], par[P_EPS], split, srr_c, stt_c)
+    pk = ContactScalars(h=h, side=side, kc=kc, cc=par[P_CC], inv_mp=inv_mp, conv=conv, hh2m=hh2m,
+                        inv_h=par[P_INV_H], kappa=par[P_KAPPA], mu_a=par[P_MU_A], mu_s=par[P_MUS],
+                        mu_d=par[P_MUD], inv_v0=1.0 / par[P_V0], eps=par[P_EPS], split=split, srr_c=srr_c,
+                        stt_c=stt_c)
     need_fixed = conv == 0.0 or want_diag
     status = STATUS_OK
     last_dtheta = math.nan
@@ -334,8 +337,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         omega = v_t / radius
         dtheta = omega * h
         cd, sd = _rotation(dtheta)
-        ct = state[iz + 2]
-        st = state[iz + 3]
+        ct = state[L.cos_c]
+        st = state[L.sin_c]
         if dtheta != last_dtheta:
             # per-mode rotation cos/sin(n Omega h) by angle addition, only when
             # the speed changes (same values either way: blocks stay identical)
@@ -452,18 +455,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     inv = work[W_INV_N, i]
                     fa = fr * c1 - ft * s1 * inv
                     fb = fr * s1 + ft * c1 * inv
-                    qa = state[iqa + i]
-                    va = state[iva + i]
-                    qb = state[iqb + i]
-                    vb = state[ivb + i]
-                    qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
-                    qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
-                    va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
-                    vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
-                    state[iqa + i] = qa1
-                    state[iva + i] = va1
-                    state[iqb + i] = qb1
-                    state[ivb + i] = vb1
+                    qa1, va1, qb1, vb1 = _modal_step(state, coef, L, i, fa, fb)
                     if want_diag:
                         yr1 += qa1 * c1 + qb1 * s1
                         yt1 += (qb1 * c1 - qa1 * s1) * inv
@@ -489,18 +481,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     inv = work[W_INV_N, i]
                     fa = fr * c0 - ft * s0 * inv
                     fb = fr * s0 + ft * c0 * inv
-                    qa = state[iqa + i]
-                    va = state[iva + i]
-                    qb = state[iqb + i]
-                    vb = state[ivb + i]
-                    qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
-                    qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
-                    va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
-                    vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
-                    state[iqa + i] = qa1
-                    state[iva + i] = va1
-                    state[iqb + i] = qb1
-                    state[ivb + i] = vb1
+                    qa1, va1, qb1, vb1 = _modal_step(state, coef, L, i, fa, fb)
                     if want_diag:
                         yr1 += qa1 * c1 + qb1 * s1
                         yt1 += (qb1 * c1 - qa1 * s1) * inv
@@ -531,8 +512,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     n_contact += 1
             ct, st = ct * cd - st * sd, st * cd + ct * sd
         norm = 1.0 / math.sqrt(ct * ct + st * st)
-        state[iz + 2] = ct * norm
-        state[iz + 3] = st * norm
+        state[L.cos_c] = ct * norm
+        state[L.sin_c] = st * norm
         for i in range(n):
             # one Newton step towards unit length: |z|^2 = 1 + e -> 1 + O(e^2)
             c = state[ic + i]
