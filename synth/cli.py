@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from singingbowl.synth.render import RenderError
+
 from singingbowl.params import BY_ID
 
 DEFAULTS = {
@@ -85,7 +87,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--diagnostics", metavar="FILE.npz", help="also save velocities, forces, powers, energies")
     src = r.add_mutually_exclusive_group()
     src.add_argument("--score", metavar="FILE.toml", help="render a score of timed control events (see README)")
-    src.add_argument("--midi", metavar="FILE.mid", help="render a MIDI file through the instrument's MIDI map")
+    src.add_argument("--midi", metavar="FILE.mid", help="render a MIDI file through the instrument's MIDI map "
+                     "(--seconds: the whole length; default: the file plus 4 s of ringing)")
+    r.add_argument("--midi-map", metavar="FILE.toml", help="MIDI mapping file for --midi (default: the built-in map)")
     r.add_argument("--voices", type=_ranged("--voices", 1, 64, int), default=None,
                    help="voices for --score/--midi (default: the score's, or 8 for MIDI)")
     prog = r.add_mutually_exclusive_group()
@@ -130,7 +134,8 @@ def build_parser() -> argparse.ArgumentParser:
     pn.add_argument("--diameter", type=_ranged("--diameter (m)", 0.02, 3.0), help="new diameter, m")
     pn.add_argument("--fundamental", type=_ranged("--fundamental (Hz)", 10.0, 5000.0), help="new (2,0) frequency, Hz")
     pn.add_argument("--name", help="name of the new preset (default: from the source and pitch)")
-    pn.add_argument("-o", "--output", help="file to write (default: the user preset folder)")
+    pn.add_argument("-o", "--output", help="file to write (default: the user preset folder; .toml is appended)")
+    pn.add_argument("--force", action="store_true", help="replace an existing file")
     return parser
 
 
@@ -176,15 +181,16 @@ def _render_instrument(args, parser) -> int:
             proc.prepare(float(args.sample_rate), 4800)
             audio = render_score(proc, score, ProgressBar() if show else None)
         else:
-            from singingbowl.synth.midi import MidiFileError, render_midi_file
+            from singingbowl.synth.midi import MidiFileError, MidiMapError, load_midi_map, render_midi_file
 
             proc = Processor(voices=args.voices or 8, bowl=args.bowl, puja=args.puja, listener=args.listener,
                              substeps=args.substeps)
             proc.prepare(float(args.sample_rate), 4800)
             try:
-                audio = render_midi_file(proc, args.midi, tail_s=args.seconds if args.seconds != DEFAULTS["seconds"] else 4.0,
+                mapping = load_midi_map(args.midi_map)
+                audio = render_midi_file(proc, args.midi, mapping=mapping, total_s=args.seconds,
                                          progress=ProgressBar() if show else None)
-            except MidiFileError as exc:
+            except (MidiFileError, MidiMapError) as exc:
                 print(f"singingbowl: error: {exc}", file=sys.stderr)
                 return 2
     except PresetError as exc:
@@ -241,8 +247,39 @@ def _render(args, parser) -> int:
     from singingbowl import PresetError, simulate
     from singingbowl.synth.render import RenderError, write_audio, write_diagnostics
 
+    if args.normalize and args.gain_db:
+        parser.error("give --gain-db or --normalize, not both (--normalize sets the peak to -1 dBFS)")
+
     if not args.out.lower().endswith((".wav", ".flac")):
         parser.error(f"OUT must end in .wav or .flac, got {args.out!r}")
+    if args.diagnostics and not args.diagnostics.lower().endswith(".npz"):
+        parser.error(f"--diagnostics must end in .npz, got {args.diagnostics!r}")
+    from singingbowl.synth.render import check_output_path
+
+    try:
+        check_output_path(args.out)
+        if args.diagnostics:
+            check_output_path(args.diagnostics, "--diagnostics")
+    except RenderError as exc:
+        print(f"singingbowl: error: {exc}", file=sys.stderr)
+        return 2
+    if args.score or args.midi:
+        given = [opt for opt, value in (("--preset", args.preset), ("--force", args.force), ("--speed", args.speed),
+                                        ("--side", args.side), ("--strike", args.strike),
+                                        ("--contact-angle/--strike-angle", args.contact_angle), ("--dt", args.dt))
+                 if value is not None]
+        if args.score and args.seconds is not None:
+            given.append("--seconds")
+        if args.scheme != "implicit":
+            given.append("--scheme")
+        if args.no_convective:
+            given.append("--no-convective")
+        if args.normalize and args.gain_db:
+            given.append("--gain-db with --normalize")
+        if given:
+            source = "the score" if args.score else "the MIDI file and the MIDI map"
+            parser.error(f"with {'--score' if args.score else '--midi'}, {', '.join(given)} cannot be used: "
+                         f"{source} plays the instrument (bowls, pujas, force, speed, side, strikes, timing)")
     try:
         _apply_playing_preset(args)
     except PresetError as exc:
@@ -446,9 +483,26 @@ def _presets(args, parser) -> int:
             bowl = type(bowl)(**{**bowl.__dict__, "description": f"{2000 * bowl.radius_m:.0f} mm bowl, (2,0) at "
                                  f"{f2:.1f} Hz, scaled from {src.name}"})
             path = Path(args.output) if args.output else user_dir() / "bowls" / f"{name}.toml"
+            if path.suffix != ".toml":
+                path = path.with_name(path.name + ".toml")
+            if path.exists() and not args.force:
+                print(f"singingbowl: error: {path} exists; give --force to replace it", file=sys.stderr)
+                return 2
+            # what would be written must load (ranges, masses) before anything is written
+            import tempfile
+
+            text = bowl_to_toml(bowl)
+            with tempfile.TemporaryDirectory() as tmp:
+                probe = Path(tmp) / path.name
+                probe.write_text(text)
+                try:
+                    load_bowl(probe)
+                except PresetError as exc:
+                    print(f"singingbowl: error: the scaled bowl is not a valid preset, nothing written: "
+                          f"{str(exc).split(': ', 1)[-1]}", file=sys.stderr)
+                    return 2
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(bowl_to_toml(bowl))
-            load_bowl(path)  # what we wrote must load
+            path.write_text(text)
             print(f"wrote {path}: {2000 * bowl.radius_m:.0f} mm, f(2,0) {f2:.1f} Hz, {bowl.mass_kg:.3f} kg, "
                   f"wall {1000 * bowl.thickness_m:.2f} mm")
             return 0
@@ -459,9 +513,37 @@ def _presets(args, parser) -> int:
     return 2
 
 
+def threading_main() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _compile_notice() -> None:
+    """Say so on stderr when the compiled kernels are not cached yet (a first run)."""
+    cache = Path(__file__).resolve().parent / "__pycache__"
+    if not any(cache.glob("block.render_block-*.nbi")):
+        print("singingbowl: compiling the synthesis kernels, once: about 10 s", file=sys.stderr, flush=True)
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    try:
+        return _main(args, parser)
+    except KeyboardInterrupt:
+        print("singingbowl: interrupted; nothing was written", file=sys.stderr)
+        return 130
+
+
+def _main(args, parser) -> int:
+    import signal
+
+    if threading_main():
+        # SIGTERM as Ctrl-C: the render stops and leaves no partial file
+        signal.signal(signal.SIGTERM, lambda *a: (_ for _ in ()).throw(KeyboardInterrupt()))
+    if args.command in ("render", "play"):
+        _compile_notice()
     if args.command == "render":
         return _render(args, parser)
     if args.command == "play":

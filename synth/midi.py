@@ -401,12 +401,13 @@ class MidiMapper:
         return [(f"/bowl/{v}/force", (force,)) for v in range(self.n_voices) if self.voice_rubbing[v]]
 
 
-def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None):
+def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None, total_s=None):
     """Render a MIDI file offline through :class:`MidiMapper`.
 
     Tempo changes are honoured (mido gives each message's delta in seconds);
     every message acts at its sample ``round(t * sample_rate)``. The render
-    lasts to the last message plus ``tail_s`` seconds of ringing.
+    lasts to the last message plus ``tail_s`` seconds of ringing, or ``total_s`` seconds
+    when given (messages after it are left out).
 
     Returns
     -------
@@ -416,9 +417,21 @@ def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None):
 
     path = Path(path)
     try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise MidiFileError(f"{path}: cannot read: {exc.strerror}") from None
+    if size == 0:
+        raise MidiFileError(f"{path}: the file is empty (expected a standard MIDI file)")
+    with open(path, "rb") as fh:
+        head = fh.read(4)
+    if head != b"MThd":
+        raise MidiFileError(f"{path}: not a standard MIDI file (it does not start with 'MThd')")
+    try:
         midi = mido.MidiFile(path)
-    except (OSError, EOFError, ValueError, KeyError, IndexError) as exc:
-        raise MidiFileError(f"{path}: not a readable MIDI file: {exc}") from None
+    except EOFError:
+        raise MidiFileError(f"{path}: the MIDI file is truncated (it ends inside a track)") from None
+    except (OSError, ValueError, KeyError, IndexError) as exc:
+        raise MidiFileError(f"{path}: not a readable MIDI file: {exc or type(exc).__name__}") from None
     mapper = MidiMapper(processor.n_voices, mapping, processor.listener.azimuths_deg)
     fs = processor.sample_rate
     t = 0.0
@@ -430,7 +443,8 @@ def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None):
         mapper.handled += 1
         for address, args in mapper.handle(msg):
             timed.append((int(round(t * fs)), address, args))
-    return processor.render_messages(timed, int(round((t + tail_s) * fs)), progress)
+    total = int(round((t + tail_s) * fs)) if total_s is None else int(round(total_s * fs))
+    return processor.render_messages(timed, total, progress)
 
 
 # -- live input ---------------------------------------------------------------

@@ -9,7 +9,9 @@ singing Bowl 2 peaks near 0.5 m/s. ``normalize=True`` instead scales the peak to
 
 from __future__ import annotations
 
+import os
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -18,6 +20,30 @@ FORMATS = {"float": "FLOAT", "pcm24": "PCM_24", "pcm16": "PCM_16"}
 
 class RenderError(RuntimeError):
     """A render that cannot be written; the message says why."""
+
+
+def check_output_path(path, option="OUT") -> Path:
+    """The output's folder exists and is writable, and the path is not a folder: checked before any
+    work starts, so that a long render never fails at its end for a typo in a folder name."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise RenderError(f"{option} {path}: is a folder, not a file")
+    if not folder.is_dir():
+        raise RenderError(f"{option} {path}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise RenderError(f"{option} {path}: the folder {folder} is not writable")
+    return path
+
+
+def temporary_beside(path) -> Path:
+    """A temporary file name in the target's folder (renamed onto the target when complete)."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.{os.getpid()}.partial{path.suffix}")
+
+
+def replace_atomically(tmp, path) -> None:
+    os.replace(tmp, path)
 
 
 def to_file_samples(listener: np.ndarray, gain_db: float = 0.0, normalize: bool = False):
@@ -72,10 +98,16 @@ def write_audio(path, listener, sample_rate, *, fmt="float", gain_db=0.0, normal
         print(f"warning: peak {20 * np.log10(peak):.1f} dBFS clips in {fmt}; lower --gain-db or use --normalize",
               file=log)
         samples = np.clip(samples, -1.0, 1.0)
+    tmp = temporary_beside(path)
     try:
-        sf.write(path, samples, int(round(sample_rate)), subtype=subtype)
+        sf.write(str(tmp), samples, int(round(sample_rate)), subtype=subtype,
+                 format="FLAC" if path.lower().endswith(".flac") else "WAV")
+        replace_atomically(tmp, path)
     except (RuntimeError, OSError, sf.LibsndfileError) as exc:
         raise RenderError(f"{path}: cannot write audio: {exc}") from None
+    finally:
+        if tmp.exists():
+            tmp.unlink()  # an error or an interrupt leaves no partial file
     return gain
 
 
@@ -90,7 +122,12 @@ def write_diagnostics(path, result) -> None:
     arrays.update(result.diagnostics)
     for key, value in result.parameters.items():
         arrays[f"param_{key}"] = np.asarray(value)
+    tmp = temporary_beside(path).with_suffix(".npz")
     try:
-        np.savez_compressed(path, **arrays)
+        np.savez_compressed(tmp, **arrays)
+        replace_atomically(tmp, path)
     except OSError as exc:
         raise RenderError(f"{path}: cannot write diagnostics: {exc.strerror}") from None
+    finally:
+        if tmp.exists():
+            tmp.unlink()

@@ -61,9 +61,36 @@ def test_unknown_preset_is_one_line_not_a_traceback(tmp_path, capsys):
     assert "unknown bowl preset 'nope'" in err and "Traceback" not in err
 
 
-def test_bad_output_path_is_reported(tmp_path, capsys):
+def test_bad_output_path_is_reported_before_any_work(tmp_path, capsys, monkeypatch):
+    import singingbowl
+
+    def no_render(*a, **k):
+        raise AssertionError("the render started before the output path was checked")
+
+    monkeypatch.setattr(singingbowl, "simulate", no_render)
     assert main(["render", str(tmp_path / "no" / "dir" / "x.wav"), "--seconds", "0.05"]) == 2
-    assert "cannot write audio" in capsys.readouterr().err
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["render", str(tmp_path / "x.wav"), "--diagnostics", str(tmp_path / "nodir" / "d.npz")]) == 2
+    assert "does not exist" in capsys.readouterr().err and not (tmp_path / "x.wav").exists()
+
+
+def test_an_interrupted_render_leaves_no_file(tmp_path, capsys, monkeypatch):
+    import singingbowl
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(singingbowl, "simulate", interrupted)
+    assert main(["render", str(tmp_path / "x.wav"), "--seconds", "1"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "Traceback" not in err and list(tmp_path.iterdir()) == []
+
+
+def test_options_that_a_score_sets_are_errors(tmp_path, capsys):
+    for extra in (["--seconds", "2"], ["--force", "3"], ["--strike", "1"], ["--preset", "rub"]):
+        with pytest.raises(SystemExit):
+            main(["render", str(tmp_path / "x.wav"), "--score", "examples/score.toml", *extra])
+        assert "cannot be used" in capsys.readouterr().err
 
 
 def test_python_dash_m_runs_the_cli(tmp_path):

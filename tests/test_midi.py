@@ -117,11 +117,24 @@ def test_bad_midi_file_is_one_line(tmp_path, capsys):
     bad.write_bytes(b"not midi at all")
     assert main(["render", str(tmp_path / "x.wav"), "--midi", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert "not a readable MIDI file" in err and "Traceback" not in err
+    assert "not a standard MIDI file" in err and "Traceback" not in err
     with pytest.raises(MidiFileError):
         p = Processor(voices=1)
         p.prepare(FS, 256)
         render_midi_file(p, bad)
+    good = tmp_path / "good.mid"
+    mid = mido.MidiFile()
+    track = mido.MidiTrack()
+    mid.tracks.append(track)
+    track.append(mido.Message("note_on", note=62, velocity=100, time=480))
+    mid.save(good)
+    data = good.read_bytes()
+    for name, content, says in (("empty.mid", b"", "is empty"), ("cut.mid", data[:-6], "truncated")):
+        path = tmp_path / name
+        path.write_bytes(content)
+        assert main(["render", str(tmp_path / "x.wav"), "--midi", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert says in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
 def test_map_file_changes_keys_and_rejects_unknown_ones(tmp_path):
