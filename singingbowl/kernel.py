@@ -162,6 +162,29 @@ def _modal_step(state, coef, L, i, fa, fb):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _turn_and_step(state, coef, work, L, i, fr, ft, at_end, want_diag):
+    """Mode pair ``i`` over one sub-step: turn its phasor by n Omega h, project the
+    contact forces ``fr, ft`` (N) on its shapes at the end angle (``at_end``) or the
+    start angle, and step it exactly. Returns the diagnostics' contributions
+    ``(Y^R(theta_1), Y^T(theta_1), Y^R(theta_0), Y^T(theta_0), c v^2)`` of the new
+    state (zeros without ``want_diag``)."""
+    c0 = state[L.cos_n + i]
+    s0 = state[L.sin_n + i]
+    c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
+    s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
+    state[L.cos_n + i] = c1
+    state[L.sin_n + i] = s1
+    inv = work[W_INV_N, i]
+    pc = c1 if at_end else c0
+    ps = s1 if at_end else s0
+    qa1, va1, qb1, vb1 = _modal_step(state, coef, L, i, fr * pc - ft * ps * inv, fr * ps + ft * pc * inv)
+    if want_diag:
+        return (qa1 * c1 + qb1 * s1, (qb1 * c1 - qa1 * s1) * inv, qa1 * c0 + qb1 * s0, (qb1 * c0 - qa1 * s0) * inv,
+                coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1)
+    return 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _free_puja_position(z0, zd0, force_n, pk):
     """The puja's position after a step under the player's push alone, m."""
     return z0 + pk.h * zd0 - pk.hh2m * pk.side * force_n
@@ -436,58 +459,33 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 fr, ft, w, fc, delta0 = _explicit_forces(yr0, yt0, yr0v, yt0v, yr0th, yt0th, z0, zd0,
                                                          omega, v_t, pk)
                 zhat1 = _free_puja_position(z0, zd0, force_n, pk)
+            # 2. one exact modal step with the forces held, projected on the mode
+            #    shapes where the scheme evaluates them (end angle for implicit,
+            #    start angle for explicit); the phasors turn. Two loops that differ
+            #    only in the literal `implicit` handed to the inlined helper, so
+            #    that the projection is chosen at compile time (a select inside
+            #    one loop costs 7 % of the explicit step).
+            yr1 = 0.0  # Y^R(theta_1, q_1)
+            yt1 = 0.0
+            yr1p = 0.0  # Y^R(theta_0, q_1)
+            yt1p = 0.0
+            pd1 = 0.0
             if implicit:
-                # 2. one exact modal step with the forces held, projected on the
-                #    mode shapes where the scheme evaluates them (end angle for
-                #    implicit, start angle for explicit); the phasors turn
-                yr1 = 0.0  # Y^R(theta_1, q_1)
-                yt1 = 0.0
-                yr1p = 0.0  # Y^R(theta_0, q_1)
-                yt1p = 0.0
-                pd1 = 0.0
                 for i in range(n):
-                    c0 = state[ic + i]
-                    s0 = state[is_ + i]
-                    c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
-                    s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
-                    state[ic + i] = c1
-                    state[is_ + i] = s1
-                    inv = work[W_INV_N, i]
-                    fa = fr * c1 - ft * s1 * inv
-                    fb = fr * s1 + ft * c1 * inv
-                    qa1, va1, qb1, vb1 = _modal_step(state, coef, L, i, fa, fb)
-                    if want_diag:
-                        yr1 += qa1 * c1 + qb1 * s1
-                        yt1 += (qb1 * c1 - qa1 * s1) * inv
-                        yr1p += qa1 * c0 + qb1 * s0
-                        yt1p += (qb1 * c0 - qa1 * s0) * inv
-                        pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
+                    d = _turn_and_step(state, coef, work, L, i, fr, ft, True, want_diag)
+                    yr1 += d[0]
+                    yt1 += d[1]
+                    yr1p += d[2]
+                    yt1p += d[3]
+                    pd1 += d[4]
             else:
-                # 2. one exact modal step with the forces held, projected on the
-                #    mode shapes where the scheme evaluates them (end angle for
-                #    implicit, start angle for explicit); the phasors turn
-                yr1 = 0.0  # Y^R(theta_1, q_1)
-                yt1 = 0.0
-                yr1p = 0.0  # Y^R(theta_0, q_1)
-                yt1p = 0.0
-                pd1 = 0.0
                 for i in range(n):
-                    c0 = state[ic + i]
-                    s0 = state[is_ + i]
-                    c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
-                    s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
-                    state[ic + i] = c1
-                    state[is_ + i] = s1
-                    inv = work[W_INV_N, i]
-                    fa = fr * c0 - ft * s0 * inv
-                    fb = fr * s0 + ft * c0 * inv
-                    qa1, va1, qb1, vb1 = _modal_step(state, coef, L, i, fa, fb)
-                    if want_diag:
-                        yr1 += qa1 * c1 + qb1 * s1
-                        yt1 += (qb1 * c1 - qa1 * s1) * inv
-                        yr1p += qa1 * c0 + qb1 * s0
-                        yt1p += (qb1 * c0 - qa1 * s0) * inv
-                        pd1 += coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1
+                    d = _turn_and_step(state, coef, work, L, i, fr, ft, False, want_diag)
+                    yr1 += d[0]
+                    yt1 += d[1]
+                    yr1p += d[2]
+                    yt1p += d[3]
+                    pd1 += d[4]
             # 3. the puja: the player's push and the contact force
             z1 = zhat1 - hh2m * fr
             state[iz] = z1
