@@ -136,56 +136,116 @@ def simulate(bowl="inacio-bowl2", puja="soft", *, side="external", force=3.0, sp
     -------
     SimulationResult
     """
-    bowl = bowl if isinstance(bowl, Bowl) else load_bowl(bowl)
-    puja = puja if isinstance(puja, Puja) else load_puja(puja)
-    if listener is not None and not isinstance(listener, Listener):
-        listener = Listener(azimuths_deg=tuple(float(a) for a in np.atleast_1d(listener)))
-    if not (np.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration: must be > 0 s, got {duration!r}")
-    engine = BowlEngine(bowl, puja, sample_rate, substeps=substeps, dt=dt, side=side, scheme=scheme,
-                        convective=convective, listener=listener)
-    n = int(round(duration * sample_rate))
-    force = _per_sample("force", force, n)
-    speed = _per_sample("speed", speed, n)
-    if np.any(force < 0):
-        raise ValueError("force: the normal force F_N must be >= 0 N (use side to choose the direction)")
-    if state is not None:
-        if contact_angle is not None:
-            raise ValueError("contact_angle: a resumed run continues from the angle in its state; give one or the other")
-        engine.set_state(state)
-    else:
-        angle = BY_ID["contact_angle"].default if contact_angle is None else contact_angle
-        engine.contact_angle = np.deg2rad(BY_ID["contact_angle"].check(angle, "contact_angle (deg)"))
-    if strike is not None:
-        engine.launch(float(strike))
-    e0 = engine.energy()
+    run = Run(bowl, puja, side=side, force=force, speed=speed, duration=duration, sample_rate=sample_rate, dt=dt,
+              substeps=substeps, scheme=scheme, convective=convective, listener=listener, strike=strike,
+              contact_angle=contact_angle, state=state)
+    n, engine = run.n, run.engine
     out = np.empty((engine.n_channels, n))
     diag = np.empty((N_DIAG, n if diagnostics else 0))
-    block = n if block_size is None else int(block_size)
-    if block < 1:
-        raise ValueError(f"block_size: must be >= 1, got {block_size!r}")
-    unstable = False
-    for start in range(0, n, block):
-        stop = min(n, start + block)
-        engine.run(force[start:stop], speed[start:stop], out[:, start:stop],
-                   diag[:, start:stop] if diagnostics else diag)
-        unstable |= engine.status != STATUS_OK
-        if progress is not None:
-            progress(stop, n)
+    for start, stop, o, d in run.blocks(n if block_size is None else block_size, diagnostics, progress):
+        out[:, start:stop] = o
+        if diagnostics:
+            diag[:, start:stop] = d
     t = np.arange(1, n + 1) / sample_rate
-    params = {
-        "bowl": bowl.name, "puja": puja.name, "side": side, "scheme": scheme, "convective": convective,
-        "sample_rate_hz": float(sample_rate), "substeps": engine.substeps, "dt_s": engine.h,
-        "duration_s": n / sample_rate, "force_n": force, "speed_m_per_s": speed,
-        "strike_m_per_s": float("nan") if strike is None else float(strike),
-        "listener_azimuths_deg": np.asarray(engine.listener.azimuths_deg), "initial_energy_j": e0,
-        "contact_angle_deg": float("nan") if state is not None else float(np.rad2deg(
-            np.arctan2(np.sin(np.deg2rad(angle)), np.cos(np.deg2rad(angle))))),
-        "radius_m": bowl.radius_m, "orders": np.asarray(bowl.orders),
-        "contact_stiffness_n_per_m": puja.contact_stiffness_n_per_m,
-        "contact_damping_n_s_per_m": puja.contact_damping_n_s_per_m, "puja_mass_kg": puja.mass_kg,
-        "mu_s": puja.mu_s, "mu_d": puja.mu_d, "v0_m_per_s": puja.v0_m_per_s, "eps_m_per_s": puja.eps_m_per_s,
-    }
     diags = {name: diag[i] for i, name in enumerate(DIAG_NAMES)} if diagnostics else {}
     return SimulationResult(sample_rate=float(sample_rate), t=t, listener=out, diagnostics=diags,
-                            parameters=params, state=engine.get_state(), unstable=unstable)
+                            parameters=run.parameters(), state=engine.get_state(), unstable=run.unstable)
+
+
+class Run:
+    """One bowl and puja set up for a run of ``duration`` seconds, stepped block by block
+    (:meth:`blocks`), so that a long render streams to a file in constant memory.
+    The arguments are those of :func:`simulate`; ``force`` and ``speed`` may be
+    numbers (kept as numbers: no per-sample array) or one value per output sample."""
+
+    def __init__(self, bowl, puja, *, side="external", force=3.0, speed=0.3, duration=1.0, sample_rate=48000.0,
+                 dt=None, substeps=None, scheme="implicit", convective=True, listener=None, strike=None,
+                 contact_angle=None, state=None):
+        bowl = bowl if isinstance(bowl, Bowl) else load_bowl(bowl)
+        puja = puja if isinstance(puja, Puja) else load_puja(puja)
+        if listener is not None and not isinstance(listener, Listener):
+            listener = Listener(azimuths_deg=tuple(float(a) for a in np.atleast_1d(listener)))
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration: must be > 0 s, got {duration!r}")
+        engine = BowlEngine(bowl, puja, sample_rate, substeps=substeps, dt=dt, side=side, scheme=scheme,
+                            convective=convective, listener=listener)
+        n = int(round(duration * sample_rate))
+        self.force = _control("force", force, n)
+        self.speed = _control("speed", speed, n)
+        if np.any(np.asarray(self.force) < 0):
+            raise ValueError("force: the normal force F_N must be >= 0 N (use side to choose the direction)")
+        if state is not None:
+            if contact_angle is not None:
+                raise ValueError("contact_angle: a resumed run continues from the angle in its state; give one "
+                                 "or the other")
+            engine.set_state(state)
+            self.angle = float("nan")
+        else:
+            angle = BY_ID["contact_angle"].default if contact_angle is None else contact_angle
+            angle = BY_ID["contact_angle"].check(angle, "contact_angle (deg)")
+            engine.contact_angle = np.deg2rad(angle)
+            self.angle = float(np.rad2deg(np.arctan2(np.sin(np.deg2rad(angle)), np.cos(np.deg2rad(angle)))))
+        if strike is not None:
+            engine.launch(float(strike))
+        self.bowl, self.puja, self.engine, self.n = bowl, puja, engine, n
+        self.sample_rate, self.side, self.scheme, self.convective = float(sample_rate), side, scheme, convective
+        self.strike = strike
+        self.e0 = engine.energy()
+        self.unstable = False
+
+    def blocks(self, block_size=4800, diagnostics=False, progress=None):
+        """Yield ``(start, stop, out, diag)`` per block: listener signals (channels x samples, m/s)
+        and diagnostics (rows of DIAG_NAMES, or an empty array); the arrays are reused."""
+        block = int(block_size)
+        if block < 1:
+            raise ValueError(f"block_size: must be >= 1, got {block_size!r}")
+        n, engine = self.n, self.engine
+        out = np.empty((engine.n_channels, min(block, n)))
+        diag = np.empty((N_DIAG, min(block, n) if diagnostics else 0))
+        for start in range(0, n, block):
+            stop = min(n, start + block)
+            m = stop - start
+            o = out[:, :m]
+            d = diag[:, :m] if diagnostics else diag
+            engine.run(_slice(self.force, start, stop), _slice(self.speed, start, stop), o, d)
+            self.unstable |= engine.status != STATUS_OK
+            if progress is not None:
+                progress(stop, n)
+            yield start, stop, o, d
+
+    def parameters(self) -> dict:
+        """Everything the run used (the ``parameters`` of a SimulationResult)."""
+        bowl, puja, engine, n = self.bowl, self.puja, self.engine, self.n
+        return {
+            "bowl": bowl.name, "puja": puja.name, "side": self.side, "scheme": self.scheme,
+            "convective": self.convective, "sample_rate_hz": self.sample_rate, "substeps": engine.substeps,
+            "dt_s": engine.h, "duration_s": n / self.sample_rate, "force_n": _full(self.force, n),
+            "speed_m_per_s": _full(self.speed, n),
+            "strike_m_per_s": float("nan") if self.strike is None else float(self.strike),
+            "listener_azimuths_deg": np.asarray(engine.listener.azimuths_deg), "initial_energy_j": self.e0,
+            "contact_angle_deg": self.angle, "radius_m": bowl.radius_m, "orders": np.asarray(bowl.orders),
+            "contact_stiffness_n_per_m": puja.contact_stiffness_n_per_m,
+            "contact_damping_n_s_per_m": puja.contact_damping_n_s_per_m, "puja_mass_kg": puja.mass_kg,
+            "mu_s": puja.mu_s, "mu_d": puja.mu_d, "v0_m_per_s": puja.v0_m_per_s,
+            "eps_m_per_s": puja.eps_m_per_s,
+        }
+
+
+def _control(name, value, n):
+    """A number stays a number; an array must have one value per output sample."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        if not np.isfinite(arr):
+            raise ValueError(f"{name}: values must be finite")
+        return float(arr)
+    return _per_sample(name, arr, n)
+
+
+def _slice(control, start, stop):
+    if isinstance(control, float):
+        return np.full(stop - start, control)
+    return control[start:stop]
+
+
+def _full(control, n):
+    return np.full(n, control) if isinstance(control, float) else control

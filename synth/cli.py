@@ -19,6 +19,7 @@ from singingbowl.synth.render import RenderError
 
 from singingbowl.params import BY_ID
 
+MAX_DIAGNOSTICS_S = 600.0  # --diagnostics keeps every row in memory (17 rows x 8 bytes x rate per second)
 DEFAULTS = {
     "bowl": "inacio-bowl2", "puja": "soft", "side": "external", "seconds": 12.0, "sample_rate": 48000.0,
 }
@@ -159,17 +160,18 @@ class ProgressBar:
 
 
 def _render_instrument(args, parser) -> int:
-    """--score / --midi: the polyphonic instrument, offline."""
+    """--score / --midi: the polyphonic instrument, offline, streamed to the file."""
     from singingbowl import PresetError
     from singingbowl.synth.processor import Processor
-    from singingbowl.synth.render import RenderError, write_audio
+    from singingbowl.synth.render import write_stream
 
     if args.diagnostics:
         parser.error("--diagnostics is for single-bowl renders, not with --score/--midi")
     show = args.progress if args.progress is not None else sys.stderr.isatty()
+    rate = float(args.sample_rate)
     try:
         if args.score:
-            from singingbowl.synth.score import ScoreError, load_score, render_score
+            from singingbowl.synth.score import ScoreError, expand, load_score
 
             try:
                 score = load_score(args.score)
@@ -178,32 +180,31 @@ def _render_instrument(args, parser) -> int:
                 return 2
             proc = Processor(voices=args.voices or score.voices, bowl=score.bowl or args.bowl,
                              puja=score.puja or args.puja, listener=args.listener, substeps=args.substeps)
-            proc.prepare(float(args.sample_rate), 4800)
-            audio = render_score(proc, score, ProgressBar() if show else None)
+            proc.prepare(rate, 4800)
+            messages, total = expand(score, rate), int(round(score.duration_s * rate))
         else:
-            from singingbowl.synth.midi import MidiFileError, MidiMapError, load_midi_map, render_midi_file
+            from singingbowl.synth.midi import MidiFileError, MidiMapError, load_midi_map, midi_file_messages
 
             proc = Processor(voices=args.voices or 8, bowl=args.bowl, puja=args.puja, listener=args.listener,
                              substeps=args.substeps)
-            proc.prepare(float(args.sample_rate), 4800)
+            proc.prepare(rate, 4800)
             try:
-                mapping = load_midi_map(args.midi_map)
-                audio = render_midi_file(proc, args.midi, mapping=mapping, total_s=args.seconds,
-                                         progress=ProgressBar() if show else None)
+                messages, total = midi_file_messages(proc, args.midi, mapping=load_midi_map(args.midi_map),
+                                                     total_s=args.seconds)
             except (MidiFileError, MidiMapError) as exc:
                 print(f"singingbowl: error: {exc}", file=sys.stderr)
                 return 2
+        blocks = (block.T for _, block in proc.iter_messages(messages, total, ProgressBar() if show else None))
+        gain, _, written = write_stream(args.out, blocks, rate, proc.n_channels, fmt=args.format,
+                                        gain_db=args.gain_db, normalize=args.normalize)
     except PresetError as exc:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
-    try:
-        gain = write_audio(args.out, audio, float(args.sample_rate), fmt=args.format, gain_db=args.gain_db,
-                           normalize=args.normalize)
     except RenderError as exc:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
     stats = proc.pool.stats
-    print(f"wrote {args.out}: {audio.shape[1] / float(args.sample_rate):.2f} s, {audio.shape[0]} channels, "
+    print(f"wrote {args.out}: {written / rate:.2f} s, {proc.n_channels} channels, "
           f"{proc.n_voices} voices, gain {20 * math.log10(gain):+.1f} dB; clipped samples {int(stats[4])}, "
           f"voices reset {int(stats[3])}")
     return 0
@@ -245,7 +246,7 @@ def _apply_playing_preset(args) -> None:
 
 def _render(args, parser) -> int:
     from singingbowl import PresetError, simulate
-    from singingbowl.synth.render import RenderError, write_audio, write_diagnostics
+    from singingbowl.synth.render import write_diagnostics, write_stream
 
     if args.normalize and args.gain_db:
         parser.error("give --gain-db or --normalize, not both (--normalize sets the peak to -1 dBFS)")
@@ -292,31 +293,42 @@ def _render(args, parser) -> int:
         parser.error(f"--dt must be <= 1/--sample-rate = {1 / args.sample_rate:.3g} s, got {args.dt}")
     show = args.progress if args.progress is not None else (sys.stderr.isatty() and args.seconds > 2)
     try:
-        result = simulate(
-            args.bowl, args.puja, side=args.side, force=force, speed=speed, duration=args.seconds,
-            sample_rate=float(args.sample_rate), dt=args.dt, substeps=args.substeps, scheme=args.scheme,
-            convective=not args.no_convective, listener=args.listener, strike=args.strike,
-            contact_angle=args.contact_angle,
-            block_size=4800, diagnostics=args.diagnostics is not None,
-            progress=ProgressBar() if show else None,
-        )
+        setup = dict(side=args.side, force=force, speed=speed, duration=args.seconds,
+                     sample_rate=float(args.sample_rate), dt=args.dt, substeps=args.substeps, scheme=args.scheme,
+                     convective=not args.no_convective, listener=args.listener, strike=args.strike,
+                     contact_angle=args.contact_angle)
+        bar = ProgressBar() if show else None
+        if args.diagnostics:
+            if args.seconds > MAX_DIAGNOSTICS_S:
+                parser.error(f"--diagnostics keeps every row in memory: at most {MAX_DIAGNOSTICS_S:g} s "
+                             f"(got --seconds {args.seconds:g}); render the audio alone for longer runs")
+            result = simulate(args.bowl, args.puja, block_size=4800, diagnostics=True, progress=bar, **setup)
+            unstable, channels = result.unstable, result.listener.shape[0]
+            blocks = iter([result.listener])
+        else:
+            from singingbowl.simulate import Run
+
+            run = Run(args.bowl, args.puja, **setup)
+            channels = run.engine.n_channels
+            blocks = (o for _, _, o, _ in run.blocks(4800, False, bar))
+        gain, peak, written = write_stream(args.out, blocks, float(args.sample_rate), channels, fmt=args.format,
+                                           gain_db=args.gain_db, normalize=args.normalize)
+        if args.diagnostics:
+            write_diagnostics(args.diagnostics, result)
+        else:
+            unstable = run.unstable
     except PresetError as exc:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
-    if result.unstable:
-        print("singingbowl: warning: the simulation went unstable and was muted; try more --substeps",
-              file=sys.stderr)
-    try:
-        gain = write_audio(args.out, result.listener, result.sample_rate, fmt=args.format,
-                           gain_db=args.gain_db, normalize=args.normalize)
-        if args.diagnostics:
-            write_diagnostics(args.diagnostics, result)
     except RenderError as exc:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
-    peak = float(abs(result.listener).max()) * gain
-    print(f"wrote {args.out}: {result.t.size / result.sample_rate:.2f} s, {result.listener.shape[0]} channels, "
-          f"{result.sample_rate:.0f} Hz, gain {20 * math.log10(gain):+.1f} dB (full scale per m/s), "
+    if unstable:
+        print("singingbowl: warning: the simulation went unstable and was muted; try more --substeps",
+              file=sys.stderr)
+    rate = float(args.sample_rate)
+    print(f"wrote {args.out}: {written / rate:.2f} s, {channels} channels, "
+          f"{rate:.0f} Hz, gain {20 * math.log10(gain):+.1f} dB (full scale per m/s), "
           f"peak {20 * math.log10(peak) if peak > 0 else -math.inf:.1f} dBFS")
     return 0
 

@@ -413,6 +413,13 @@ def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None, t
     -------
     np.ndarray [shape=(channels, samples)]
     """
+    timed, total = midi_file_messages(processor, path, tail_s, mapping, total_s)
+    return processor.render_messages(timed, total, progress)
+
+
+def midi_file_messages(processor, path, tail_s=4.0, mapping=None, total_s=None):
+    """The control messages of a MIDI file through the map, ``([(sample, address, args)], total samples)``
+    (see :func:`render_midi_file`)."""
     import mido
 
     path = Path(path)
@@ -444,7 +451,7 @@ def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None, t
         for address, args in mapper.handle(msg):
             timed.append((int(round(t * fs)), address, args))
     total = int(round((t + tail_s) * fs)) if total_s is None else int(round(total_s * fs))
-    return processor.render_messages(timed, total, progress)
+    return timed, total
 
 
 # -- live input ---------------------------------------------------------------

@@ -146,8 +146,16 @@ class Processor:
         -------
         np.ndarray [shape=(channels, total), dtype=float32]
         """
+        out = np.zeros((self.n_channels, total), dtype=np.float32)
+        for start, block in self.iter_messages(messages, total, progress):
+            out[:, start:start + block.shape[0]] = block.T
+        return out
+
+    def iter_messages(self, messages, total: int, progress=None):
+        """:meth:`render_messages` block by block: yields ``(start, block)`` with ``block``
+        (frames x channels, float32, reused), so that a long render streams in constant memory."""
         self._require()
-        out = np.zeros((total, self.n_channels), dtype=np.float32)
+        buf = np.zeros((self.max_block, self.n_channels), dtype=np.float32)
         i = 0
         for start in range(0, total, self.max_block):
             stop = min(total, start + self.max_block)
@@ -156,10 +164,11 @@ class Processor:
                 if messages[i][0] >= start:
                     events.append((messages[i][0] - start, messages[i][1], messages[i][2]))
                 i += 1
-            self.process(out[start:stop], events)
+            block = buf[:stop - start]
+            self.process(block, events)
             if progress is not None:
                 progress(stop, total)
-        return out.T
+            yield start, block
 
     def _render(self, out, start, stop):
         while start < stop:

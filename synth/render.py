@@ -131,3 +131,67 @@ def write_diagnostics(path, result) -> None:
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+def write_stream(path, blocks, sample_rate, channels, *, fmt="float", gain_db=0.0, normalize=False, log=sys.stderr):
+    """Write listener blocks (each channels x samples, m/s) to ``path`` as they come, in constant memory.
+
+    The file is written to a temporary file beside ``path`` and renamed when complete. With
+    ``normalize`` the blocks go to a temporary float file first and are scaled in a second
+    pass (the peak is known only at the end).
+
+    Returns
+    -------
+    (float, float, int)
+        The linear gain applied (full scale per m/s), the peak of the file (linear), and
+        the number of samples written per channel.
+    """
+    import soundfile as sf
+
+    if fmt not in FORMATS:
+        raise RenderError(f"format: must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    path = str(path)
+    container = "FLAC" if path.lower().endswith(".flac") else "WAV"
+    subtype = FORMATS[fmt]
+    if container == "FLAC" and subtype == "FLOAT":
+        subtype = "PCM_24"
+    rate = int(round(sample_rate))
+    tmp = temporary_beside(path)
+    raw = tmp.with_name(tmp.name + ".raw.wav")
+    try:
+        if normalize:
+            peak, written = _write_blocks(sf, raw, blocks, rate, channels, "FLOAT", "WAV", 1.0)
+            gain = 10 ** (-1 / 20) / peak if peak > 0 else 1.0
+            with sf.SoundFile(str(raw)) as src:
+                scaled = (block.T for block in src.blocks(blocksize=48000, always_2d=True))
+                peak, _ = _write_blocks(sf, tmp, scaled, rate, channels, subtype, container, gain)
+        else:
+            gain = 10 ** (gain_db / 20)
+            peak, written = _write_blocks(sf, tmp, blocks, rate, channels, subtype, container, gain)
+        replace_atomically(tmp, path)
+    except (RuntimeError, OSError, sf.LibsndfileError) as exc:
+        raise RenderError(f"{path}: cannot write audio: {exc}") from None
+    finally:
+        for f in (tmp, raw):
+            if f.exists():
+                f.unlink()  # an error or an interrupt leaves no partial file
+    if subtype != "FLOAT" and peak > 1.0:
+        print(f"warning: peak {20 * np.log10(peak):.1f} dBFS clipped in {fmt}; lower --gain-db or use --normalize",
+              file=log)
+    return gain, peak, written
+
+
+def _write_blocks(sf, path, blocks, rate, channels, subtype, container, gain):
+    peak = 0.0
+    written = 0
+    pcm = subtype != "FLOAT"
+    with sf.SoundFile(str(path), "w", rate, channels, subtype=subtype, format=container) as out:
+        for block in blocks:
+            x = np.nan_to_num(gain * np.asarray(block, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0)
+            if x.size:
+                peak = max(peak, float(np.abs(x).max()))
+            if pcm:
+                x = np.clip(x, -1.0, 1.0)
+            out.write(x.T)
+            written += x.shape[1]
+    return peak, written

@@ -75,12 +75,17 @@ def test_bad_output_path_is_reported_before_any_work(tmp_path, capsys, monkeypat
 
 
 def test_an_interrupted_render_leaves_no_file(tmp_path, capsys, monkeypatch):
-    import singingbowl
+    from singingbowl.simulate import Run
 
-    def interrupted(*a, **k):
-        raise KeyboardInterrupt
+    blocks = Run.blocks
 
-    monkeypatch.setattr(singingbowl, "simulate", interrupted)
+    def interrupted(self, *a, **k):  # Ctrl-C after the first block reached the file
+        for k, block in enumerate(blocks(self, *a, **k)):
+            if k == 1:
+                raise KeyboardInterrupt
+            yield block
+
+    monkeypatch.setattr(Run, "blocks", interrupted)
     assert main(["render", str(tmp_path / "x.wav"), "--seconds", "1"]) == 130
     err = capsys.readouterr().err
     assert "interrupted" in err and "Traceback" not in err and list(tmp_path.iterdir()) == []
@@ -99,3 +104,19 @@ def test_python_dash_m_runs_the_cli(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert out.exists()
+
+
+def test_long_renders_stream_in_constant_memory(tmp_path):
+    """The peak memory of a render hardly grows with its length (it grew by 4 MB per second)."""
+    code = ("import resource, sys; from singingbowl.synth.cli import main; "
+            "assert main(['render', sys.argv[1], '--seconds', sys.argv[2], '--no-progress']) == 0; "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+    peaks = []
+    for seconds in ("5", "120"):
+        done = subprocess.run([sys.executable, "-c", code, str(tmp_path / f"r{seconds}.wav"), seconds],
+                              capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        peaks.append(int(done.stdout.split()[-1]) / 1024)  # MB
+    assert peaks[1] - peaks[0] < 40, f"peak memory {peaks[0]:.0f} MB at 5 s, {peaks[1]:.0f} MB at 120 s"
+    x, fs = sf.read(tmp_path / "r120.wav")
+    assert x.shape == (120 * 48000, 2) and np.all(np.isfinite(x))
