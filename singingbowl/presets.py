@@ -49,8 +49,9 @@ def factory_dir() -> Path:
 
 def user_dir() -> Path:
     """The user's preset folder (``$SINGINGBOWL_PRESET_DIR``, else platformdirs'
-    user data folder for "singingbowl" plus ``presets``), with ``bowls``, ``pujas``
-    and ``playing`` inside."""
+    user data folder for "singingbowl" plus ``presets``). Presets go in ``bowls/``,
+    ``pujas/`` and ``playing/`` inside it, or flat in the folder itself (the file's
+    table says its kind)."""
     env = os.environ.get("SINGINGBOWL_PRESET_DIR")
     if env:
         return Path(env).expanduser()
@@ -59,33 +60,76 @@ def user_dir() -> Path:
     return Path(platformdirs.user_data_dir("singingbowl")) / "presets"
 
 
+_TABLE_OF_KIND = {"bowls": "bowl", "pujas": "puja", "playing": "playing"}
+
+
+def _user_files(kind: str) -> dict:
+    """``{name: path}`` of the user's presets of ``kind``: in the kind's subfolder
+    (``bowls/``, ``pujas/``, ``playing/``) and, flat, in the folder itself, where the
+    file's table (``[bowl]``, ``[puja]`` or ``[playing]``) says which kind it is. The
+    subfolder wins when a name is in both."""
+    folder = user_dir()
+    found = {}
+    table = f"[{_TABLE_OF_KIND[kind]}]"
+    for path in sorted(folder.glob("*.toml")) if folder.is_dir() else ():
+        try:
+            with open(path, "rb") as fh:
+                head = fh.read(64 * 1024)
+        except OSError:
+            continue
+        if any(line.strip() == table.encode() for line in head.splitlines()):
+            found[path.stem] = path
+    for path in sorted((folder / kind).glob("*.toml")) if (folder / kind).is_dir() else ():
+        found[path.stem] = path
+    return found
+
+
 def available(kind: str) -> list[str]:
     """Names of the presets of ``kind`` ("bowls", "pujas" or "playing"), user and factory."""
     names = {p.stem for p in (factory_dir() / kind).glob("*.toml")}
-    names |= {p.stem for p in (user_dir() / kind).glob("*.toml")}
+    names |= set(_user_files(kind))
     return sorted(names)
 
 
 def origin(name: str, kind: str) -> str:
     """"user" or "factory": where a preset name resolves."""
-    return "user" if (user_dir() / kind / f"{name}.toml").is_file() else "factory"
+    return "user" if name in _user_files(kind) else "factory"
 
 
 def _resolve(name_or_path, kind: str) -> Path:
     text = str(name_or_path)
     path = Path(text).expanduser()
-    if text.endswith(".toml") or path.parent != Path("."):
+    if not _is_name(text):
         if not path.is_file():
             raise PresetError(f"{text}: no such preset file")
         return path
-    for folder in (user_dir(), factory_dir()):
-        candidate = folder / kind / f"{text}.toml"
-        if candidate.is_file():
-            return candidate
+    user = _user_files(kind)
+    if text in user:
+        return user[text]
+    candidate = factory_dir() / kind / f"{text}.toml"
+    if candidate.is_file():
+        return candidate
     names = available(kind)
     close = difflib.get_close_matches(text, names, n=3)
     hint = f"; did you mean {', '.join(close)}?" if close else ""
     raise PresetError(f"unknown {kind[:-1]} preset {text!r}{hint} (available: {', '.join(names)})")
+
+
+def _is_name(name_or_path) -> bool:
+    text = str(name_or_path)
+    return not text.endswith(".toml") and Path(text).parent == Path(".")
+
+
+def _checked_name(reader, path, by_name=True) -> str:
+    """The preset's ``name`` key; for a preset found by name, a name key that differs
+    from the file's stem (the name it is found by) is reported."""
+    name = reader.text("name", path.stem)
+    if by_name and name != path.stem:
+        import warnings
+
+        warnings.warn(f"{path}: key '{reader.prefix}name' = {name!r} differs from the file name; the preset is "
+                      f"found by {path.stem!r} (rename one of them)", stacklevel=3)
+    return name
 
 
 def _Reader(path, table, prefix, allowed):
@@ -238,7 +282,7 @@ def load_bowl(name_or_path=DEFAULT_BOWL) -> Bowl:
     except PresetError as exc:
         raise play.error("puja", play_puja, str(exc)) from None
     return Bowl(
-        name=b.text("name", path.stem), radius_m=0.5 * diameter, orders=tuple(orders),
+        name=_checked_name(b, path, _is_name(name_or_path)), radius_m=0.5 * diameter, orders=tuple(orders),
         frequency_a_hz=fa, frequency_b_hz=fb, damping_a=za, damping_b=zb,
         mass_a_kg=masses, mass_b_kg=masses, radiation_weight=weight, mass_kg=mass,
         source=b.text("source", ""), description=b.text("description", ""), thickness_m=thickness,
@@ -264,7 +308,7 @@ def load_puja(name_or_path=DEFAULT_PUJA) -> Puja:
     p = _Reader(path, data["puja"], "puja.", PUJA_KEYS)
     mu_s = p.number("mu_s", 0.0, 3.0)
     return Puja(
-        name=p.text("name", path.stem),
+        name=_checked_name(p, path, _is_name(name_or_path)),
         mass_kg=p.number("mass_kg", 0.0, 10.0, lo_open=True, unit="kg"),
         contact_stiffness_n_per_m=p.number("contact_stiffness_n_per_m", 1.0, 1e10, unit="N/m"),
         contact_damping_n_s_per_m=p.number("contact_damping_n_s_per_m", 0.0, 1e5, unit="N s/m"),
@@ -288,7 +332,7 @@ def load_playing(name_or_path) -> dict:
     data = _top(path, _load_toml(path), "playing")
     p = _Reader(path, data["playing"], "playing.", PLAYING_KEYS)
     out = {
-        "name": p.text("name", path.stem), "description": p.text("description", ""),
+        "name": _checked_name(p, path, _is_name(name_or_path)), "description": p.text("description", ""),
         "bowl": p.text("bowl"), "puja": p.text("puja"), "side": p.text("side", "external"),
         "force_n": p.parameter("force_n", BY_ID["force"]),
         "speed_m_per_s": p.parameter("speed_m_per_s", BY_ID["speed"]),

@@ -489,7 +489,8 @@ def _presets(args, parser) -> int:
             if args.diameter is None and args.fundamental is None:
                 parser.error("presets new: give --diameter and/or --fundamental")
             f2 = args.fundamental or 0.5 * (src.frequency_a_hz[0] + src.frequency_b_hz[0])
-            name = args.name or f"{src.name}-{f2:.0f}hz"
+            # the name it is found by is the file's stem: they agree unless --name says otherwise
+            name = args.name or (Path(args.output).stem if args.output else f"{src.name}-{f2:.0f}hz")
             bowl = scale_bowl(src, diameter_m=args.diameter, fundamental_hz=args.fundamental, name=name,
                               thickness_m=src.thickness_m if np.isfinite(src.thickness_m) else None)
             bowl = type(bowl)(**{**bowl.__dict__, "description": f"{2000 * bowl.radius_m:.0f} mm bowl, (2,0) at "

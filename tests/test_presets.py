@@ -98,3 +98,23 @@ def test_not_toml_is_reported(tmp_path):
 def test_modal_mass_rules():
     assert sb.shell.hemispherical_mass_fraction(2)[0] == pytest.approx(0.1912, abs=1e-4)
     assert sb.shell.ring_mass_fraction(2)[0] == pytest.approx(0.625)
+
+
+def test_user_presets_may_sit_flat_in_the_folder_or_in_kind_subfolders(tmp_path, monkeypatch):
+    import warnings
+
+    monkeypatch.setenv("SINGINGBOWL_PRESET_DIR", str(tmp_path))
+    bowl_text = (sb.presets.factory_dir() / "bowls" / "inacio-bowl2.toml").read_text()
+    (tmp_path / "my-flat-bowl.toml").write_text(bowl_text.replace('name = "inacio-bowl2"', 'name = "my-flat-bowl"'))
+    (tmp_path / "pujas").mkdir()
+    puja_text = (sb.presets.factory_dir() / "pujas" / "soft.toml").read_text()
+    (tmp_path / "pujas" / "my-puja.toml").write_text(puja_text.replace('name = "soft"', 'name = "my-puja"'))
+    assert "my-flat-bowl" in available("bowls") and "my-flat-bowl" not in available("pujas")
+    assert "my-puja" in available("pujas")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert load_bowl("my-flat-bowl").name == "my-flat-bowl"
+        assert load_puja("my-puja").name == "my-puja"
+    (tmp_path / "other-name.toml").write_text(bowl_text)  # its name key says inacio-bowl2
+    with pytest.warns(UserWarning, match="differs from the file name"):
+        load_bowl("other-name")
