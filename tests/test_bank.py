@@ -214,3 +214,42 @@ def test_every_factory_puja_strikes_and_rubs_stably(name):
     for kw in (dict(force=0.0, speed=0.0, strike=1.0), dict(force=3.0, speed=0.3)):
         r = sb.simulate("inacio-bowl1", puja, duration=0.2, **kw)
         assert not r.unstable and np.abs(r.listener).max() > 0
+
+
+def test_fit_tool_refuses_recordings_it_cannot_fit(tmp_path, capsys):
+    """Silence, clipping, mains hum, a recording too short, and a rub instead of a strike are
+    refused with what is wrong (or fitted with a warning given --force); -o into a missing
+    folder fails before any work."""
+    import importlib.util
+
+    import soundfile as sf
+
+    spec = importlib.util.spec_from_file_location("fit_bowl", ROOT / "tools" / "fit_bowl.py")
+    fit = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fit)
+    rng = np.random.default_rng(3)
+    strike, _, fs = fit.degraded_strike("inacio-bowl1", 6.0, rng)
+    strike = 0.5 * strike / np.abs(strike).max()
+    t = np.arange(len(strike)) / fs
+    cases = {
+        "silent": np.zeros_like(strike),
+        "clipped": np.clip(strike, -0.25, 0.25),
+        "hum": strike + 0.2 * np.sin(2 * np.pi * 50 * t),
+        "short": strike[:int(2.0 * fs)],
+        "not_a_strike": 0.3 * np.sin(2 * np.pi * 220 * t) * (1 + 0.1 * np.sin(2 * np.pi * 2 * t)),
+    }
+    args = ["--diameter", "0.18", "--mass", "0.9", "-o", str(tmp_path / "b.toml")]
+    for kind, x in cases.items():
+        path = tmp_path / f"{kind}.wav"
+        sf.write(path, x, int(fs))
+        assert [k for k, _ in fit.recording_problems(x, fs)] == [kind], kind
+        assert fit.main([str(path), *args]) == 2
+        err = capsys.readouterr().err
+        assert "Traceback" not in err and not (tmp_path / "b.toml").exists()
+    path = tmp_path / "good.wav"
+    sf.write(path, strike, int(fs))
+    assert fit.recording_problems(strike, fs) == []
+    assert fit.main([str(path), "--diameter", "0.18", "--mass", "0.9", "-o", str(tmp_path / "nodir" / "b")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert fit.main([str(tmp_path / "hum.wav"), *args, "--force"]) == 0
+    assert "warning" in capsys.readouterr().err and (tmp_path / "b.toml").exists()

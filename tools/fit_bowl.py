@@ -36,6 +36,60 @@ from singingbowl.scaling import thickness_from_frequency  # noqa: E402
 from singingbowl.shell import hemispherical_mass_fraction  # noqa: E402
 
 
+MIN_SECONDS = 3.0  # below this the damping of a pair is unreliable (docs/fit_bowl.md: 1.5 s, errors of 100 %+)
+
+
+def recording_problems(x, fs, skip_s=0.3):
+    """What makes a recording unfit for the identification, as ``[(kind, message)]``: silence,
+    clipping, mains hum, too short, or a sound that does not decay (a rub, not a strike)."""
+    problems = []
+    x = np.asarray(x, dtype=np.float64)
+    peak = float(np.abs(x).max()) if x.size else 0.0
+    seconds = len(x) / fs
+    if peak < 1e-4:
+        return [("silent", f"the recording is silent (peak {20 * np.log10(peak + 1e-12):.0f} dBFS)")]
+    # clipping leaves flat tops: neighbouring samples exactly equal at the peak
+    top = np.abs(x) >= 0.999 * peak
+    flat = top[1:] & top[:-1] & (x[1:] == x[:-1])
+    runs = np.sum(flat)
+    if runs > max(3, 1e-5 * len(x)):
+        problems.append(("clipped", f"it is clipped: {int(runs)} samples sit flat at the peak "
+                                    f"({20 * np.log10(peak):.1f} dBFS); record lower"))
+    if seconds - skip_s < MIN_SECONDS:
+        problems.append(("short", f"it lasts {seconds:.1f} s; at least {MIN_SECONDS + skip_s:g} s are needed to "
+                                  "resolve a pair and its damping (5 s or more is better)"))
+    spec = np.abs(np.fft.rfft(x * np.hanning(len(x)))) ** 2
+    f = np.fft.rfftfreq(len(x), 1 / fs)
+    strongest = spec[f > 30].max()
+    for mains in (50.0, 60.0):
+        lines = [k * mains for k in (1, 2, 3)]
+        hum = max(spec[np.abs(f - line) < 0.6].max() for line in lines)
+        level = 10 * np.log10(hum / strongest)
+        if level > -26:
+            problems.append(("hum", f"mains hum at {mains:g} Hz or its harmonics, {level:.0f} dB re the strongest "
+                                    "partial: it would be taken for a mode; record away from mains cables, or "
+                                    "filter it out first"))
+    start = int(skip_s * fs)
+    if len(x) - start > int(1.0 * fs):
+        # the decay of everything but the mains lines (hum does not decay and is reported above)
+        full = np.fft.rfft(x)
+        for mains in (50.0, 60.0):
+            for k in range(1, 7):
+                full[np.abs(f - k * mains) < 1.5] = 0.0
+        y = np.fft.irfft(full, len(x))
+        m = int(0.1 * fs)
+        frames = y[start:start + (len(y) - start) // m * m].reshape(-1, m)
+        env = np.sqrt(np.mean(frames**2, axis=1))
+        decay_db = 20 * np.log10(env[-3:].mean() / env[:3].mean())
+        # a strike is loudest at its start and then only decays (bowls ring long: 1 dB is enough);
+        # a rub grows from the touch, a sustained sound does not decay
+        if np.argmax(env) > max(3, len(env) // 5) or decay_db > -1.0:
+            problems.append(("not_a_strike", f"the sound does not decay from its start ({decay_db:+.1f} dB, loudest "
+                                             f"at {skip_s + 0.1 * np.argmax(env):.1f} s): a rub or a sustained "
+                                             "sound, not one strike left to ring"))
+    return problems
+
+
 def preset_from_fits(fits, name, diameter, mass, recording):
     orders = [f.order for f in fits]
     fa = np.array([f.frequency_a_hz for f in fits])
@@ -111,6 +165,8 @@ def main(argv=None):
     parser.add_argument("--name", help="preset name (default: the output file's stem)")
     parser.add_argument("--orders", type=int, default=7, help="orders to look for (n = 2 .. orders+1)")
     parser.add_argument("--skip", type=float, default=0.3, help="seconds skipped after the strike")
+    parser.add_argument("--force", action="store_true",
+                        help="go on with a recording that looks clipped, hummy, short or not a strike (warns)")
     parser.add_argument("--selftest", action="store_true", help="fit synthetic recordings and report")
     parser.add_argument("--out", default=os.path.join("docs", "fit_bowl.md"), help="--selftest report")
     args = parser.parse_args(argv)
@@ -123,16 +179,35 @@ def main(argv=None):
         parser.error("--diameter must be 0.02 to 3 m and --mass 0.01 to 200 kg")
     import soundfile as sf
 
+    output = args.output if args.output.endswith(".toml") else args.output + ".toml"
+    folder = os.path.dirname(os.path.abspath(output))
+    if not os.path.isdir(folder):
+        print(f"fit_bowl: error: -o {output}: the folder {folder} does not exist", file=sys.stderr)
+        return 2
     try:
         x, fs = sf.read(args.recording, always_2d=True)
     except (RuntimeError, OSError, sf.LibsndfileError) as exc:
         print(f"fit_bowl: error: {args.recording}: cannot read: {exc}", file=sys.stderr)
         return 2
-    try:
-        fits = identify_modes(x.mean(axis=1), fs, args.orders, skip_s=args.skip)
-    except ValueError as exc:
-        print(f"fit_bowl: error: {args.recording}: {exc}", file=sys.stderr)
+    mono = x.mean(axis=1)
+    problems = recording_problems(mono, fs, args.skip)
+    fatal = [p for p in problems if p[0] == "silent" or not args.force]
+    for kind, message in problems:
+        print(f"fit_bowl: {'error' if (kind, message) in fatal else 'warning'}: {args.recording}: {message}",
+              file=sys.stderr)
+    if fatal:
+        if any(kind != "silent" for kind, _ in fatal):
+            print("fit_bowl: give --force to fit it anyway", file=sys.stderr)
         return 2
+    try:
+        fits = identify_modes(mono, fs, args.orders, skip_s=args.skip)
+    except (ValueError, IndexError) as exc:
+        print(f"fit_bowl: error: {args.recording}: no (n,0) pair could be identified ({exc})", file=sys.stderr)
+        return 2
+    if not fits:
+        print(f"fit_bowl: error: {args.recording}: no (n,0) pair stands above the noise", file=sys.stderr)
+        return 2
+    args.output = output
     name = args.name or os.path.splitext(os.path.basename(args.output))[0]
     text = preset_from_fits(fits, name, args.diameter, args.mass, os.path.basename(args.recording))
     with open(args.output, "w") as fh:
