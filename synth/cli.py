@@ -44,8 +44,15 @@ def _ranged(name, lo, hi, kind=float, lo_open=False):
     return parse
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, with a bad option reported in one line (and where to find the usage)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="singingbowl", description="Physically modelled Tibetan singing bowl.")
+    parser = OneLineParser(prog="singingbowl", description="Physically modelled Tibetan singing bowl.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     r = sub.add_parser("render", help="render a bowl to a WAV/FLAC file (offline, no audio device)",
                        description="Render a rubbed or struck bowl to a sound file.")

@@ -1,0 +1,101 @@
+"""Every bad input a user gives gets one line that names the file and what is wrong, exit status 2.
+
+The cases include those of issue 11. With ``SB_WRITE_DOCS=1`` the test also writes the table
+of cases, messages and exit statuses to docs/bad-inputs.md.
+"""
+
+import importlib.util
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+import soundfile as sf
+
+from singingbowl.synth.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+GOOD_BOWL = (ROOT / "presets" / "bowls" / "inacio-bowl2.toml").read_bytes()
+
+
+def fit_tool():
+    spec = importlib.util.spec_from_file_location("fit_bowl", ROOT / "tools" / "fit_bowl.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def cases(tmp):
+    """(what was tried, how it is run: a callable returning the exit status)"""
+    (tmp / "binary.toml").write_bytes(bytes(range(256)) * 4)
+    (tmp / "empty.toml").write_bytes(b"")
+    (tmp / "bom.toml").write_bytes(b"\xef\xbb\xbf" + GOOD_BOWL)
+    (tmp / "song.mid").write_bytes(b"MThd\x00\x00\x00\x06\x00\x01\x00\x01\x01\xe0MTrk\x00\x00\x00\x20\x00\x90")
+    (tmp / "empty.mid").write_bytes(b"")
+    (tmp / "text.mid").write_text("not midi")
+    (tmp / "existing.toml").write_text("x")
+    sf.write(tmp / "silent.wav", np.zeros(48000 * 6), 48000)
+    out = str(tmp / "out.wav")
+    fit = fit_tool()
+    return [
+        ("a binary file as the bowl preset", lambda: main(["render", out, "--bowl", str(tmp / "binary.toml")])),
+        ("a binary file as the puja preset", lambda: main(["render", out, "--puja", str(tmp / "binary.toml")])),
+        ("a binary file to presets show", lambda: main(["presets", "show", str(tmp / "binary.toml")])),
+        ("an empty preset file", lambda: main(["render", out, "--bowl", str(tmp / "empty.toml")])),
+        ("a preset with a UTF-8 byte-order mark (accepted)",
+         lambda: main(["render", out, "--bowl", str(tmp / "bom.toml"), "--seconds", "0.05"])),
+        ("an unknown preset name", lambda: main(["render", out, "--bowl", "inacio-bowl9"])),
+        ("a binary score", lambda: main(["render", out, "--score", str(tmp / "binary.toml")])),
+        ("a MIDI file given as the score", lambda: main(["render", out, "--score", str(tmp / "song.mid")])),
+        ("a truncated MIDI file", lambda: main(["render", out, "--midi", str(tmp / "song.mid")])),
+        ("an empty MIDI file", lambda: main(["render", out, "--midi", str(tmp / "empty.mid")])),
+        ("a text file as the MIDI file", lambda: main(["render", out, "--midi", str(tmp / "text.mid")])),
+        ("a render into a missing folder", lambda: main(["render", str(tmp / "nodir" / "x.wav")])),
+        ("--diagnostics into a missing folder",
+         lambda: main(["render", out, "--diagnostics", str(tmp / "nodir" / "d.npz")])),
+        ("--force out of range", lambda: main(["render", out, "--force", "25"])),
+        ("--seconds with --score", lambda: main(["render", out, "--score", "examples/score.toml", "--seconds", "2"])),
+        ("--normalize with --gain-db", lambda: main(["render", out, "--normalize", "--gain-db", "3"])),
+        ("presets new making a 2.9 m bowl (4795 kg)",
+         lambda: main(["presets", "new", "--from", "inacio-bowl2", "--diameter", "2.9", "--fundamental", "10", "-o",
+                       str(tmp / "big")])),
+        ("presets new onto an existing file",
+         lambda: main(["presets", "new", "--from", "inacio-bowl2", "--diameter", "0.2", "-o", str(tmp / "existing")])),
+        ("fit_bowl on a silent recording",
+         lambda: fit.main([str(tmp / "silent.wav"), "--diameter", "0.18", "--mass", "0.9", "-o", str(tmp / "b")])),
+        ("fit_bowl with -o into a missing folder",
+         lambda: fit.main([str(tmp / "silent.wav"), "--diameter", "0.18", "--mass", "0.9", "-o",
+                           str(tmp / "nodir" / "b")])),
+    ]
+
+
+def run(case, capsys):
+    try:
+        status = case()
+    except SystemExit as exc:  # argparse
+        status = exc.code
+    captured = capsys.readouterr()
+    return status, captured.err.strip()
+
+
+def test_every_bad_input_gets_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    rows = []
+    for what, case in cases(tmp_path):
+        status, err = run(case, capsys)
+        lines = [line for line in err.splitlines() if not line.startswith("singingbowl: compiling")]
+        rows.append((what, status, lines[-1] if lines else ""))
+        assert "Traceback" not in err, what
+        if "accepted" in what:
+            assert status == 0, (what, err)
+            continue
+        assert status == 2, (what, status, err)
+        assert 1 <= len(lines) <= 2 and all(len(line) < 400 for line in lines), (what, lines)
+    if os.environ.get("SB_WRITE_DOCS"):
+        table = ["# Bad inputs and what they get", "",
+                 "Written by `SB_WRITE_DOCS=1 python -m pytest tests/test_bad_inputs.py` (temporary file names "
+                 "shortened to their last part).", "", "| input | exit | message |", "|---|---|---|"]
+        for what, status, message in rows:
+            message = message.replace(str(tmp_path) + "/", "").replace("|", "\\|")
+            table.append(f"| {what} | {status} | {message} |")
+        (ROOT / "docs" / "bad-inputs.md").write_text("\n".join(table) + "\n")
