@@ -539,10 +539,16 @@ def threading_main() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
-def _compile_notice() -> None:
-    """Say so on stderr when the compiled kernels are not cached yet (a first run)."""
-    cache = Path(__file__).resolve().parent / "__pycache__"
-    if not any(cache.glob("block.render_block-*.nbi")):
+def _compile_notice(instrument: bool) -> None:
+    """Say so on stderr when the compiled code a command needs is not cached yet (a first run):
+    the physics kernel, and for the instrument (scores, MIDI files, play) its block too."""
+    import singingbowl
+
+    here = Path(__file__).resolve().parent
+    caches = [(Path(singingbowl.__file__).resolve().parent / "__pycache__", "kernel.advance_bowl-*.nbi")]
+    if instrument:
+        caches.append((here / "__pycache__", "block.render_block-*.nbi"))
+    if not all(any(folder.glob(pattern)) for folder, pattern in caches):
         print("singingbowl: compiling the synthesis kernels, once: about 10 s", file=sys.stderr, flush=True)
 
 
@@ -563,7 +569,7 @@ def _main(args, parser) -> int:
         # SIGTERM as Ctrl-C: the render stops and leaves no partial file
         signal.signal(signal.SIGTERM, lambda *a: (_ for _ in ()).throw(KeyboardInterrupt()))
     if args.command in ("render", "play"):
-        _compile_notice()
+        _compile_notice(args.command == "play" or bool(args.score or args.midi))
     if args.command == "render":
         return _render(args, parser)
     if args.command == "play":
