@@ -268,7 +268,7 @@ def _implicit_forces(yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, f
     return -side * fc, ft, w, fc, delta0, zhat1
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", nogil=True)
 def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag, work):
     """Advance one bowl over ``force.shape[0]`` output samples.
 

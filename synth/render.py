@@ -182,16 +182,46 @@ def write_stream(path, blocks, sample_rate, channels, *, fmt="float", gain_db=0.
 
 
 def _write_blocks(sf, path, blocks, rate, channels, subtype, container, gain):
+    """Scale and write the blocks; the file is written by a second thread while the next block
+    is computed (the kernel releases the GIL), so writing costs the render next to nothing."""
+    import queue
+    import threading
+
+    pcm = subtype != "FLOAT"
+    todo = queue.Queue(maxsize=4)
+    failure = []
+
+    def writer(out):
+        while True:
+            x = todo.get()
+            if x is None:
+                return
+            try:
+                out.write(x)
+            except Exception as exc:  # noqa: BLE001 - handed to the producer
+                failure.append(exc)
+
     peak = 0.0
     written = 0
-    pcm = subtype != "FLOAT"
     with sf.SoundFile(str(path), "w", rate, channels, subtype=subtype, format=container) as out:
-        for block in blocks:
-            x = np.nan_to_num(gain * np.asarray(block, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0)
-            if x.size:
-                peak = max(peak, float(np.abs(x).max()))
-            if pcm:
-                x = np.clip(x, -1.0, 1.0)
-            out.write(x.T)
-            written += x.shape[1]
+        thread = threading.Thread(target=writer, args=(out,), name="singingbowl-writer", daemon=True)
+        thread.start()
+        try:
+            for block in blocks:
+                x = np.multiply(np.asarray(block).T, gain, dtype=np.float32)  # a copy: blocks are reused
+                if not np.isfinite(x).all():
+                    np.nan_to_num(x, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+                if x.size:
+                    peak = max(peak, float(x.max()), -float(x.min()))
+                if pcm:
+                    np.clip(x, -1.0, 1.0, out=x)
+                todo.put(x)
+                written += x.shape[0]
+                if failure:
+                    break
+        finally:
+            todo.put(None)
+            thread.join()
+    if failure:
+        raise failure[0]
     return peak, written

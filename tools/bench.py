@@ -84,6 +84,32 @@ SETTINGS = (
 )
 
 
+def end_to_end_ratio(seconds, repeats=3):
+    """Best wall time of ``singingbowl render`` (in this process, warm) against the same run
+    in the kernel alone (the bowl's playing defaults, stereo, 48 kHz)."""
+    import tempfile
+
+    from singingbowl.simulate import Run
+    from singingbowl.synth.cli import main as cli
+
+    bowl = load_bowl()
+    list(Run(bowl, bowl.play_puja, duration=0.1).blocks())
+    kernel = cli_best = float("inf")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "x.wav")
+        for _ in range(repeats):
+            run = Run(bowl, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s, duration=seconds)
+            t0 = time.perf_counter()
+            for _ in run.blocks(4800):
+                pass
+            kernel = min(kernel, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            cli(["render", out, "--seconds", str(seconds), "--no-progress"])
+            cli_best = min(cli_best, time.perf_counter() - t0)
+    return {"seconds": seconds, "kernel_times_real_time": seconds / kernel, "cli_times_real_time": seconds / cli_best,
+            "ratio": cli_best / kernel}
+
+
 def kernel_rows(seconds):
     return [time_setting(name, fs, m, scheme, seconds, diag) for name, fs, m, scheme, diag in SETTINGS]
 
@@ -135,14 +161,17 @@ def main(argv=None):
         print(f"wrote {args.out}")
         return
     rows = kernel_rows(args.seconds)
+    end_to_end = end_to_end_ratio(120.0)
     startup = {"cold_compile_s": startup_time(True), "warm_cache_s": startup_time(False)}
     report = {"bowl": "inacio-bowl2 (7 pairs)", "puja": "soft", "cpu_count": os.cpu_count(),
-              "settings": rows, "startup": startup,
+              "settings": rows, "startup": startup, "end_to_end": end_to_end,
               "targets": {"reference_times_real_time": 12, "live_times_real_time": 100}}
     for r in rows:
         print(f"{r['setting']:28s} {r['times_real_time']:7.1f}x real time  {r['ns_per_substep']:6.1f} ns/sub-step  "
               f"(M={r['substeps']}, {r['scheme']})")
     print(f"start-up: cold compile {startup['cold_compile_s']:.2f} s, from cache {startup['warm_cache_s']:.2f} s")
+    print(f"end to end: `singingbowl render` {end_to_end['cli_times_real_time']:.0f}x real time, the same run in the "
+          f"kernel alone {end_to_end['kernel_times_real_time']:.0f}x (ratio {end_to_end['ratio']:.3f})")
     with open(args.out, "w") as fh:
         json.dump(report, fh, indent=2)
     print(f"wrote {args.out}")
