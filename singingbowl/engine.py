@@ -23,6 +23,7 @@ from .layout import (
     P_KC,
     P_KAPPA,
     P_INV_H,
+    P_HAND_GAP,
     P_HH2M,
     P_MASS,
     P_MAX_ENERGY,
@@ -192,6 +193,13 @@ class BowlEngine:
         if delta > 0:
             e += 0.5 * self.puja.contact_stiffness_n_per_m * delta**2
         return float(e)
+
+    def set_hand_gap(self, metres: float) -> None:
+        """Keep the puja within ``metres`` of the rim, as a hand holding it would (0: a free puja,
+        the default of the physics; the instrument holds it within a few millimetres)."""
+        if not (np.isfinite(metres) and metres >= 0):
+            raise ValueError(f"hand_gap: must be >= 0 m, got {metres!r}")
+        self.params[P_HAND_GAP] = metres
 
     def set_max_energy(self, joules: float) -> None:
         """Energy (J) above which the voice is declared unstable, muted and reset."""

@@ -85,6 +85,7 @@ from .layout import (  # noqa: E402
     P_KC,
     P_KAPPA,
     P_INV_H,
+    P_HAND_GAP,
     P_HH2M,
     P_MASS,
     P_MAX_ENERGY,
@@ -329,6 +330,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
     conv = par[P_CONVECTIVE]
     implicit = par[P_SCHEME] != 0.0
     max_energy = par[P_MAX_ENERGY]
+    hand_gap = par[P_HAND_GAP]
     inv_mp = 1.0 / mp
     hh2m = par[P_HH2M]
     split = False
@@ -556,6 +558,15 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         z = state[iz]
         zd = state[izd]
         delta = side * (yr - z)
+        if hand_gap > 0.0 and delta < -hand_gap:
+            # the hand holding the puja stops it this far off the rim: a free puja
+            # flung off a loud rim under a light push would drift away for good and
+            # come back from afar at speed (energy leaves with it: not in the balance)
+            z = yr + side * hand_gap
+            zd = 0.0
+            state[iz] = z
+            state[izd] = zd
+            delta = -hand_gap
         e_puja = 0.5 * mp * zd * zd
         if delta > 0.0:
             e_puja += 0.5 * kc * delta * delta

@@ -82,7 +82,8 @@ P_MU_A = 14  # pseudo-adherence coefficient mu_d(eps), derived from the friction
 P_KAPPA = 15  # K_c/2 + C_c/h, derived, N/m
 P_INV_H = 16  # 1/h, derived, 1/s
 P_HH2M = 17  # h^2 / (2 m), derived, s^2/kg
-N_PARAMS = 18
+P_HAND_GAP = 18  # the player's hand keeps the puja within this gap of the rim, m (0: a free puja)
+N_PARAMS = 19
 
 SCHEME_EXPLICIT = 0
 SCHEME_IMPLICIT = 1

@@ -30,6 +30,7 @@ from .sync import claim_slot, publish_command
 LIFT_S = 0.050  # a lift eases the force off over this time before the puja leaves the rim
 FADE_S = 0.020  # a voice fades out over this time before a preset load or a panic reset
 GAP_M = 0.002  # a lifted puja is held this far off the rim
+HAND_GAP_M = 0.005  # a bouncing puja is held within this gap of the rim (the player's hand)
 SLOT_WAIT_S = 1.0  # longest a producer waits for a free preset slot
 
 
@@ -117,6 +118,7 @@ class VoicePool:
                              f"for at most {self.n_modes} (max_modes)")
         engine = BowlEngine(bowl, puja, self.sample_rate, substeps=self.substeps, side=side,
                             listener=self.listener)
+        engine.set_hand_gap(HAND_GAP_M)
         n, m = self.n_modes, bowl.n_modes
         coefs = np.zeros((2, N_COEF_ROWS, n))
         coefs[:, :, :m] = engine.coef
