@@ -479,6 +479,10 @@ def _presets(args, parser) -> int:
                             split = 1200 * np.log2(b.frequency_b_hz[i] / b.frequency_a_hz[i])
                             print(f"{n:3d} {b.frequency_a_hz[i]:9.1f} {b.frequency_b_hz[i]:9.1f} {split:8.2f} "
                                   f"{b.damping_a[i]:9.2e} {b.mass_a_kg[i]:8.4f}")
+                        sung = f", sings at {b.play_sung_hz:.2f} Hz" if np.isfinite(b.play_sung_hz) else ""
+                        struck = f", struck heard at {b.play_strike_hz:.2f} Hz" if np.isfinite(b.play_strike_hz) else ""
+                        print(f"playing defaults: {b.play_puja} puja, {b.play_force_n:g} N, "
+                              f"{b.play_speed_m_per_s:g} m/s{sung}{struck}")
                     elif kind == "pujas":
                         p = load_puja(args.name)
                         print(f"{p.name}: {p.description}\nsource: {p.source}")
