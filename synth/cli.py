@@ -31,6 +31,21 @@ def _param(option, pid):
     return _ranged(f"{option} ({info.unit})" if info.unit else option, info.minimum, info.maximum)
 
 
+def _grid(name, unit, top):
+    """MIN:MAX:N, a log-spaced grid of N values (0 < MIN <= MAX <= top)."""
+    def parse(text):
+        try:
+            lo, hi, n = text.split(":")
+            lo, hi, n = float(lo), float(hi), int(n)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be MIN:MAX:N ({unit}), got {text!r}") from None
+        if not (0 < lo <= hi <= top and 1 <= n <= 512):
+            raise argparse.ArgumentTypeError(f"{name} must have 0 < MIN <= MAX <= {top:g} {unit} and 1 <= N <= 512, "
+                                             f"got {text!r}")
+        return np.geomspace(lo, hi, n)
+    return parse
+
+
 def _ranged(name, lo, hi, kind=float, lo_open=False):
     def parse(text):
         try:
@@ -127,6 +142,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=_ranged("--seconds", 0.0, 1e7, lo_open=True), default=None,
                    help="stop after this many seconds (default: run until Ctrl-C)")
     p.add_argument("--quiet", action="store_true", help="do not print xruns and CPU load every second")
+
+    mp = sub.add_parser("map", help="where a bowl sings: a map over force and speed (the linear check)",
+                        description="The playability map of a bowl: growth rate of the least stable mode about "
+                                    "steady sliding, its order, and every unstable mode, over a grid of force and "
+                                    "speed (log-spaced).")
+    mp.add_argument("out", metavar="OUT.png", help="the picture")
+    mp.add_argument("--bowl", default=DEFAULTS["bowl"], help="bowl preset (default %(default)s)")
+    mp.add_argument("--puja", default=None, help="puja preset (default: the bowl's own)")
+    mp.add_argument("--side", choices=["external", "internal"], default="external")
+    mp.add_argument("--force", type=_grid("--force", "N", BY_ID["force"].maximum), default="0.5:16:16",
+                    metavar="MIN:MAX:N", help="normal forces, N (default %(default)s)")
+    mp.add_argument("--speed", type=_grid("--speed", "m/s", BY_ID["speed"].maximum), default="0.05:1:16",
+                    metavar="MIN:MAX:N", help="puja speeds, m/s (default %(default)s)")
+    mp.add_argument("--workers", type=_ranged("--workers", 1, 256, int), default=None,
+                    help="processes (default: every core; the numbers do not depend on it)")
+    fmt = mp.add_mutually_exclusive_group()
+    fmt.add_argument("--json", metavar="FILE", help="also write every number (every unstable mode) as JSON")
+    fmt.add_argument("--csv", metavar="FILE", help="also write force, speed, growth, order, frequency as CSV")
 
     sub.add_parser("devices", help="list audio output devices and MIDI input ports")
 
@@ -337,6 +370,47 @@ def _render(args, parser) -> int:
     print(f"wrote {args.out}: {written / rate:.2f} s, {channels} channels, "
           f"{rate:.0f} Hz, gain {20 * math.log10(gain):+.1f} dB (full scale per m/s), "
           f"peak {20 * math.log10(peak) if peak > 0 else -math.inf:.1f} dBFS")
+    return 0
+
+
+def _map(args, parser) -> int:
+    from singingbowl import PresetError, load_bowl
+    from singingbowl.maps import playability_map, plot_map
+    from singingbowl.synth.render import check_output_path
+
+    if not args.out.lower().endswith(".png"):
+        parser.error(f"OUT must end in .png, got {args.out!r}")
+    try:
+        for path, option in ((args.out, "OUT"), (args.json, "--json"), (args.csv, "--csv")):
+            if path:
+                check_output_path(path, option)
+        bowl = load_bowl(args.bowl)
+        puja = args.puja or bowl.play_puja
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            print("singingbowl: error: the map's picture needs matplotlib: pip install matplotlib", file=sys.stderr)
+            return 2
+        show = sys.stderr.isatty()
+        m = playability_map(bowl, puja, args.side, args.force, args.speed, workers=args.workers,
+                            progress=ProgressBar() if show else None)
+    except (PresetError, RenderError) as exc:
+        print(f"singingbowl: error: {exc}", file=sys.stderr)
+        return 2
+    plot_map(m, args.out, default=(bowl.play_force_n, bowl.play_speed_m_per_s) if args.side == "external" else None)
+    if args.json:
+        import json
+
+        with open(args.json, "w") as fh:
+            json.dump(m.to_json(), fh)
+    if args.csv:
+        with open(args.csv, "w") as fh:
+            fh.write("force_n,speed_m_per_s,growth_rate_per_s,order,frequency_hz\n")
+            for i, f in enumerate(m.forces_n):
+                for j, v in enumerate(m.speeds_m_per_s):
+                    fh.write(f"{f:.6g},{v:.6g},{m.growth_rate[i, j]:.6g},{m.order[i, j]},{m.frequency_hz[i, j]:.6g}\n")
+    sings = int((m.growth_rate > 0).sum())
+    print(f"wrote {args.out}: {m.growth_rate.size} points, {sings} where a mode grows (the linear check)")
     return 0
 
 
@@ -580,6 +654,8 @@ def _main(args, parser) -> int:
         return _play(args, parser)
     if args.command == "devices":
         return _devices(args)
+    if args.command == "map":
+        return _map(args, parser)
     if args.command == "presets":
         return _presets(args, parser)
     parser.print_help(sys.stderr)
