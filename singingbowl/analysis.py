@@ -138,3 +138,22 @@ def beat_frequency(x, sample_rate, carrier_hz, f_max=20.0, band=None):
         a, b, c = np.log(env_spec[k - 1:k + 2] + 1e-300)
         k = k + 0.5 * (a - c) / (a - 2 * b + c)
     return float(k * sample_rate / n)
+
+
+def pair_bands(bowl):
+    """``(lo, hi)``: the frequency band of each mode pair of a bowl, halfway to its
+    neighbours' pair frequencies (the first from half its own, the last to 1.2 times), Hz."""
+    f = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
+    lo = np.concatenate([[0.5 * f[0]], 0.5 * (f[1:] + f[:-1])])
+    hi = np.concatenate([0.5 * (f[1:] + f[:-1]), [1.2 * f[-1]]])
+    return lo, hi
+
+
+def heard_pitch(channels, sample_rate, f_lo, f_hi):
+    """The pitch heard in a band, Hz: the power-weighted mean frequency (:func:`band_centroid`),
+    weighted over the channels by their power in the band. A struck pair beats about it;
+    a sung pattern turning with the puja is heard as two sidebands about it."""
+    channels = np.atleast_2d(channels)
+    powers = [band_power(ch, sample_rate, f_lo, f_hi) for ch in channels]
+    return float(sum(p * band_centroid(ch, sample_rate, f_lo, f_hi) for p, ch in zip(powers, channels))
+                 / sum(powers))

@@ -15,23 +15,12 @@ import numpy as np
 import pytest
 
 import singingbowl as sb
-from singingbowl.analysis import band_centroid, band_power, beat_frequency, dominant_frequency, rms_envelope
+from singingbowl.analysis import (band_power, beat_frequency, dominant_frequency, heard_pitch, pair_bands,
+                                  rms_envelope)
 from singingbowl.synth.midi import MidiMapper
 from singingbowl.synth.processor import Processor
 
 FS = 48000.0
-
-
-def pair_bands(bowl):
-    f = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
-    lo = np.concatenate([[0.5 * f[0]], 0.5 * (f[1:] + f[:-1])])
-    hi = np.concatenate([0.5 * (f[1:] + f[:-1]), [1.2 * f[-1]]])
-    return lo, hi
-
-
-def heard_pitch(channels, lo, hi):
-    powers = [band_power(ch, FS, lo, hi) for ch in channels]
-    return sum(p * band_centroid(ch, FS, lo, hi) for p, ch in zip(powers, channels)) / sum(powers)
 
 
 @pytest.mark.parametrize("name", ["inacio-bowl2", "inacio-bowl4"])  # split pairs; no split (a standing wave)
@@ -78,7 +67,7 @@ def play_note(note, velocity, seconds):
 @pytest.mark.parametrize("note", [40, 62, 69, 77])
 def test_a_struck_note_is_in_tune(note):
     audio, target = play_note(note, 127, 4.0)
-    heard = heard_pitch(audio, target * 2 ** (-3 / 12), target * 2 ** (3 / 12))
+    heard = heard_pitch(audio, FS, target * 2 ** (-3 / 12), target * 2 ** (3 / 12))
     assert abs(1200 * np.log2(heard / target)) < 3.0
     assert 20 * np.log10(np.abs(audio).max()) <= -1.0, "full velocity stays below -1 dBFS"
 
@@ -86,7 +75,7 @@ def test_a_struck_note_is_in_tune(note):
 @pytest.mark.parametrize("note", [35, 62, 69, 77])
 def test_a_rubbed_note_sings_in_tune_and_speaks_within_3_s(note):
     audio, target = play_note(note, 40, 12.0)
-    heard = heard_pitch(audio[:, int(6 * FS):], target * 2 ** (-3 / 12), target * 2 ** (3 / 12))
+    heard = heard_pitch(audio[:, int(6 * FS):], FS, target * 2 ** (-3 / 12), target * 2 ** (3 / 12))
     assert abs(1200 * np.log2(heard / target)) < 3.0
     t, env = rms_envelope(audio[0], FS, 0.05)
     steady = env[t > 9].mean()

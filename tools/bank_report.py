@@ -36,8 +36,9 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path.insert(0, ROOT)
 
 import singingbowl as sb  # noqa: E402
-from singingbowl.analysis import (band_centroid, band_power, beat_frequency, dominant_frequency,  # noqa: E402
+from singingbowl.analysis import (band_power, beat_frequency, dominant_frequency, pair_bands,  # noqa: E402
                                   rms_envelope)
+from singingbowl.analysis import heard_pitch as _heard  # noqa: E402
 from singingbowl.params import BY_ID  # noqa: E402
 
 FS = 48000.0
@@ -47,14 +48,6 @@ NOTE_RUB_S = 15.0
 NOTE_STRIKE_S = 6.0
 AZIMUTHS = tuple(float(a) for a in np.arange(0.0, 180.0, 5.0))  # the pattern repeats after 180 deg for even n...
 DEFAULT_LISTENERS = (BY_ID["listener_left"].default, BY_ID["listener_right"].default)
-
-
-def band_edges(bowl):
-    """Frequency bands of the orders: halfway between neighbouring pairs, Hz."""
-    f = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
-    lo = np.concatenate([[0.5 * f[0]], 0.5 * (f[1:] + f[:-1])])
-    hi = np.concatenate([0.5 * (f[1:] + f[:-1]), [1.2 * f[-1]]])
-    return lo, hi
 
 
 def db(x):
@@ -69,11 +62,8 @@ def time_to_speak(x, steady_from_s):
 
 
 def heard_pitch(channels, band, t0):
-    """The pitch heard in a band after t0 s, Hz: the power-weighted mean frequency, summed
-    over the channels (tools/choose_playing.py measures the presets' pitches the same way)."""
-    x = channels[:, int(t0 * FS):]
-    powers = [band_power(ch, FS, *band) for ch in x]
-    return float(sum(p * band_centroid(ch, FS, *band) for p, ch in zip(powers, x)) / sum(powers))
+    """The pitch heard in a band after t0 s, Hz (tools/choose_playing.py measures the presets' the same way)."""
+    return _heard(channels[:, int(t0 * FS):], FS, *band)
 
 
 def sung(bowl, x, t0):
@@ -88,7 +78,7 @@ def bowl_rows(name):
     listeners = DEFAULT_LISTENERS + AZIMUTHS
     r = sb.simulate(bowl, "rigid", force=0.0, speed=0.0, strike=1.0, duration=STRIKE_S, listener=listeners,
                     diagnostics=False)
-    lo, hi = band_edges(bowl)
+    lo, hi = pair_bands(bowl)
     partials = []
     for i, n in enumerate(bowl.orders):
         if n > 8 or max(bowl.frequency_a_hz[i], bowl.frequency_b_hz[i]) > 0.45 * FS:
@@ -106,7 +96,7 @@ def bowl_rows(name):
     rub = sb.simulate(bowl, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s, duration=RUB_S,
                       diagnostics=False)
     order, _ = sung(bowl, rub.listener[0], RUB_S - 10)
-    lo, hi = band_edges(bowl)
+    lo, hi = pair_bands(bowl)
     f_sung = heard_pitch(rub.listener, (lo[0], hi[0]), RUB_S - 10)
     speak, steady_db = time_to_speak(rub.listener[0], RUB_S - 5)
     return {"name": name, "bowl": bowl, "partials": partials, "channel_correlation": corr,

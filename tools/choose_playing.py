@@ -41,7 +41,8 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path.insert(0, ROOT)
 
 import singingbowl as sb  # noqa: E402
-from singingbowl.analysis import band_centroid, band_power, dominant_frequency, rms_envelope  # noqa: E402
+from singingbowl.analysis import dominant_frequency, pair_bands, rms_envelope  # noqa: E402
+from singingbowl.analysis import heard_pitch as _heard  # noqa: E402
 
 FORCES = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0)
 SPEEDS = (0.1, 0.15, 0.25, 0.4, 0.6)
@@ -76,22 +77,10 @@ def rub_point(args):
             "speak_s": speak, "contact_fraction": contact, "unstable": bool(r.unstable)}
 
 
-def pair_band(bowl, i=0):
-    """The band of pair i: halfway to its neighbours' frequencies, Hz."""
-    f = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
-    lo = 0.5 * (f[i] + f[i - 1]) if i > 0 else 0.5 * f[0]
-    hi = 0.5 * (f[i] + f[i + 1]) if i + 1 < len(f) else 1.2 * f[i]
-    return lo, hi
-
-
 def heard_pitch(bowl, listener, t0=0.0):
-    """The pitch heard of the (2,0) band of a run's listener signals after t0 s, Hz: the
-    power-weighted mean frequency, summed over the channels (a struck pair beats about it;
-    a sung pattern turning with the puja is heard as two sidebands f +- 2 Omega about it)."""
-    lo, hi = pair_band(bowl)
-    x = listener[:, int(t0 * FS):]
-    powers = [band_power(ch, FS, lo, hi) for ch in x]
-    return float(sum(p * band_centroid(ch, FS, lo, hi) for p, ch in zip(powers, x)) / sum(powers))
+    """The pitch heard of the (2,0) band of a run's listener signals after t0 s, Hz."""
+    lo, hi = pair_bands(bowl)
+    return _heard(listener[:, int(t0 * FS):], FS, lo[0], hi[0])
 
 
 def measure_pitches(name, puja, force, speed, seconds=30.0):

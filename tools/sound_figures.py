@@ -22,17 +22,10 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path.insert(0, ROOT)
 
 import singingbowl as sb  # noqa: E402
-from singingbowl.analysis import band_envelope, rms_envelope  # noqa: E402
+from singingbowl.analysis import band_envelope, pair_bands, rms_envelope  # noqa: E402
 
 FS = 48000.0
 BOWLS = ("inacio-bowl2", "terwagne-tibet3")
-
-
-def bands(bowl):
-    f = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
-    lo = np.concatenate([[0.5 * f[0]], 0.5 * (f[1:] + f[:-1])])
-    hi = np.concatenate([0.5 * (f[1:] + f[:-1]), [1.2 * f[-1]]])
-    return lo, hi
 
 
 def spectrogram(ax, x, fmax, title):
@@ -47,7 +40,7 @@ def strike_figure(name, out):
 
     bowl = sb.load_bowl(name)
     r = sb.simulate(bowl, "rigid", force=0.0, speed=0.0, strike=1.0, duration=8.0, diagnostics=False)
-    lo, hi = bands(bowl)
+    lo, hi = pair_bands(bowl)
     fig, axes = plt.subplots(4, 1, figsize=(10, 11), sharex=True)
     spectrogram(axes[0], r.listener[0], 1.15 * bowl.frequency_b_hz[min(3, bowl.n_modes - 1)],
                 f"{name}: strike, left channel (rigid puja, 1 m/s at 9 deg)")
