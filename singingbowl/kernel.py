@@ -63,6 +63,7 @@ from .layout import (  # noqa: E402
     C_STIFF,
     D_CONTACT,
     D_DELTA,
+    D_EKIN,
     D_EMODAL,
     D_EPUJA,
     D_FR,
@@ -531,6 +532,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 acc += lis_c[ch, i] * state[iva + i] + lis_s[ch, i] * state[ivb + i]
             out[ch, j] = acc
         e_modal = 0.0
+        e_kin = 0.0
         yr = 0.0
         vr = 0.0
         vt = 0.0
@@ -541,10 +543,9 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
             va = state[iva + i]
             qb = state[iqb + i]
             vb = state[ivb + i]
-            e_modal += (
-                coef[0, C_MASS, i] * va * va + coef[0, C_STIFF, i] * qa * qa
-                + coef[1, C_MASS, i] * vb * vb + coef[1, C_STIFF, i] * qb * qb
-            )
+            kin = coef[0, C_MASS, i] * va * va + coef[1, C_MASS, i] * vb * vb
+            e_kin += kin
+            e_modal += kin + coef[0, C_STIFF, i] * qa * qa + coef[1, C_STIFF, i] * qb * qb
             c = state[ic + i]
             s = state[is_ + i]
             yr += qa * c + qb * s
@@ -599,4 +600,5 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
             diag[D_DELTA, j] = delta
             diag[D_SLIP, j] = sum_w / m_sub
             diag[D_CONTACT, j] = n_contact / m_sub
+            diag[D_EKIN, j] = 0.5 * e_kin
     return status

@@ -137,6 +137,8 @@ DIAG_NAMES = (
     "penetration",  # delta = side (Y^R - Z) at the contact, m
     "slip_velocity",  # w = v_T - dY^T/dt, mean over the sample, m/s
     "contact_fraction",  # fraction of sub-steps in contact
+    "energy_modal_kinetic",  # kinetic part of energy_modal, J: half the vibration's energy on average, and no
+    # static deflection (a pattern turning at Omega has (n Omega / omega_n)^2 of it, about 1e-5)
 )
 N_DIAG = len(DIAG_NAMES)
 (
@@ -157,6 +159,7 @@ N_DIAG = len(DIAG_NAMES)
     D_DELTA,
     D_SLIP,
     D_CONTACT,
+    D_EKIN,
 ) = range(N_DIAG)
 
 # --- status codes returned by the kernel -------------------------------------

@@ -77,32 +77,41 @@ def _rhs_factory(bowl: Bowl, puja: Puja, side: float, force_n: float, speed: flo
     mu_s, mu_d, v0, eps = puja.mu_s, puja.mu_d, puja.v0_m_per_s, puja.eps_m_per_s
 
     def friction(w, normal):
-        aw = abs(w)
-        if aw < eps:
-            return (mu_d + (mu_s - mu_d) * np.exp(-eps / v0)) * normal * w / eps
-        return np.sign(w) * (mu_d + (mu_s - mu_d) * np.exp(-aw / v0)) * normal
+        """Friction force for slips ``w`` (m/s) and normal forces ``normal`` (N), arrays."""
+        aw = np.abs(w)
+        stuck = (mu_d + (mu_s - mu_d) * np.exp(-eps / v0)) * w / eps
+        sliding = np.sign(w) * (mu_d + (mu_s - mu_d) * np.exp(-aw / v0))
+        return np.where(aw < eps, stuck, sliding) * normal
+
+    col = (slice(None), None)  # the per-mode constants as columns: rhs takes one state per column
 
     def rhs(x):
+        """Time derivative of the state ``x`` (shape (dim,) or (dim, K): K states at once)."""
+        x = np.asarray(x, dtype=np.float64)
+        one = x.ndim == 1
+        x = x.reshape(x.shape[0], -1)
+        nc, mc, kc_n, cc_n = n[col], m[col], k[col], c[col]
         a, b = x[:nm], x[nm:2 * nm]
         ad, bd = x[2 * nm:3 * nm], x[3 * nm:4 * nm]
         z, zd = x[4 * nm], x[4 * nm + 1]
-        yr = a.sum()
+        yr = a.sum(axis=0)
         if convective:
-            rate_r = ad.sum()
-            rate_t = -(bd / n).sum()
+            rate_r = ad.sum(axis=0)
+            rate_t = -(bd / nc).sum(axis=0)
         else:
-            rate_r = (ad + n * big_omega * b).sum()
-            rate_t = -((bd - n * big_omega * a) / n).sum()
+            rate_r = (ad + nc * big_omega * b).sum(axis=0)
+            rate_t = -((bd - nc * big_omega * a) / nc).sum(axis=0)
         delta = side * (yr - z)
-        fc = 0.0
-        if delta > 0:
-            fc = max(0.0, kc * delta + cc * side * (rate_r - zd))
+        fc = np.where(delta > 0, np.maximum(0.0, kc * delta + cc * side * (rate_r - zd)), 0.0)
         fr = -side * fc
         ft = friction(speed - rate_t, fc)
-        add = (fr - c * (ad + n * big_omega * b) - k * a) / m - 2 * n * big_omega * bd + (n * big_omega) ** 2 * a
-        bdd = (-ft / n - c * (bd - n * big_omega * a) - k * b) / m + 2 * n * big_omega * ad + (n * big_omega) ** 2 * b
+        add = (fr - cc_n * (ad + nc * big_omega * b) - kc_n * a) / mc - 2 * nc * big_omega * bd \
+            + (nc * big_omega) ** 2 * a
+        bdd = (-ft / nc - cc_n * (bd - nc * big_omega * a) - kc_n * b) / mc + 2 * nc * big_omega * ad \
+            + (nc * big_omega) ** 2 * b
         zdd = (-side * force_n - fr) / mp
-        return np.concatenate([ad, bd, add, bdd, [zd, zdd]])
+        out = np.concatenate([ad, bd, add, bdd, zd[None], zdd[None]])
+        return out[:, 0] if one else out
 
     return rhs, nm, n
 
@@ -171,12 +180,9 @@ def steady_sliding_stability(bowl: Bowl, puja: Puja, side: str = "external", for
     if np.max(np.abs(rhs(xe)[2 * nm:])) > 1e-6 * max(1.0, force_n / puja.mass_kg):
         raise RuntimeError("steady sliding state not found")
     dim = xe.size
-    jac = np.empty((dim, dim))
     typical = np.concatenate([np.full(2 * nm, 1e-9), np.full(2 * nm, 1e-6), [1e-9, 1e-6]])
-    for i in range(dim):
-        d = np.zeros(dim)
-        d[i] = typical[i]
-        jac[:, i] = (rhs(xe + d) - rhs(xe - d)) / (2 * typical[i])
+    d = np.diag(typical)  # central differences, every column in one call
+    jac = (rhs(xe[:, None] + d) - rhs(xe[:, None] - d)) / (2 * typical)
     lam, vec = np.linalg.eig(jac)
     order = np.argsort(-lam.real)
     lam, vec = lam[order], vec[:, order]

@@ -1,43 +1,100 @@
 """Playability maps: where a bowl sings, over a grid of normal force and puja speed.
 
 :func:`playability_map` runs the linear check of :mod:`singingbowl.linear` at every
-grid point (milliseconds each): the growth rate of the least stable motion about
-steady sliding, its order and frequency, and every unstable mode. A point where
-the growth rate is positive sings (or chatters: the linear check does not see
-contact loss); which mode the time domain then sings is decided by mode
-competition as well (``docs/physics.md``, section 8a). The grid runs on every
-local core by default and gives the same numbers whatever the number of workers.
+grid point (under a millisecond each): the growth rate of the least stable motion
+about steady sliding, its order and frequency, and every unstable mode. A point
+where the growth rate is positive sings (or chatters: the linear check does not
+see contact loss). With ``time_domain=True`` it also rubs the bowl at every point
+(:func:`singingbowl.regimes.rub_regime`, ``seconds`` each) and records what the
+time domain does: silent, sings (n,0), settling (not yet steady), chatter or irregular, with
+the mode, frequency, steady level and time to speak; which mode sings is decided
+by mode competition as well (``docs/physics.md``, section 8a; ``docs/maps.md``).
+
+Sweeps run on every local core by default, or on a Dask cluster (``dask=``), give
+the same numbers whatever the number of workers, and resume from a partial-results
+file (``partial=``) after an interruption (:mod:`singingbowl.sweep`).
 """
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from .linear import steady_sliding_stability
 from .model import Bowl, Puja
 from .presets import load_bowl, load_puja
+from .regimes import FEATURES, REGIMES, RegimeThresholds, map_sample_rate, rub_regime
+from .sweep import run_sweep
+
+
+@dataclass
+class TimeDomainMap:
+    """What the time domain does at every grid point (arrays of shape (forces, speeds)).
+
+    Attributes
+    ----------
+    seconds, sample_rate : float
+        Length of each run (s) and its rate (Hz).
+    thresholds : RegimeThresholds
+    regime : np.ndarray [dtype=int]
+        Index into :data:`singingbowl.regimes.REGIMES`.
+    order : np.ndarray [dtype=int]
+        Order n of the mode heard in the final window (0 where nothing is heard).
+    frequency_hz, level_db, speak_s : np.ndarray
+        Its frequency (Hz), the steady level heard (dB re 1 m/s) and the time to
+        speak (s; NaN where it is silent or not yet steady).
+    contact_fraction, growth_rate, steadiness, vibration, rise, wander : np.ndarray
+        The measured quantities the regime is decided from (:mod:`singingbowl.regimes`).
+    """
+
+    seconds: float
+    sample_rate: float
+    thresholds: RegimeThresholds
+    regime: np.ndarray
+    order: np.ndarray
+    frequency_hz: np.ndarray
+    level_db: np.ndarray
+    speak_s: np.ndarray
+    contact_fraction: np.ndarray
+    growth_rate: np.ndarray
+    steadiness: np.ndarray
+    vibration: np.ndarray
+    rise: np.ndarray
+    wander: np.ndarray
+
+    def count(self, regime: str) -> int:
+        """How many points are in ``regime`` (a name of REGIMES)."""
+        return int((self.regime == REGIMES.index(regime)).sum())
+
+    def to_json(self) -> dict:
+        out = {"seconds": self.seconds, "sample_rate_hz": self.sample_rate, "thresholds": asdict(self.thresholds),
+               "regimes": list(REGIMES)}
+        for name in FEATURES[:-1]:
+            out[name] = getattr(self, name).tolist()
+        return out
 
 
 @dataclass
 class PlayabilityMap:
-    """The linear map of a bowl, a puja and a side.
+    """The map of a bowl, a puja and a side.
 
     Attributes
     ----------
     forces_n, speeds_m_per_s : np.ndarray
         The grid's axes, N and m/s.
     growth_rate : np.ndarray [shape=(forces, speeds)]
-        Real part of the least stable eigenvalue, 1/s (> 0: it sings).
+        Linear check: real part of the least stable eigenvalue, 1/s (> 0: it sings).
     order : np.ndarray [shape=(forces, speeds), dtype=int]
         The mode order n of that motion.
     frequency_hz : np.ndarray [shape=(forces, speeds)]
         Its frequency in the frame that turns with the puja, Hz.
     unstable : list of list of list
         Per point, every unstable mode as ``(order, frequency Hz, growth 1/s)``, fastest first.
+    time_domain : TimeDomainMap or None
+        What the time domain does, where it was run.
     """
 
     bowl: str
@@ -49,92 +106,223 @@ class PlayabilityMap:
     order: np.ndarray
     frequency_hz: np.ndarray
     unstable: list = field(default_factory=list)
+    time_domain: TimeDomainMap | None = None
 
     def to_json(self) -> dict:
-        return {"bowl": self.bowl, "puja": self.puja, "side": self.side, "forces_n": self.forces_n.tolist(),
-                "speeds_m_per_s": self.speeds_m_per_s.tolist(), "growth_rate_per_s": self.growth_rate.tolist(),
-                "order": self.order.tolist(), "frequency_hz": self.frequency_hz.tolist(),
-                "unstable": self.unstable}
+        out = {"bowl": self.bowl, "puja": self.puja, "side": self.side, "forces_n": self.forces_n.tolist(),
+               "speeds_m_per_s": self.speeds_m_per_s.tolist(), "growth_rate_per_s": self.growth_rate.tolist(),
+               "order": self.order.tolist(), "frequency_hz": self.frequency_hz.tolist(),
+               "unstable": self.unstable}
+        if self.time_domain is not None:
+            out["time_domain"] = self.time_domain.to_json()
+        return out
 
 
-def _point(args):
-    bowl, puja, side, force, speed = args
+def _linear_point(bowl, puja, side, force, speed):
     r = steady_sliding_stability(bowl, puja, side, force, speed)
-    return (r.growth_rate, r.order, r.frequency_hz,
-            [(u.order, u.frequency_hz, u.growth_rate) for u in (r.unstable or [])])
+    return [r.growth_rate, r.order, r.frequency_hz,
+            [[u.order, u.frequency_hz, u.growth_rate] for u in (r.unstable or [])]]
+
+
+def _time_domain_point(bowl, puja, side, force, speed, seconds, sample_rate, thresholds):
+    return rub_regime(bowl, puja, side, force, speed, seconds, sample_rate, thresholds)
+
+
+def _fingerprint(obj) -> str:
+    """A short hash of a bowl's or puja's parameters: a partial sweep of an edited preset is another sweep."""
+    fields = {k: (np.asarray(v).tolist() if isinstance(v, (np.ndarray, tuple)) else v)
+              for k, v in sorted(vars(obj).items())}
+    return hashlib.sha256(json.dumps(fields, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def playability_map(bowl="inacio-bowl2", puja="soft", side="external", forces_n=None, speeds_m_per_s=None,
-                    workers=None, progress=None) -> PlayabilityMap:
-    """The linear playability map over ``forces_n`` x ``speeds_m_per_s`` (N, m/s).
+                    workers=None, progress=None, *, time_domain=False, seconds=6.0, sample_rate=None,
+                    thresholds=RegimeThresholds(), partial=None, dask=None) -> PlayabilityMap:
+    """The playability map over ``forces_n`` x ``speeds_m_per_s`` (N, m/s).
 
-    ``workers``: processes (default: every local core; 1: in this process). The numbers do
-    not depend on it. ``progress(done, total)`` is called as points finish.
+    Parameters
+    ----------
+    bowl, puja : Bowl, Puja or str
+    side : {"external", "internal"}
+    forces_n, speeds_m_per_s : array_like
+        One-dimensional grids of positive values (default: 16 log-spaced values each,
+        0.5-16 N and 0.05-1 m/s).
+    workers : int, optional
+        Local processes (default: every core; 1: in this process). The numbers do not
+        depend on it.
+    progress : callable, optional
+        ``progress(done, total)`` as points finish (the linear and the time-domain points).
+    time_domain : bool
+        Also rub the bowl at every point for ``seconds`` (s) at ``sample_rate`` (Hz; default
+        :func:`singingbowl.regimes.map_sample_rate`: 24 kHz for a bowl whose modes are all
+        below 6 kHz, else 48 kHz).
+    thresholds : RegimeThresholds
+        What separates the time-domain regimes.
+    partial : str, optional
+        A partial-results file: the sweep appends each finished point to it and, run
+        again with the same arguments, resumes from it (:mod:`singingbowl.sweep`).
+    dask : str or distributed.Client, optional
+        Run the points on this Dask cluster instead of local processes.
     """
     bowl = bowl if isinstance(bowl, Bowl) else load_bowl(bowl)
     puja = puja if isinstance(puja, Puja) else load_puja(puja)
+    if side not in ("external", "internal"):
+        raise ValueError(f"side: 'external' or 'internal', got {side!r}")
     forces = np.asarray(forces_n if forces_n is not None else np.geomspace(0.5, 16, 16), dtype=np.float64)
     speeds = np.asarray(speeds_m_per_s if speeds_m_per_s is not None else np.geomspace(0.05, 1.0, 16),
                         dtype=np.float64)
     if forces.ndim != 1 or speeds.ndim != 1 or not (np.all(forces > 0) and np.all(speeds > 0)):
         raise ValueError("forces_n and speeds_m_per_s: one-dimensional grids of positive values (N, m/s)")
-    grid = [(bowl, puja, side, float(f), float(v)) for f in forces for v in speeds]
-    workers = workers or os.cpu_count() or 1
-    results = []
-    if workers == 1:
-        for k, g in enumerate(grid):
-            results.append(_point(g))
-            if progress:
-                progress(k + 1, len(grid))
-    else:
-        with ProcessPoolExecutor(workers) as pool:
-            for k, res in enumerate(pool.map(_point, grid, chunksize=max(1, len(grid) // (8 * workers)))):
-                results.append(res)
-                if progress:
-                    progress(k + 1, len(grid))
     shape = (len(forces), len(speeds))
-    return PlayabilityMap(
+    points = [(float(f), float(v)) for f in forces for v in speeds]
+    key = {"format": 1, "bowl": bowl.name, "bowl_hash": _fingerprint(bowl), "puja": puja.name,
+           "puja_hash": _fingerprint(puja), "side": side, "forces_n": forces.tolist(),
+           "speeds_m_per_s": speeds.tolist(), "time_domain": bool(time_domain)}
+    tasks = [(_linear_point, (bowl, puja, side, f, v)) for f, v in points]
+    if time_domain:
+        sample_rate = map_sample_rate(bowl) if sample_rate is None else float(sample_rate)
+        key.update(seconds=float(seconds), sample_rate_hz=float(sample_rate), thresholds=asdict(thresholds))
+        tasks += [(_time_domain_point, (bowl, puja, side, f, v, float(seconds), float(sample_rate), thresholds))
+                  for f, v in points]
+    results = run_sweep(_call, tasks, workers=workers, chunk_size=4 if time_domain else 64, progress=progress,
+                        partial=partial, key=key, dask=dask)
+    lin = results[:len(points)]
+    m = PlayabilityMap(
         bowl=bowl.name, puja=puja.name, side=side, forces_n=forces, speeds_m_per_s=speeds,
-        growth_rate=np.array([r[0] for r in results]).reshape(shape),
-        order=np.array([r[1] for r in results], dtype=int).reshape(shape),
-        frequency_hz=np.array([r[2] for r in results]).reshape(shape),
-        unstable=[[list(map(list, r[3])) for r in results[i * shape[1]:(i + 1) * shape[1]]] for i in range(shape[0])],
+        growth_rate=np.array([r[0] for r in lin]).reshape(shape),
+        order=np.array([r[1] for r in lin], dtype=int).reshape(shape),
+        frequency_hz=np.array([r[2] for r in lin]).reshape(shape),
+        unstable=[[[list(u) for u in r[3]] for r in lin[i * shape[1]:(i + 1) * shape[1]]] for i in range(shape[0])],
     )
+    if time_domain:
+        td = results[len(points):]
+
+        def grid(name, dtype=float):
+            return np.array([r[name] for r in td], dtype=dtype).reshape(shape)
+
+        m.time_domain = TimeDomainMap(
+            seconds=float(seconds), sample_rate=float(sample_rate), thresholds=thresholds,
+            regime=grid("regime", int), order=grid("order", int), frequency_hz=grid("frequency_hz"),
+            level_db=grid("level_db"), speak_s=grid("speak_s"), contact_fraction=grid("contact_fraction"),
+            growth_rate=grid("growth_rate"), steadiness=grid("steadiness"), vibration=grid("vibration"),
+            rise=grid("rise"), wander=grid("wander"))
+    return m
+
+
+def _call(function, args):
+    return function(*args)
+
+
+REGIME_COLOURS = {"silent": "#d9d9d9", "sings": "#1a9850", "settling": "#a6d96a", "chatter": "#fdae61",
+                  "irregular": "#d73027"}
+SINGS_COLOURS = {2: "#1a9850", 3: "#3288bd", 4: "#5e4fa2"}  # (2,0), (3,0), (4,0) and above
 
 
 def plot_map(m: PlayabilityMap, path, default=None, paper=(3.0, 0.3)) -> None:
-    """A heat map of the growth rate (1/s) with the zero contour, the order that grows
-    fastest written in each singing region, the paper's point and the bowl's playing
-    default marked; log axes."""
+    """Draw the map to ``path`` (PNG).
+
+    The linear map: a heat map of the growth rate (1/s) with its zero contour and
+    the order that grows fastest written in each singing region. With a time-domain
+    map: the regimes (each colour named in the legend, the order heard written on
+    the singing points) with the linear zero contour drawn over them, and below
+    it the steady level heard (dB) and the time to speak (s). Both: the paper's
+    point (``paper``: N, m/s) and the playing default (``default``) marked; log axes.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    if m.time_domain is None:
+        fig, ax = plt.subplots(figsize=(8, 6))
+        _linear_panel(fig, ax, m)
+        title = f"{m.bowl}, {m.puja} puja, rubbed {m.side}: linear check"
+    else:
+        fig = plt.figure(figsize=(10, 11))
+        grid = fig.add_gridspec(2, 2, height_ratios=(1.6, 1.0))
+        ax = fig.add_subplot(grid[0, :])
+        _regime_panel(ax, m)
+        td = m.time_domain
+        steady = np.isin(td.regime, [REGIMES.index(r) for r in ("sings", "chatter", "irregular")])
+        for k, (values, label, cmap) in enumerate(((td.level_db, "steady level heard (dB re 1 m/s)", "magma"),
+                                                   (td.speak_s, "time to speak (s, within 6 dB)", "viridis_r"))):
+            sub = fig.add_subplot(grid[1, k])
+            shown = np.ma.masked_where(~steady | ~np.isfinite(values), values)  # blank: silent or not yet steady
+            mesh = sub.pcolormesh(m.speeds_m_per_s, m.forces_n, shown, shading="nearest", cmap=cmap)
+            fig.colorbar(mesh, ax=sub, label=label)
+            _axes(sub, m, default, paper, legend=False)
+        title = (f"{m.bowl}, {m.puja} puja, rubbed {m.side}: time domain ({td.seconds:g} s a point) "
+                 "and the linear check")
+    _axes(ax, m, default, paper, legend=True)
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _linear_panel(fig, ax, m):
     from matplotlib.colors import TwoSlopeNorm
 
-    fig, ax = plt.subplots(figsize=(8, 6))
     g = m.growth_rate
     lim = max(1e-3, float(np.nanmax(np.abs(g))))
     mesh = ax.pcolormesh(m.speeds_m_per_s, m.forces_n, g, shading="nearest", cmap="RdBu_r",
                          norm=TwoSlopeNorm(vmin=-lim, vcenter=0.0, vmax=lim))
     fig.colorbar(mesh, ax=ax, label="growth rate of the least stable mode (1/s): > 0 sings")
-    if np.nanmin(g) < 0 < np.nanmax(g):
+    _zero_contour(ax, m)
+    for i, j in _label_points(m):
+        if g[i, j] > 0:
+            ax.text(m.speeds_m_per_s[j], m.forces_n[i], f"({m.order[i, j]},0)", ha="center", va="center",
+                    fontsize=7)
+
+
+def _regime_panel(ax, m):
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    td = m.time_domain
+    # one colour per regime; the singing points coloured by the order they sing
+    codes = np.where(td.regime == REGIMES.index("sings"), 10 + np.clip(td.order, 2, 4), td.regime)
+    palette = [REGIME_COLOURS[r] for r in REGIMES] + ["#000000"] * 7 + [SINGS_COLOURS[n] for n in (2, 3, 4)]
+    ax.pcolormesh(m.speeds_m_per_s, m.forces_n, codes, shading="nearest", cmap=ListedColormap(palette),
+                  vmin=-0.5, vmax=len(palette) - 0.5)
+    _zero_contour(ax, m)
+    for i, j in _label_points(m):
+        if td.regime[i, j] in (REGIMES.index("sings"), REGIMES.index("chatter"), REGIMES.index("settling")):
+            ax.text(m.speeds_m_per_s[j], m.forces_n[i], f"{td.order[i, j]}", ha="center", va="center",
+                    fontsize=7, color="white" if td.regime[i, j] == REGIMES.index("sings") else "black")
+    handles = [Patch(color=SINGS_COLOURS[n], label=f"sings ({n},0)" if n < 4 else "sings (4,0) or higher")
+               for n in (2, 3, 4) if np.any((td.regime == REGIMES.index("sings")) & (np.clip(td.order, 2, 4) == n))]
+    labels = {"silent": "silent", "settling": "sings, level not yet steady", "chatter": "chatter (the puja bounces)",
+              "irregular": "irregular (no steady state)"}
+    handles += [Patch(color=REGIME_COLOURS[r], label=text) for r, text in labels.items() if td.count(r)]
+    ax.add_artist(ax.legend(handles=handles, loc="upper left", fontsize=8, title="time domain (number: n heard)",
+                            title_fontsize=8, framealpha=0.9))
+
+
+def _zero_contour(ax, m):
+    g = m.growth_rate
+    if g.shape[0] > 1 and g.shape[1] > 1 and np.nanmin(g) < 0 < np.nanmax(g):
         ax.contour(m.speeds_m_per_s, m.forces_n, g, levels=[0.0], colors="k", linewidths=1.5)
-    for i in range(0, len(m.forces_n), max(1, len(m.forces_n) // 8)):
-        for j in range(0, len(m.speeds_m_per_s), max(1, len(m.speeds_m_per_s) // 8)):
-            if g[i, j] > 0:
-                ax.text(m.speeds_m_per_s[j], m.forces_n[i], f"({m.order[i, j]},0)", ha="center", va="center",
-                        fontsize=7)
-    ax.plot(*paper[::-1], "k*", ms=12, label=f"the paper's point ({paper[0]:g} N, {paper[1]:g} m/s)")
+        ax.plot([], [], "k-", lw=1.5, label="linear check: zero growth")
+
+
+def _label_points(m):
+    step_i = max(1, len(m.forces_n) // 8)
+    step_j = max(1, len(m.speeds_m_per_s) // 8)
+    return [(i, j) for i in range(0, len(m.forces_n), step_i) for j in range(0, len(m.speeds_m_per_s), step_j)]
+
+
+def _axes(ax, m, default, paper, legend):
+    if paper is not None:
+        ax.plot(*paper[::-1], "k*", ms=12, label=f"the paper's point ({paper[0]:g} N, {paper[1]:g} m/s)")
     if default is not None:
-        ax.plot(default[1], default[0], "o", mfc="none", mec="lime", ms=12, mew=2,
+        ax.plot(default[1], default[0], "o", mfc="none", mec="magenta", ms=12, mew=2,
                 label=f"the bowl's playing default ({default[0]:g} N, {default[1]:g} m/s)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
+    if len(m.speeds_m_per_s) > 1:
+        ax.set_xscale("log")
+    if len(m.forces_n) > 1:
+        ax.set_yscale("log")
     ax.set_xlabel("puja speed v_T (m/s)")
     ax.set_ylabel("normal force F_N (N)")
-    ax.set_title(f"{m.bowl}, {m.puja} puja, rubbed {m.side}: linear check")
-    ax.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    if legend:
+        ax.legend(loc="lower right", fontsize=8)

@@ -22,6 +22,10 @@ nor its loading), so the rub is measured again at the transpositions the default
 MIDI map plays each bowl at (``rub_shift_semitones``, ``rub_cents``): the map
 corrects its rubbed notes by them.
 
+``--check-map`` checks the presets' defaults on their playability maps
+(singingbowl.maps, the time domain at the default and its 8 neighbours, and the
+linear margin) and writes docs/playing_margins.md.
+
 ``--write`` replaces the ``[play]`` table of each bowl file in presets/bowls
 (tools/make_bank.py keeps it when it rewrites the bank).
 """
@@ -169,8 +173,47 @@ def write_play(path, table):
         fh.write(text)
 
 
+def check_on_the_map(names, seconds, workers, path):
+    """Where each bowl's playing default sits on its playability map: the time-domain regime at the
+    default and at its 8 neighbours (force and speed times 1/1.5, 1, 1.5), and the linear growth
+    rate there; written as a Markdown table to ``path``."""
+    from singingbowl.maps import playability_map
+    from singingbowl.regimes import REGIMES
+
+    lines = ["# The factory bowls' playing defaults on their playability maps", "",
+             f"`python tools/choose_playing.py --check-map` ({seconds:g} s a point). *Neighbours*: the 8 points "
+             "at force and speed times 1/1.5, 1 and 1.5 around the default; *(2,0)*: the time domain sings (2,0) "
+             "with the puja on the rim (steady, settling or irregular); *steadiness*: the CV of the vibration's "
+             "energy over the last 2 s at the default (< 0.05 steady; 0.25 is a wobble of about 1 dB). "
+             "*Linear margin*: the linear check's growth rate of "
+             "(2,0) at the default, 1/s (the margin of the agreement study is 0.05 1/s).", "",
+             "| bowl | puja | force (N) | speed (m/s) | at the default | neighbours singing (2,0) | "
+             "steadiness | level (dB) | speaks (s) | linear margin (1/s) |", "|---|---|---|---|---|---|---|---|---|---|"]
+    inside = 0
+    for name in names:
+        bowl = sb.load_bowl(name)
+        f0, v0 = bowl.play_force_n, bowl.play_speed_m_per_s
+        m = playability_map(bowl, bowl.play_puja, "external", [f0 / 1.5, f0, f0 * 1.5], [v0 / 1.5, v0, v0 * 1.5],
+                            workers=workers, time_domain=True, seconds=seconds)
+        td = m.time_domain
+        sing = np.isin(td.regime, [REGIMES.index(r) for r in ("sings", "settling", "irregular")]) & (td.order == 2)
+        good = int(sing.sum()) - int(sing[1, 1])
+        inside += bool(sing.all())
+        lines.append(f"| {name} | {bowl.play_puja} | {f0:g} | {v0:g} | {REGIMES[td.regime[1, 1]]} "
+                     f"({td.order[1, 1]},0) | {good}/8 | {td.steadiness[1, 1]:.3f} | {td.level_db[1, 1]:.1f} | {td.speak_s[1, 1]:.1f} | "
+                     f"{m.growth_rate[1, 1]:+.2f} |")
+        print(lines[-1], flush=True)
+    lines += ["", f"{inside} of {len(names)} defaults sing (2,0) with all 8 neighbours."]
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check-map", metavar="FILE.md", nargs="?", const=os.path.join(ROOT, "docs",
+                                                                                    "playing_margins.md"),
+                        help="only check the presets' defaults on their maps and write this table "
+                             "(default docs/playing_margins.md)")
     parser.add_argument("--bowls", help="comma-separated bowl names (default: the factory bank)")
     parser.add_argument("--seconds", type=float, default=30.0)
     parser.add_argument("--workers", type=int, default=os.cpu_count())
@@ -179,6 +222,9 @@ def main(argv=None):
     parser.add_argument("--from-json", help="choose from a sweep saved with --json instead of running one")
     args = parser.parse_args(argv)
     names = args.bowls.split(",") if args.bowls else sb.presets.available("bowls")
+    if args.check_map:
+        check_on_the_map(names, args.seconds, args.workers, args.check_map)
+        return
     if args.from_json:
         with open(args.from_json) as fh:
             rows = [r for r in json.load(fh) if r["bowl"] in names]
