@@ -54,7 +54,11 @@ def user_dir() -> Path:
     table says its kind)."""
     env = os.environ.get("SINGINGBOWL_PRESET_DIR")
     if env:
-        return Path(env).expanduser()
+        folder = Path(env).expanduser()
+        if folder.exists() and not folder.is_dir():
+            raise PresetError(f"SINGINGBOWL_PRESET_DIR={env}: not a folder (set it to a folder of .toml presets, "
+                              "or unset it for the default)")
+        return folder
     import platformdirs
 
     return Path(platformdirs.user_data_dir("singingbowl")) / "presets"
@@ -112,6 +116,9 @@ def _resolve(name_or_path, kind: str) -> Path:
     names = available(kind)
     close = difflib.get_close_matches(text, names, n=3)
     hint = f"; did you mean {', '.join(close)}?" if close else ""
+    env = os.environ.get("SINGINGBOWL_PRESET_DIR")
+    if env and not user_dir().exists():
+        hint += f"; SINGINGBOWL_PRESET_DIR={env} does not exist"
     raise PresetError(f"unknown {kind[:-1]} preset {text!r}{hint} (available: {', '.join(names)})")
 
 

@@ -136,7 +136,7 @@ def _on_dask(dask, function, chunks, finished):
         raise SweepError("--dask needs the distributed package: pip install 'singingbowl[cluster]'") from None
     own = not isinstance(dask, Client)
     try:
-        client = Client(dask, timeout="10s") if own else dask
+        client = Client(dask, timeout="5s") if own else dask
     except (OSError, TimeoutError) as exc:
         raise SweepError(f"--dask {dask}: no Dask scheduler answers there ({exc})") from None
     try:

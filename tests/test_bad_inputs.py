@@ -25,6 +25,21 @@ def fit_tool():
     return module
 
 
+def with_env(name, value, run):
+    """Run ``run()`` with the environment variable ``name`` set to ``value``."""
+    def call():
+        before = os.environ.get(name)
+        os.environ[name] = value
+        try:
+            return run()
+        finally:
+            if before is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = before
+    return call
+
+
 def cases(tmp):
     """(what was tried, how it is run: a callable returning the exit status)"""
     (tmp / "binary.toml").write_bytes(bytes(range(256)) * 4)
@@ -61,6 +76,19 @@ def cases(tmp):
                        str(tmp / "big")])),
         ("presets new onto an existing file",
          lambda: main(["presets", "new", "--from", "inacio-bowl2", "--diameter", "0.2", "-o", str(tmp / "existing")])),
+        ("SINGINGBOWL_PRESET_DIR set to a file",
+         with_env("SINGINGBOWL_PRESET_DIR", str(tmp / "existing.toml"), lambda: main(["render", out]))),
+        ("SINGINGBOWL_PRESET_DIR set to a file, presets list",
+         with_env("SINGINGBOWL_PRESET_DIR", str(tmp / "existing.toml"), lambda: main(["presets", "list"]))),
+        ("SINGINGBOWL_PRESET_DIR set to a missing folder and a user preset asked for",
+         with_env("SINGINGBOWL_PRESET_DIR", str(tmp / "nodir"),
+                  lambda: main(["render", out, "--bowl", "my-bowl"]))),
+        ("map --dask with no scheduler there",
+         lambda: main(["map", str(tmp / "m.png"), "--force", "1:2:2", "--speed", "0.2:0.3:2", "--dask",
+                       "tcp://127.0.0.1:9"])),
+        ("map resumed from another sweep's partial file",
+         lambda: main(["map", str(tmp / "m.png"), "--force", "1:2:2", "--speed", "0.2:0.3:2", "--partial",
+                       str(tmp / "existing.toml")])),
         ("fit_bowl on a silent recording",
          lambda: fit.main([str(tmp / "silent.wav"), "--diameter", "0.18", "--mass", "0.9", "-o", str(tmp / "b")])),
         ("fit_bowl with -o into a missing folder",

@@ -207,6 +207,43 @@ def test_fit_tool_writes_a_preset_that_loads(tmp_path):
     assert not r.unstable
 
 
+def test_fit_tool_writes_the_recorded_levels_as_radiation_weights(tmp_path):
+    """A bowl whose orders radiate unequally, recorded at one microphone 40 deg from the strike:
+    the fitted preset's radiation weights are those of the bowl, and its strike has the recording's levels."""
+    import soundfile as sf
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    from fit_bowl import main as fit_main
+
+    from singingbowl.analysis import band_power, pair_bands
+    from singingbowl.model import Bowl
+
+    base = sb.load_bowl("inacio-bowl2")
+    weights = np.array([1.0, 0.5, 2.0, 1.0, 0.3, 1.0, 1.0])
+    true = Bowl(**{**vars(base), "radiation_weight": weights})
+    x = sb.simulate(true, "rigid", force=0.0, speed=0.0, strike=1.0, duration=5.0, listener=[9.0 + 40.0],
+                    diagnostics=False).listener[0]
+    wav = tmp_path / "rec.wav"
+    sf.write(wav, 0.5 * x / np.abs(x).max(), 48000)
+    out = tmp_path / "mine.toml"
+    assert fit_main([str(wav), "--diameter", "0.152", "--mass", "0.563", "-o", str(out), "--mic-angle", "40"]) == 0
+    mine = sb.load_bowl(out)
+    assert mine.orders[:5] == (2, 3, 4, 5, 6)
+    assert mine.radiation_weight[:5] == pytest.approx(weights[:5], rel=0.03)
+    again = sb.simulate(mine, "rigid", force=0.0, speed=0.0, strike=1.0, duration=1.3, listener=[49.0],
+                        diagnostics=False).listener[0]
+    lo, hi = pair_bands(mine)
+    rec = [band_power(x[14400:62400], 48000, a, b) for a, b in zip(lo[:5], hi[:5])]
+    sim = [band_power(again[14400:62400], 48000, a, b) for a, b in zip(lo[:5], hi[:5])]
+    rel_db = 10 * np.log10(np.array(sim) / sim[0]) - 10 * np.log10(np.array(rec) / rec[0])
+    assert np.all(np.abs(rel_db) < 0.5), rel_db
+    # without the microphone's azimuth the model is averaged over azimuths: the weights are then
+    # the bowl's times 2 cos^2 n(40 deg) on average, not the bowl's (documented)
+    blind = tmp_path / "blind.toml"
+    assert fit_main([str(wav), "--diameter", "0.152", "--mass", "0.563", "-o", str(blind)]) == 0
+    assert "azimuth unknown" in sb.load_bowl(blind).source
+
+
 @pytest.mark.parametrize("name", available("pujas"))
 def test_every_factory_puja_strikes_and_rubs_stably(name):
     puja = sb.load_puja(name)

@@ -9,8 +9,10 @@ both members of each pair sound), record at least 5 s of the ring in a quiet
 room, and give the bowl's rim diameter (m) and mass (kg). The tool identifies
 the (n,0) pairs (``singingbowl.identify``): frequencies of both members (a split
 of a fraction of a hertz is resolved when the recording lasts several times
-its inverse), damping ratios from the decays, and relative levels; it writes a
-schema-2 preset with the thickness from the thin-shell law and modal masses
+its inverse), damping ratios from the decays, and relative levels, written as
+the preset's ``radiation_weight`` (the recording's pair levels over the model's
+own strike: exact with ``--mic-angle``, the microphone's azimuth from the
+strike point; averaged over azimuths without it); it writes a schema-2 preset with the thickness from the thin-shell law and modal masses
 from the hemispherical shell. Orders below the noise are left out.
 
 ``--selftest`` renders a strike of a known preset, adds noise (40 dB below the
@@ -32,6 +34,7 @@ import singingbowl as sb  # noqa: E402
 from singingbowl.identify import identify_modes  # noqa: E402
 from singingbowl.model import Bowl  # noqa: E402
 from singingbowl.presets import bowl_to_toml  # noqa: E402
+from singingbowl.radiation import radiation_weights  # noqa: E402
 from singingbowl.scaling import thickness_from_frequency  # noqa: E402
 from singingbowl.shell import hemispherical_mass_fraction  # noqa: E402
 
@@ -90,7 +93,10 @@ def recording_problems(x, fs, skip_s=0.3):
     return problems
 
 
-def preset_from_fits(fits, name, diameter, mass, recording):
+def preset_from_fits(fits, name, diameter, mass, recording, signal=None, fs=None, skip_s=0.3, mic_angle_deg=None):
+    """The preset text of the identified pairs; with the recording (``signal``, ``fs``), the
+    radiation weights that give the model's strike the recording's relative levels
+    (``singingbowl.radiation``)."""
     orders = [f.order for f in fits]
     fa = np.array([f.frequency_a_hz for f in fits])
     fb = np.array([f.frequency_b_hz for f in fits])
@@ -106,6 +112,14 @@ def preset_from_fits(fits, name, diameter, mass, recording):
                 source=f"Identified by tools/fit_bowl.py from {recording} (matrix pencil per order). Levels at the "
                        f"start of the fit: {levels}. Orders with one pole (split not resolved): {split}. Diameter "
                        "and mass: given. Thickness: thin-shell law. Modal masses: hemispherical shell.")
+    if signal is not None:
+        window = min(1.0, len(signal) / fs - skip_s)
+        weights = radiation_weights(bowl, signal, fs, skip_s, window, mic_angle_deg)
+        where = (f"the microphone {mic_angle_deg:g} deg from the strike" if mic_angle_deg is not None else
+                 "the microphone's azimuth unknown: the model averaged over azimuths")
+        bowl = Bowl(**{**vars(bowl), "radiation_weight": weights,
+                       "source": bowl.source + f" Radiation weights: the recording's pair levels over the model's "
+                                               f"strike, first {window:.1f} s after {skip_s:g} s ({where})."})
     return bowl_to_toml(bowl)
 
 
@@ -165,6 +179,9 @@ def main(argv=None):
     parser.add_argument("--name", help="preset name (default: the output file's stem)")
     parser.add_argument("--orders", type=int, default=7, help="orders to look for (n = 2 .. orders+1)")
     parser.add_argument("--skip", type=float, default=0.3, help="seconds skipped after the strike")
+    parser.add_argument("--mic-angle", type=float, default=None, metavar="DEG",
+                        help="azimuth of the microphone from the strike point, degrees (sets the radiation weights "
+                             "exactly; default: unknown, the model averaged over azimuths)")
     parser.add_argument("--force", action="store_true",
                         help="go on with a recording that looks clipped, hummy, short or not a strike (warns)")
     parser.add_argument("--selftest", action="store_true", help="fit synthetic recordings and report")
@@ -209,7 +226,8 @@ def main(argv=None):
         return 2
     args.output = output
     name = args.name or os.path.splitext(os.path.basename(args.output))[0]
-    text = preset_from_fits(fits, name, args.diameter, args.mass, os.path.basename(args.recording))
+    text = preset_from_fits(fits, name, args.diameter, args.mass, os.path.basename(args.recording), mono, fs,
+                            args.skip, args.mic_angle)
     with open(args.output, "w") as fh:
         fh.write(text)
     sb.load_bowl(args.output)  # what we wrote must load

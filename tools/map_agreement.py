@@ -214,7 +214,7 @@ def draw_thresholds(maps, path):
     b.axhline(th.wander, color="k", ls=":", lw=0.8)
     b.set_xlabel("steadiness: CV of the vibration's energy (final 2 s)")
     b.set_ylabel("wander: RMS of the log energy about its trend")
-    fig.suptitle("Every point of the agreement study (chatter: the contact fraction decides, not shown)")
+    fig.suptitle("Every point of the agreement study (chatter is decided first, by the contact fraction)")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
