@@ -525,6 +525,13 @@ def _play(args, parser) -> int:
             midi = MidiInput(proc, mapping, port=args.midi_port, virtual=args.midi_virtual, api=args.midi_api).start()
             print(f"MIDI in: {midi.port_name}")
         stream.start()
+        if midi is not None:
+            from singingbowl.synth.jack import ONE_LIBJACK_FIX, libjack_copies
+
+            copies = libjack_copies()
+            if len(copies) > 1:
+                print(f"singingbowl: warning: {len(copies)} copies of libjack are loaded (python-rtmidi's own and "
+                      f"the system's): two JACK clients; for one, {ONE_LIBJACK_FIX}", file=sys.stderr)
     except (AudioUnavailable, OSError, ValueError) as exc:
         print(f"singingbowl: {exc}", file=sys.stderr)
         if osc:

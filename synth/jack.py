@@ -15,6 +15,44 @@ import sys
 import time
 
 
+#: how to get one libjack: python-rtmidi's wheel bundles a libjack of its own
+ONE_LIBJACK_FIX = ("apt-get install libjack-jackd2-dev libasound2-dev && "
+                   "pip install --no-binary python-rtmidi --force-reinstall --no-deps python-rtmidi")
+
+
+def libjack_copies(maps="/proc/self/maps") -> list:
+    """The distinct libjack files mapped into this process (Linux; empty where there is no /proc).
+
+    PortAudio (sounddevice) loads the system's libjack; python-rtmidi's wheel brings its own
+    (``python_rtmidi.libs/libjack-*.so`` or a folder of that stem), so MIDI over JACK then runs two JACK clients from two
+    copies of the library. Built from source (:data:`ONE_LIBJACK_FIX`), rtmidi links the system's.
+    """
+    try:
+        with open(maps) as fh:
+            paths = {line.split()[-1] for line in fh if len(line.split()) >= 6}
+    except OSError:
+        return []
+    return sorted(p for p in paths if os.path.basename(p).startswith("libjack"))
+
+
+def rtmidi_bundles_libjack() -> bool:
+    """Whether the installed python-rtmidi carries a libjack of its own (a wheel) rather than
+    linking the system's (built from source)."""
+    try:
+        import importlib.util
+
+        spec = importlib.util.find_spec("rtmidi")
+    except (ImportError, ValueError):
+        return False
+    if spec is None or not spec.origin:
+        return False
+    import glob
+
+    site = os.path.dirname(os.path.dirname(spec.origin))
+    # the wheel's repaired libraries: python_rtmidi.libs/ (or a folder of that stem)
+    return bool(glob.glob(os.path.join(glob.escape(site), "python_rtmidi*", "libjack*")))
+
+
 class JackUnavailable(RuntimeError):
     """No JACK server can be started here; the message says what to install."""
 

@@ -208,3 +208,25 @@ def test_channel_mode_messages_do_what_the_midi_spec_says(mapper):
     mapper.handle(mido.Message("program_change", program=3))
     assert mapper.ignored == before + 2
     assert mapper.ignored_kinds["pitchwheel"] == 1 and mapper.ignored_kinds["program_change"] == 1
+
+
+def test_midi_over_jack_beside_the_audio_stream_uses_one_libjack_or_says_how(jack_server, capsys):
+    """Issue 10: python-rtmidi's wheel brings a libjack of its own beside the system's that PortAudio
+    loads. Built from source (what .ci/run does) rtmidi links the system's: one copy; with the wheel,
+    `play` says in one line that two are loaded and how to get one."""
+    import rtmidi
+
+    from singingbowl.synth import cli
+    from singingbowl.synth.jack import libjack_copies, rtmidi_bundles_libjack
+
+    if rtmidi.API_UNIX_JACK not in rtmidi.get_compiled_api():
+        pytest.skip("python-rtmidi was built without JACK support")
+    assert cli.main(["play", "--seconds", "1", "--voices", "1", "--midi-virtual", "sb-one", "--midi-api",
+                     "jack"]) == 0
+    err = capsys.readouterr().err
+    copies = libjack_copies()
+    if rtmidi_bundles_libjack():
+        assert len(copies) == 2 and "2 copies of libjack" in err and "--no-binary python-rtmidi" in err
+    else:
+        assert len(copies) == 1, copies
+        assert "libjack" not in err
