@@ -243,6 +243,13 @@ class BowlEngine:
             diag = np.empty((N_DIAG, n))
         check_kernel_arrays(self.state, self.coef, self.orders, self.params, force, speed, self.lis_c,
                             self.lis_s, out, diag, self.work)
+        return self.run_checked(force, speed, out, diag)
+
+    def run_checked(self, force, speed, out, diag):
+        """:meth:`run` without the checks of the arrays, for a caller that passed the same
+        arrays (or views of the same shapes, dtypes and layouts) through :meth:`run` before:
+        :class:`singingbowl.simulate.Run` streams its blocks so (the checks cost 2 % of a
+        4800-sample block)."""
         self.status = advance_bowl(self.state, self.coef, self.orders, self.params,
                                    force, speed, self.lis_c, self.lis_s, out, diag, self.work)
         return out, diag

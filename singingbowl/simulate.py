@@ -202,12 +202,20 @@ class Run:
         n, engine = self.n, self.engine
         out = np.empty((engine.n_channels, min(block, n)))
         diag = np.empty((N_DIAG, min(block, n) if diagnostics else 0))
+        # a number stays one array, filled once: no allocation per block
+        held = {name: np.full(min(block, n), value) for name, value in (("force", self.force), ("speed", self.speed))
+                if isinstance(value, float)}
         for start in range(0, n, block):
             stop = min(n, start + block)
             m = stop - start
             o = out[:, :m]
             d = diag[:, :m] if diagnostics else diag
-            engine.run(_slice(self.force, start, stop), _slice(self.speed, start, stop), o, d)
+            force = held["force"][:m] if "force" in held else self.force[start:stop]
+            speed = held["speed"][:m] if "speed" in held else self.speed[start:stop]
+            if start == 0 or m != block:
+                engine.run(force, speed, o, d)  # the arrays checked
+            else:
+                engine.run_checked(force, speed, o, d)  # views of the same shapes as the first block's
             self.unstable |= engine.status != STATUS_OK
             if progress is not None:
                 progress(stop, n)
@@ -239,12 +247,6 @@ def _control(name, value, n):
             raise ValueError(f"{name}: values must be finite")
         return float(arr)
     return _per_sample(name, arr, n)
-
-
-def _slice(control, start, stop):
-    if isinstance(control, float):
-        return np.full(stop - start, control)
-    return control[start:stop]
 
 
 def _full(control, n):

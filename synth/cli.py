@@ -19,7 +19,9 @@ from singingbowl.synth.render import RenderError
 
 from singingbowl.params import BY_ID
 
-MAX_DIAGNOSTICS_S = 600.0  # --diagnostics keeps every row in memory (17 rows x 8 bytes x rate per second)
+MAX_DIAGNOSTICS_S = 600.0  # --diagnostics keeps every row in memory (18 rows x 8 bytes x rate per second)
+RENDER_BLOCK = 24000  # samples a render computes per kernel call: the arrays of a block stay below malloc's
+# mmap threshold (a larger block costs a page fault per 4 kB of every fresh array)
 DEFAULTS = {
     "bowl": "inacio-bowl2", "puja": "soft", "side": "external", "seconds": 12.0, "sample_rate": 48000.0,
 }
@@ -367,7 +369,7 @@ def _render(args, parser) -> int:
 
             run = Run(args.bowl, args.puja, **setup)
             channels = run.engine.n_channels
-            blocks = (o for _, _, o, _ in run.blocks(4800, False, bar))
+            blocks = (o for _, _, o, _ in run.blocks(RENDER_BLOCK, False, bar))
         gain, peak, written = write_stream(args.out, blocks, float(args.sample_rate), channels, fmt=args.format,
                                            gain_db=args.gain_db, normalize=args.normalize)
         if args.diagnostics:

@@ -117,41 +117,56 @@ def write_stream(path, blocks, sample_rate, channels, *, fmt="float", gain_db=0.
 
 
 def _write_blocks(sf, path, blocks, rate, channels, subtype, container, gain):
-    """Scale and write the blocks; the file is written by a second thread while the next block
-    is computed (the kernel releases the GIL), so writing costs the render next to nothing."""
+    """Scale and write the blocks. The producer only copies each block (they are reused) and
+    goes on computing the next (the kernel releases the GIL); a second thread scales, checks
+    (non-finite samples to 0, the peak), clips for PCM and writes, on the other core."""
     import queue
     import threading
 
     pcm = subtype != "FLOAT"
     todo = queue.Queue(maxsize=4)
+    spare = queue.SimpleQueue()  # copies the writer is done with, to be filled again (no allocation per block)
     failure = []
+    peaks = [0.0]
 
     def writer(out):
         while True:
-            x = todo.get()
-            if x is None:
+            block = todo.get()
+            if block is None:
                 return
+            if failure:
+                continue
             try:
+                x = np.multiply(block.T, gain, dtype=np.float32)
+                if not np.isfinite(x).all():
+                    np.nan_to_num(x, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+                if x.size:
+                    peaks[0] = max(peaks[0], float(x.max()), -float(x.min()))
+                if pcm:
+                    np.clip(x, -1.0, 1.0, out=x)
                 out.write(x)
+                spare.put(block)
             except Exception as exc:  # noqa: BLE001 - handed to the producer
                 failure.append(exc)
 
-    peak = 0.0
     written = 0
     with sf.SoundFile(str(path), "w", rate, channels, subtype=subtype, format=container) as out:
+        _no_peak_chunk(sf, out)
         thread = threading.Thread(target=writer, args=(out,), name="singingbowl-writer", daemon=True)
         thread.start()
         try:
             for block in blocks:
-                x = np.multiply(np.asarray(block).T, gain, dtype=np.float32)  # a copy: blocks are reused
-                if not np.isfinite(x).all():
-                    np.nan_to_num(x, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
-                if x.size:
-                    peak = max(peak, float(x.max()), -float(x.min()))
-                if pcm:
-                    np.clip(x, -1.0, 1.0, out=x)
-                todo.put(x)
-                written += x.shape[0]
+                block = np.asarray(block)
+                copy = None
+                while copy is None and not spare.empty():
+                    copy = spare.get()
+                    if copy.shape != block.shape or copy.dtype != block.dtype:
+                        copy = None  # the last, shorter block
+                if copy is None:
+                    copy = np.empty_like(block)
+                np.copyto(copy, block)  # the producer reuses its arrays
+                todo.put(copy)
+                written += block.shape[1]
                 if failure:
                     break
         finally:
@@ -159,4 +174,17 @@ def _write_blocks(sf, path, blocks, rate, channels, subtype, container, gain):
             thread.join()
     if failure:
         raise failure[0]
-    return peak, written
+    return peaks[0], written
+
+
+SFC_SET_ADD_PEAK_CHUNK = 0x1050  # libsndfile's sf_command code (sndfile.h)
+
+
+def _no_peak_chunk(sf, out) -> None:
+    """Tell libsndfile not to keep the optional PEAK chunk of a float file: it scans every sample
+    for it, which costs 3/4 of writing a float WAV (the peak is measured here anyway). Through
+    soundfile's handle to libsndfile; where that is not there, the file keeps its PEAK chunk."""
+    try:
+        sf._snd.sf_command(out._file, SFC_SET_ADD_PEAK_CHUNK, sf._ffi.NULL, 0)
+    except AttributeError:
+        pass

@@ -96,8 +96,8 @@ def end_to_end_ratio(seconds, repeats=3):
     list(Run(bowl, bowl.play_puja, duration=0.1).blocks())
     kernel = cli_best = float("inf")
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "x.wav")
-        for _ in range(repeats):
+        for k in range(repeats):
+            out = os.path.join(tmp, f"x{k}.wav")  # a new file: deleting an old one is not the render's cost
             run = Run(bowl, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s, duration=seconds)
             t0 = time.perf_counter()
             for _ in run.blocks(4800):
