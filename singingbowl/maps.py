@@ -48,6 +48,8 @@ class TimeDomainMap:
         speak (s; NaN where it is silent or not yet steady).
     contact_fraction, growth_rate, steadiness, vibration, rise, wander : np.ndarray
         The measured quantities the regime is decided from (:mod:`singingbowl.regimes`).
+    unstable : np.ndarray [dtype=bool]
+        Where the voice went unstable (muted and reset; the regime is then irregular).
     """
 
     seconds: float
@@ -64,6 +66,7 @@ class TimeDomainMap:
     vibration: np.ndarray
     rise: np.ndarray
     wander: np.ndarray
+    unstable: np.ndarray
 
     def count(self, regime: str) -> int:
         """How many points are in ``regime`` (a name of REGIMES)."""
@@ -72,7 +75,7 @@ class TimeDomainMap:
     def to_json(self) -> dict:
         out = {"seconds": self.seconds, "sample_rate_hz": self.sample_rate, "thresholds": asdict(self.thresholds),
                "regimes": list(REGIMES)}
-        for name in FEATURES[:-1]:
+        for name in FEATURES:
             out[name] = getattr(self, name).tolist()
         return out
 
@@ -205,7 +208,7 @@ def playability_map(bowl="inacio-bowl2", puja="soft", side="external", forces_n=
             regime=grid("regime", int), order=grid("order", int), frequency_hz=grid("frequency_hz"),
             level_db=grid("level_db"), speak_s=grid("speak_s"), contact_fraction=grid("contact_fraction"),
             growth_rate=grid("growth_rate"), steadiness=grid("steadiness"), vibration=grid("vibration"),
-            rise=grid("rise"), wander=grid("wander"))
+            rise=grid("rise"), wander=grid("wander"), unstable=grid("unstable", bool))
     return m
 
 

@@ -58,6 +58,20 @@ def flood_osc(port, stop, sent):
         time.sleep(0.004)  # ~500 messages/s: a busy controller surface
 
 
+def stream_ports(channels):
+    """The JACK output ports of the stream just opened: PortAudio keeps one JACK client per process
+    and numbers the ports of each new stream on (out_2, out_3 after an earlier stereo stream)."""
+    import jack
+
+    client = jack.Client("sb-ports", no_start_server=True)
+    try:
+        ports = [p.name for p in client.get_ports("PortAudio:", is_output=True, is_audio=True)]
+    finally:
+        client.close()
+    ports.sort(key=lambda name: int(name.rsplit("_", 1)[1]))
+    return ports[-channels:]
+
+
 @pytest.mark.parametrize("blocksize", [int(__import__("os").environ.get("SB_RT_BLOCK", "256"))])
 def test_eight_bowls_stream_without_extra_xruns_under_python_load(jack_server, tmp_path, blocksize):
     import soundfile as sf
@@ -85,7 +99,7 @@ def test_eight_bowls_stream_without_extra_xruns_under_python_load(jack_server, t
         with OscControl(proc, port=0) as osc:
             time.sleep(0.3)
             rec = subprocess.Popen(["jack_rec", "-f", str(wav), "-d", str(int(2 * PHASE_S + 1)), "-b", "32",
-                                    "PortAudio:out_0", "PortAudio:out_1"],
+                                    *stream_ports(2)],
                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             time.sleep(0.5)  # connected: its JACK thread exists now
             make_realtime(rec.pid, 65)

@@ -3,10 +3,11 @@
 Usage: python tools/choose_playing.py [--bowls a,b,...] [--seconds 30] [--write] [--json sweep.json]
 
 For every bowl, both pujas of the paper (soft, rigid), forces 1-16 N and speeds
-0.1-0.6 m/s are rubbed outside for ``--seconds`` (default 30 s, at 48 kHz, the
-live setting). A point *sings (2,0)* when the dominant frequency of both the
-window 10-15 s and the last 5 s lies in the (2,0) band and the puja never leaves
-the rim after 20 s (contact fraction 1). Among those points, the one chosen is
+0.1-0.6 m/s: the bowl's playability map in the time domain (singingbowl.maps,
+``--seconds`` a point, default 30 s, at 48 kHz, the live setting). A point
+*sings (2,0)* when the map hears (2,0) at the end with the puja on the rim
+(regime sings, settling or irregular; contact fraction 1). Among those points,
+the one chosen is
 chosen among the points all four of whose grid neighbours (one step in force or
 speed, same puja) also sing (2,0), so that the default sits inside the region,
 not on its edge or the grid's (where no point has that, the largest share of
@@ -45,7 +46,7 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path.insert(0, ROOT)
 
 import singingbowl as sb  # noqa: E402
-from singingbowl.analysis import dominant_frequency, pair_bands, rms_envelope  # noqa: E402
+from singingbowl.analysis import pair_bands  # noqa: E402
 from singingbowl.analysis import heard_pitch as _heard  # noqa: E402
 
 FORCES = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0)
@@ -56,29 +57,27 @@ COMFORTABLE_N = 8.0  # a press a player keeps up for a minute
 QUICK_S = 2.5  # speaks (within 6 dB of steady) this soon: issue 8 asks 3 s of a MIDI note; a margin
 
 
-def sung_order(bowl, x, t0, t1, fs=FS):
-    """The order n whose pair is nearest (in log frequency) to the dominant frequency of x[t0:t1]."""
-    f = dominant_frequency(x[int(t0 * fs):int(t1 * fs)], fs)
-    centres = 0.5 * (bowl.frequency_a_hz + bowl.frequency_b_hz)
-    return bowl.orders[int(np.argmin(np.abs(np.log(f / centres))))], f
+def map_rows(name, puja, seconds, workers):
+    """The bowl rubbed outside over FORCES x SPEEDS with ``puja``: its playability map in the time
+    domain (singingbowl.maps, at the live rate), one dict a grid point."""
+    from singingbowl.maps import playability_map
+    from singingbowl.regimes import REGIMES
 
-
-def rub_point(args):
-    """One grid point: what the bowl does when rubbed there (a dict)."""
-    name, puja, force, speed, seconds = args
-    bowl = sb.load_bowl(name)
-    r = sb.simulate(bowl, puja, force=force, speed=speed, duration=seconds, sample_rate=FS, listener=[0.0])
-    x = r.listener[0]
-    t, env = rms_envelope(x, FS, 0.05)
-    steady = float(env[t > seconds - 5].mean())
-    speak = float(t[np.argmax(env >= steady / 2)]) if steady > 0 else float("inf")
-    mid, _ = sung_order(bowl, x, seconds / 3, seconds / 2)
-    end, _ = sung_order(bowl, x, seconds - 5, seconds)
-    _, f_end = sung_order(bowl, x, seconds - 10, seconds)  # a longer window: the frequency to 0.1 Hz
-    contact = float(r["contact_fraction"][int((seconds - 10) * FS):].mean())
-    return {"bowl": name, "puja": puja, "force_n": force, "speed_m_per_s": speed, "order_mid": int(mid),
-            "order_end": int(end), "frequency_end_hz": f_end, "steady_db": 20 * np.log10(steady + 1e-30),
-            "speak_s": speak, "contact_fraction": contact, "unstable": bool(r.unstable)}
+    m = playability_map(name, puja, "external", FORCES, SPEEDS, workers=workers, time_domain=True, seconds=seconds,
+                        sample_rate=FS)
+    td = m.time_domain
+    rows = []
+    for i, f in enumerate(FORCES):
+        for j, v in enumerate(SPEEDS):
+            speak = float(td.speak_s[i, j])
+            rows.append({"bowl": name, "puja": puja, "force_n": f, "speed_m_per_s": v,
+                         "regime": REGIMES[td.regime[i, j]], "order_end": int(td.order[i, j]),
+                         "frequency_end_hz": float(td.frequency_hz[i, j]), "steady_db": float(td.level_db[i, j]),
+                         "speak_s": speak if np.isfinite(speak) else float("inf"),
+                         "contact_fraction": float(td.contact_fraction[i, j]),
+                         "steadiness": float(td.steadiness[i, j]), "unstable": bool(td.unstable[i, j]),
+                         "linear_growth_per_s": float(m.growth_rate[i, j])})
+    return rows
 
 
 def heard_pitch(bowl, listener, t0=0.0):
@@ -127,7 +126,10 @@ def rub_tuning_table(name, workers):
 
 
 def sings_fundamental(row) -> bool:
-    return row["order_mid"] == 2 and row["order_end"] == 2 and row["contact_fraction"] > 0.999 and not row["unstable"]
+    """(2,0) is heard at the end of the run, the puja on the rim, steady or settling or wobbling
+    (singingbowl.regimes: not silent, no chatter), the voice stable."""
+    return (row["regime"] in ("sings", "settling", "irregular") and row["order_end"] == 2
+            and row["contact_fraction"] > 0.999 and not row["unstable"])
 
 
 def choose(rows):
@@ -229,9 +231,7 @@ def main(argv=None):
         with open(args.from_json) as fh:
             rows = [r for r in json.load(fh) if r["bowl"] in names]
     else:
-        grid = [(n, p, f, v, args.seconds) for n, p, f, v in itertools.product(names, PUJAS, FORCES, SPEEDS)]
-        with ProcessPoolExecutor(args.workers) as pool:
-            rows = list(pool.map(rub_point, grid))
+        rows = [row for n, p in itertools.product(names, PUJAS) for row in map_rows(n, p, args.seconds, args.workers)]
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1)
