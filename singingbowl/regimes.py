@@ -8,8 +8,9 @@ seconds. The quantities it reads (all measured, none assumed):
     RMS of the radial rim velocity at the contact (the material rate, which is
     zero in steady sliding: the static deflection turns with the puja) over the
     final window, divided by the puja speed v_T. Singing bowls saturate at
-    0.02-0.2 (the rim's tangential velocity approaches v_T and the slip falls
-    to zero once a cycle); after a press that dies away it is 1e-7-1e-4. It
+    0.02-0.2 mostly (1e-3 to 2 over the agreement study: the rim's tangential
+    velocity approaches v_T and the slip falls to zero once a cycle); after a
+    press that dies away it is 1e-7-1e-4. It
     beats where the sung pattern does not lock to the puja (slow speeds), so it
     only tells silent from vibrating.
 ``energy`` (per 50 ms block)
@@ -24,8 +25,9 @@ seconds. The quantities it reads (all measured, none assumed):
     1/s: the time domain's growth rate of the amplitude (the linear check's
     units).
 ``steadiness``
-    Coefficient of variation of the energy over the final window: 0.001-0.01
-    in a steady song, 0.1-1 while it still grows or when it is irregular.
+    Coefficient of variation of the energy over the final window: 0.001-0.05
+    (mostly 0.002-0.02) in a steady song, 0.05-1 while it settles or when it is
+    irregular.
 ``contact_fraction``
     Fraction of the sub-steps of the final window with the puja on the rim.
 

@@ -149,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
                         description="The playability map of a bowl over a grid of force and speed (log-spaced): "
                                     "the linear check (growth rate of the least stable mode about steady sliding, "
                                     "its order, every unstable mode), and with --time-domain what the bowl does "
-                                    "when rubbed there (silent, sings (n,0), grows, chatter, irregular; level, "
+                                    "when rubbed there (silent, sings (n,0), settling, chatter, irregular; level, "
                                     "time to speak). A time-domain sweep resumes from its partial results.")
     mp.add_argument("out", metavar="OUT.png", help="the picture")
     mp.add_argument("--bowl", default=DEFAULTS["bowl"], help="bowl preset (default %(default)s)")
@@ -178,7 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="no progress bar")
     fmt = mp.add_mutually_exclusive_group()
     fmt.add_argument("--json", metavar="FILE", help="also write every number (every unstable mode) as JSON")
-    fmt.add_argument("--csv", metavar="FILE", help="also write force, speed, growth, order, frequency as CSV")
+    fmt.add_argument("--csv", metavar="FILE", help="also write one row a point as CSV (the linear check; with "
+                     "--time-domain also regime, order and frequency heard, level, time to speak, contact)")
 
     sub.add_parser("devices", help="list audio output devices and MIDI input ports")
 
