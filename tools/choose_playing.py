@@ -2,18 +2,20 @@
 
 Usage: python tools/choose_playing.py [--bowls a,b,...] [--seconds 30] [--write] [--json sweep.json]
 
-For every bowl, both pujas of the paper (soft, rigid), forces 1-16 N and speeds
+For every bowl, the paper's two pujas (soft, rigid) and a suede-wrapped stick, forces 1-16 N and speeds
 0.1-0.6 m/s: the bowl's playability map in the time domain (singingbowl.maps,
 ``--seconds`` a point, default 30 s, at 48 kHz, the live setting). A point
 *sings (2,0)* when the map hears (2,0) at the end with the puja on the rim
-(regime sings, settling or irregular; contact fraction 1). Among those points,
-the one chosen is
+(regime sings, settling or irregular; contact fraction 1). The default is
 chosen among the points all four of whose grid neighbours (one step in force or
 speed, same puja) also sing (2,0), so that the default sits inside the region,
 not on its edge or the grid's (where no point has that, the largest share of
 singing neighbours wins); then a press of 8 N at most that speaks (comes within
-6 dB of its steady level) within 2.5 s; then the loudest (the speed sets the
-level); then the lightest press and the quickest to speak.
+6 dB of its steady level) within 2.5 s; then a steady song (the map's regime
+"sings", not a wobbling "irregular" or "settling" one); then one of the paper's
+pujas (the suede-wrapped stick only where they give no steady song); then the
+loudest (the speed sets the level); then the lightest press and the quickest to
+speak.
 The margin (how many neighbours sing) is written with it, and the pitch heard
 of the bowl there (``sung_hz``, the power-weighted mean frequency of its (2,0)
 band over the last 10 s at the default listeners) and of a strike (``strike_hz``,
@@ -51,7 +53,8 @@ from singingbowl.analysis import heard_pitch as _heard  # noqa: E402
 
 FORCES = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0)
 SPEEDS = (0.1, 0.15, 0.25, 0.4, 0.6)
-PUJAS = ("soft", "rigid")
+PAPER_PUJAS = ("soft", "rigid")
+PUJAS = PAPER_PUJAS + ("suede-wrapped",)  # and the rubbing stick large bowls are played with
 FS = 48000.0
 COMFORTABLE_N = 8.0  # a press a player keeps up for a minute
 QUICK_S = 2.5  # speaks (within 6 dB of steady) this soon: issue 8 asks 3 s of a MIDI note; a margin
@@ -142,10 +145,12 @@ def choose(rows):
                 if 0 <= a < len(FORCES) and 0 <= b < len(SPEEDS)]
         margin = sum(k in good for k in near), len(near)
         # inside the region first (every neighbour on the grid, each singing (2,0)); then a
-        # comfortable press (8 N at most) that speaks within 3 s; then the loudest (the speed
-        # sets the level), the lightest press, the quickest to speak
+        # comfortable press (8 N at most) that speaks within 2.5 s; then a steady song (no
+        # wobble: the map's regime "sings"); then one of the paper's pujas (the suede-wrapped
+        # stick where they give no steady song); then the loudest (the speed sets the level),
+        # the lightest press, the quickest to speak
         key = (margin[0] == 4, margin[0] / margin[1], f <= COMFORTABLE_N, row["speak_s"] <= QUICK_S,
-               round(row["steady_db"]), -f, -row["speak_s"])
+               row["regime"] == "sings", puja in PAPER_PUJAS, round(row["steady_db"]), -f, -row["speak_s"])
         if best_key is None or key > best_key:
             best, best_key = (row, margin), key
     return best
