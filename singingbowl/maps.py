@@ -187,8 +187,15 @@ def playability_map(bowl="inacio-bowl2", puja="soft", side="external", forces_n=
         key.update(seconds=float(seconds), sample_rate_hz=float(sample_rate), thresholds=asdict(thresholds))
         tasks += [(_time_domain_point, (bowl, puja, side, f, v, float(seconds), float(sample_rate), thresholds))
                   for f, v in points]
+    n_points = len(points)
+
+    def check(i, r):  # a resumed line must look like the result of its point
+        if i < n_points:
+            return isinstance(r, list) and len(r) == 4 and isinstance(r[3], list)
+        return i < len(tasks) and isinstance(r, dict) and all(name in r for name in FEATURES)
+
     results = run_sweep(_call, tasks, workers=workers, chunk_size=4 if time_domain else 64, progress=progress,
-                        partial=partial, key=key, dask=dask)
+                        partial=partial, key=key, dask=dask, check=check)
     lin = results[:len(points)]
     m = PlayabilityMap(
         bowl=bowl.name, puja=puja.name, side=side, forces_n=forces, speeds_m_per_s=speeds,

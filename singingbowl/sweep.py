@@ -29,9 +29,10 @@ def _run_chunk(function, chunk):
     return [(i, function(*args)) for i, args in chunk]
 
 
-def read_partial(path, key):
+def read_partial(path, key, check=None):
     """The results ``{index: result}`` stored in the partial file at ``path`` for the sweep ``key``
-    (empty when there is no file)."""
+    (empty when there is no file). A line that is not a result (cut short by a kill, edited,
+    or refused by ``check(index, result)``) is left out: that point is run again."""
     if not path or not os.path.exists(path):
         return {}
     done = {}
@@ -48,13 +49,16 @@ def read_partial(path, key):
     for line in lines[1:]:
         try:
             entry = json.loads(line)
-        except json.JSONDecodeError:
-            continue  # the line a kill cut short
-        done[int(entry["i"])] = entry["r"]
+            i, r = entry["i"], entry["r"]
+        except (json.JSONDecodeError, TypeError, KeyError):
+            continue  # the line a kill cut short, or not one of ours
+        if isinstance(i, int) and (check is None or check(i, r)):
+            done[i] = r
     return done
 
 
-def run_sweep(function, tasks, *, workers=None, chunk_size=1, progress=None, partial=None, key=None, dask=None):
+def run_sweep(function, tasks, *, workers=None, chunk_size=1, progress=None, partial=None, key=None, dask=None,
+              check=None):
     """``[function(*args) for args in tasks]``, on ``workers`` local processes (default: every
     core; 1: in this process) or on the Dask cluster ``dask``.
 
@@ -76,10 +80,13 @@ def run_sweep(function, tasks, *, workers=None, chunk_size=1, progress=None, par
         What the sweep is (JSON-serialisable), checked against the partial file.
     dask : str or distributed.Client, optional
         A scheduler address (``tcp://host:8786``) or a client.
+    check : callable, optional
+        ``check(index, result)``: whether a result read back from ``partial`` has the shape of
+        that task's result (others are run again).
     """
     total = len(tasks)
     results = [None] * total
-    done = read_partial(partial, key)
+    done = read_partial(partial, key, check)
     for i, r in done.items():
         if 0 <= i < total:
             results[i] = r

@@ -108,6 +108,7 @@ def test_an_interrupted_sweep_resumes_from_its_partial_results(tmp_path, outside
     assert 13 <= stopped_at < 18
     assert len(partial.read_text().splitlines()) == 1 + stopped_at, "the key and one line per finished point"
     with open(partial, "a") as fh:
+        fh.write('{"i": 16, "r": {"regime": 1}}\n[1, 2]\n"x"\n')  # lines that are not results: run again
         fh.write('{"i": 15, "r": {"regime"')  # a line a kill cut short is ignored
     resumed = []
     m = playability_map("inacio-bowl2", "soft", "external", FORCES, SPEEDS, workers=1, time_domain=True,
