@@ -36,11 +36,13 @@ def read_partial(path, key, check=None):
     if not path or not os.path.exists(path):
         return {}
     done = {}
-    with open(path, encoding="utf-8") as fh:
-        lines = fh.read().split("\n")
     try:
+        with open(path, encoding="utf-8") as fh:
+            lines = fh.read().split("\n")
         head = json.loads(lines[0])
-    except (json.JSONDecodeError, IndexError):
+        if not isinstance(head, dict):
+            raise ValueError(head)
+    except (ValueError, IndexError, OSError):  # not UTF-8, not JSON, not ours
         raise SweepError(f"{path}: not a partial sweep file (its first line is not the sweep's key); "
                          "remove it to start again") from None
     if head.get("key") != key:
