@@ -127,10 +127,6 @@ def _linear_point(bowl, puja, side, force, speed):
             [[u.order, u.frequency_hz, u.growth_rate] for u in (r.unstable or [])]]
 
 
-def _time_domain_point(bowl, puja, side, force, speed, seconds, sample_rate, thresholds):
-    return rub_regime(bowl, puja, side, force, speed, seconds, sample_rate, thresholds)
-
-
 def _fingerprint(obj) -> str:
     """A short hash of a bowl's or puja's parameters: a partial sweep of an edited preset is another sweep."""
     fields = {k: (np.asarray(v).tolist() if isinstance(v, (np.ndarray, tuple)) else v)
@@ -185,7 +181,7 @@ def playability_map(bowl="inacio-bowl2", puja="soft", side="external", forces_n=
     if time_domain:
         sample_rate = map_sample_rate(bowl) if sample_rate is None else float(sample_rate)
         key.update(seconds=float(seconds), sample_rate_hz=float(sample_rate), thresholds=asdict(thresholds))
-        tasks += [(_time_domain_point, (bowl, puja, side, f, v, float(seconds), float(sample_rate), thresholds))
+        tasks += [(rub_regime, (bowl, puja, side, f, v, float(seconds), float(sample_rate), thresholds))
                   for f, v in points]
     n_points = len(points)
 
@@ -291,8 +287,8 @@ def _regime_panel(ax, m):
 
     td = m.time_domain
     # one colour per regime; the singing points coloured by the order they sing
-    codes = np.where(td.regime == REGIMES.index("sings"), 10 + np.clip(td.order, 2, 4), td.regime)
-    palette = [REGIME_COLOURS[r] for r in REGIMES] + ["#000000"] * 7 + [SINGS_COLOURS[n] for n in (2, 3, 4)]
+    codes = np.where(td.regime == REGIMES.index("sings"), len(REGIMES) - 2 + np.clip(td.order, 2, 4), td.regime)
+    palette = [REGIME_COLOURS[r] for r in REGIMES] + [SINGS_COLOURS[n] for n in (2, 3, 4)]
     ax.pcolormesh(m.speeds_m_per_s, m.forces_n, codes, shading="nearest", cmap=ListedColormap(palette),
                   vmin=-0.5, vmax=len(palette) - 0.5)
     _zero_contour(ax, m)

@@ -68,7 +68,7 @@ measured agreement of the regimes at 24 and 48 kHz is in ``docs/maps.md``.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -168,7 +168,8 @@ def rub_regime(bowl: Bowl, puja: Puja, side: str, force_n: float, speed_m_per_s:
         speak = float(np.argmax(energy >= quarter) * block / sample_rate)
     return {"regime": regime, "order": int(order), "frequency_hz": float(frequency), "level_db": float(level_db),
             "speak_s": speak, "contact_fraction": contact_fraction, "growth_rate": growth,
-            "steadiness": steadiness, "vibration": vibration, "rise": rise, "wander": wander, "unstable": bool(run.unstable)}
+            "steadiness": steadiness, "vibration": vibration, "rise": rise, "wander": wander,
+            "unstable": bool(run.unstable)}
 
 
 def _dominant_pair(bowl, tail, sample_rate):
@@ -190,8 +191,3 @@ def _dominant_pair(bowl, tail, sample_rate):
             f += 0.5 * (a - c) / den * (freqs[1] - freqs[0])
     centres = 0.5 * (np.asarray(bowl.frequency_a_hz) + np.asarray(bowl.frequency_b_hz))
     return int(bowl.orders[int(np.argmin(np.abs(np.log(f / centres))))]), f
-
-
-def thresholds_dict(th: RegimeThresholds) -> dict:
-    """The thresholds as a plain dict (for JSON)."""
-    return asdict(th)
