@@ -61,3 +61,29 @@ def check_kernel_arrays(state, coef, orders, par, force, speed, lis_c, lis_s, ou
     else:
         check_array("diag", diag, (N_DIAG, samples), writable=True)
     check_array("work", work, (N_WORK_ROWS, n), writable=True)
+
+
+def check_lane_arrays(modes, consts, listen, lane, lane_orders, force, speed, out, status) -> None:
+    """The arguments of :func:`singingbowl.lanes.advance_lanes`: one group of
+    ``LANES`` bowls with ``N = len(lane_orders) / LANES`` mode pairs and
+    ``len(force) / LANES`` samples (lengths as :func:`singingbowl.lanes.lane_sizes` gives)."""
+    from .lanes import LANES, lane_sizes
+
+    check_array("lane_orders", lane_orders, (None,), np.int64, contiguous=True)
+    if lane_orders.shape[0] == 0 or lane_orders.shape[0] % LANES:
+        raise ArrayContractError(f"lane_orders: expected a positive multiple of {LANES} values, got {lane_orders.shape[0]}")
+    n = lane_orders.shape[0] // LANES
+    check_array("listen", listen, (None,), contiguous=True)
+    if listen.shape[0] == 0 or listen.shape[0] % (n * 2 * LANES):
+        raise ArrayContractError(f"listen: expected channels x {n * 2 * LANES} values, got {listen.shape[0]}")
+    sizes = lane_sizes(n, listen.shape[0] // (n * 2 * LANES))
+    check_array("modes", modes, (sizes["modes"],), writable=True, contiguous=True)
+    check_array("consts", consts, (sizes["consts"],), contiguous=True)
+    check_array("lane", lane, (sizes["rows"],), writable=True, contiguous=True)
+    check_array("status", status, (LANES,), np.int64, writable=True, contiguous=True)
+    check_array("force", force, (None,), contiguous=True)
+    if force.shape[0] % LANES:
+        raise ArrayContractError(f"force: expected samples x {LANES} values, got {force.shape[0]}")
+    check_array("speed", speed, (force.shape[0],), contiguous=True)
+    channels = listen.shape[0] // (n * 2 * LANES)
+    check_array("out", out, (force.shape[0] * channels,), writable=True, contiguous=True)

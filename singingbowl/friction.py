@@ -59,6 +59,19 @@ def friction_force(w, normal, mu_a, mu_s, mu_d, inv_v0, eps):
     return friction_coefficient(w, mu_a, mu_s, mu_d, inv_v0, eps) * normal
 
 
+#: :func:`exp_near` is exact to rounding for ``|x|`` below this
+EXP_NEAR = 0.05
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def exp_near(x):
+    """``exp(x)`` for ``|x| < EXP_NEAR`` by its Taylor series to ``x^10/10!``
+    (truncation below 2e-22 relative): no call and no branch, so that a loop of
+    them vectorises (:mod:`singingbowl.lanes`)."""
+    return 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0 + x * (1.0 / 120.0 + x * (
+        1.0 / 720.0 + x * (1.0 / 5040.0 + x * (1.0 / 40320.0 + x * (1.0 / 362880.0 + x * (1.0 / 3628800.0))))))))))
+
+
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps):
     """Solve the implicit step's contact and friction forces together.
@@ -76,7 +89,8 @@ def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
     unique. The branch is decided first from ``r(+-eps)``; pseudo-adherence
     is then (nearly) linear; sliding is solved by Newton on
     ``(u - |a_w|)(1 - m beta') + b_w alpha m = 0`` (no division inside ``r``),
-    from the no-friction slip: one iteration and one ``exp`` in practice.
+    from the no-friction slip: two iterations and one ``exp`` in practice (the
+    second step's ``exp`` is the first one's times a series, :func:`exp_near`).
 
     Parameters
     ----------
@@ -104,9 +118,9 @@ def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
     den_eps = 1.0 - mu_a * beta_s
     if (sgn * a_w - eps) * den_eps > b_w * mu_a * alpha:
         # sliding, u = |w| > eps. One exp() at the no-friction slip; the
-        # Newton corrections d = target - u are tiny (b_w alpha mu, about
-        # 1e-4 of u), so exp(-u/v0) = e_t exp(d/v0) with a 5-term series
-        # (error < (d/v0)^5/120); a full exp() when d/v0 is not small.
+        # Newton corrections d = target - u are small (b_w alpha mu, about
+        # 1e-3 of u), so exp(-u/v0) = e_t exp(d/v0) with the series of
+        # exp_near; a full exp() when d/v0 is not small.
         target = sgn * a_w
         u = target
         dmu = (mu_s - mu_d) * inv_v0
@@ -115,8 +129,8 @@ def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
         m = mu_d
         for _ in range(30):
             x = (target - u) * inv_v0
-            if x < 1e-3:
-                ex = e_t * (1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0)))))
+            if abs(x) < EXP_NEAR:
+                ex = e_t * exp_near(x)
             else:
                 ex = math.exp(-u * inv_v0)
             m = mu_d + (mu_s - mu_d) * ex

@@ -12,7 +12,9 @@ Dimensions: ``voices``; ``modes`` (the pool's width N); ``channels``;
 ``max_block`` (samples); ``slots`` (preset slots, :data:`N_SLOTS_PER_VOICE` per
 voice); ``state`` = 6N + 4; ``coef_rows``, ``params``, ``work_rows``,
 ``diag_rows`` from :mod:`singingbowl.layout`; ``ctrl``, ``glob``, ``stats``,
-``ring_size`` from :mod:`singingbowl.synth.commands`; integers are literal.
+``ring_size`` from :mod:`singingbowl.synth.commands`; ``lanes`` and the ``lane_*``
+lengths from :mod:`singingbowl.lanes` (one group of bowls side by side, the
+scratch that the block gathers each group into); integers are literal.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from collections import namedtuple
 import numpy as np
 
 from singingbowl.contracts import check_array
+from singingbowl.lanes import LANES, lane_sizes
 from singingbowl.layout import N_COEF_ROWS, N_DIAG, N_PARAMS, N_WORK_ROWS, state_size
 
 from . import commands as C
@@ -59,6 +62,15 @@ BLOCK_ARRAYS = (
     ("vout", np.float64, ("channels", "max_block"), "scratch: one voice's output, m/s"),
     ("mix", np.float64, ("channels", "max_block"), "scratch: the mix, m/s"),
     ("no_diag", np.float64, ("diag_rows", 0), "empty diagnostics"),
+    ("lane_modes", np.float64, ("lane_modes",), "scratch: a group's mode states (singingbowl.lanes layout)"),
+    ("lane_consts", np.float64, ("lane_consts",), "scratch: a group's exact-step coefficients, m, k, 1/n"),
+    ("lane_listen", np.float64, ("lane_listen",), "scratch: a group's listener weights"),
+    ("lane_rows", np.float64, ("lane_rows",), "scratch: a group's parameters, puja state and per-step scalars"),
+    ("lane_orders", np.int64, ("lane_orders",), "scratch: a group's orders"),
+    ("lane_status", np.int64, ("lanes",), "scratch: a group's kernel status per lane"),
+    ("lane_force", np.float64, ("lane_samples",), "scratch: a group's force per sample and lane, N"),
+    ("lane_speed", np.float64, ("lane_samples",), "scratch: a group's speed per sample and lane, m/s"),
+    ("lane_out", np.float64, ("lane_out",), "scratch: a group's output per sample, channel and lane, m/s"),
 )
 
 BlockArrays = namedtuple("BlockArrays", [row[0] for row in BLOCK_ARRAYS])
@@ -72,7 +84,9 @@ def dimensions(voices: int, modes: int, channels: int, max_block: int) -> dict:
         "voices": voices, "modes": modes, "channels": channels, "max_block": max_block,
         "slots": N_SLOTS_PER_VOICE * voices, "state": state_size(modes), "coef_rows": N_COEF_ROWS,
         "params": N_PARAMS, "work_rows": N_WORK_ROWS, "diag_rows": N_DIAG, "ctrl": C.N_CTRL,
-        "glob": C.N_GLOB, "stats": C.N_STATS, "ring_size": C.RING_SIZE,
+        "glob": C.N_GLOB, "stats": C.N_STATS, "ring_size": C.RING_SIZE, "lanes": LANES,
+        "lane_samples": max_block * LANES, "lane_out": max_block * channels * LANES,
+        **{f"lane_{k}": size for k, size in lane_sizes(modes, channels).items() if k != "status"},
     }
 
 

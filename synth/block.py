@@ -9,9 +9,11 @@ nothing and never waits: control threads post commands into a ring buffer
 Per voice and per sample it smooths the force, speed and voice gain (one-pole,
 so that no change clicks), runs the puja's lift / press / side-switch
 sequence at exact sample positions (so an offline render does not depend on
-the block size), and calls the physics kernel
-:func:`singingbowl.kernel.advance_bowl` for each voice. The mix is scaled by
-the master gain, cleaned of non-finite values and limited to ``G_CLIP``.
+the block size), and runs the physics: groups of :data:`singingbowl.lanes.LANES`
+voices side by side (:func:`singingbowl.lanes.advance_lanes`, about 2.6 times
+as fast a voice), a group of fewer than :data:`LANES_MIN` voices one by one
+(:func:`singingbowl.kernel.advance_bowl`). The mix is scaled by the master
+gain, cleaned of non-finite values and limited to ``G_CLIP``.
 """
 
 from __future__ import annotations
@@ -30,7 +32,8 @@ ensure_fresh_cache(_HERE, ("block",), BLOCK_SOURCES, "synth-block")
 import math  # noqa: E402
 
 from singingbowl.kernel import advance_bowl  # noqa: E402
-from singingbowl.layout import P_SIDE, STATUS_OK  # noqa: E402
+from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lanes_supported, scatter_lanes  # noqa: E402
+from singingbowl.layout import P_SIDE, P_SUBSTEPS, STATUS_OK  # noqa: E402
 from singingbowl.rim import modal_energy, place_puja, reset_state, rim_velocity, set_contact_angle  # noqa: E402
 
 from .commands import (  # noqa: E402
@@ -85,6 +88,9 @@ from .sync import fence  # noqa: E402
 PHASE_PANIC = 3.0  # fading out before a reset without a load
 SILENT_J = 1e-12  # below this modal energy a voice is inaudible (rim velocity ~ 1e-5 m/s)
 QUIET_J = 1e-6  # below this a bowl is quiet enough for a press to push at once (rim velocity ~ 3 mm/s)
+#: a group of voices with at least this many runs side by side (singingbowl.lanes); fewer run one by one:
+#: a group of 8 lanes costs about what 3 voices cost one by one (tools/bench_realtime.py)
+LANES_MIN = 3
 
 
 @njit(cache=True, error_model="numpy")
@@ -316,6 +322,48 @@ def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
     ctrl[v, K_VGAIN] = g
 
 
+@njit(cache=True, error_model="numpy")
+def _advance_voice(a, v, start, stop):
+    """Voice ``v`` over samples [start, stop) with the scalar kernel, into the mix."""
+    status = advance_bowl(a.states[v], a.coefs[v], a.orders[v], a.params[v], a.fbuf[v, start:stop],
+                          a.sbuf[v, start:stop], a.lis_c[v], a.lis_s[v], a.vout[:, start:stop], a.no_diag,
+                          a.works[v])
+    if status != STATUS_OK:
+        a.stats[S_RESETS] += 1
+        a.ctrl[v, K_RESETS] += 1
+    for c in range(a.mix.shape[0]):
+        for j in range(start, stop):
+            a.mix[c, j] += a.gbuf[v, j] * a.vout[c, j]
+
+
+@njit(cache=True, error_model="numpy")
+def _advance_group(a, v0, count, start, stop):
+    """Voices ``v0 .. v0 + count - 1`` over samples [start, stop) side by side
+    (:func:`singingbowl.lanes.advance_lanes`), into the mix in voice order."""
+    ns = stop - start
+    n_ch = a.mix.shape[0]
+    gather_lanes(a.states, a.coefs, a.orders, a.params, a.works, a.lis_c, a.lis_s, v0, count, a.lane_modes,
+                 a.lane_consts, a.lane_listen, a.lane_rows, a.lane_orders)
+    force, speed = a.lane_force, a.lane_speed
+    for k in range(LANES):
+        for j in range(ns):
+            force[j * LANES + k] = a.fbuf[v0 + k, start + j] if k < count else 0.0
+            speed[j * LANES + k] = a.sbuf[v0 + k, start + j] if k < count else 0.0
+    advance_lanes(a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows, a.lane_orders,
+                  int(a.params[v0, P_SUBSTEPS]), force[:ns * LANES], speed[:ns * LANES],
+                  a.lane_out[:ns * n_ch * LANES], a.lane_status)
+    scatter_lanes(a.lane_modes, a.lane_rows, a.states, v0, count)
+    out = a.lane_out
+    for k in range(count):
+        v = v0 + k
+        if a.lane_status[k] != STATUS_OK:
+            a.stats[S_RESETS] += 1
+            a.ctrl[v, K_RESETS] += 1
+        for c in range(n_ch):
+            for j in range(ns):
+                a.mix[c, start + j] += a.gbuf[v, start + j] * out[(j * n_ch + c) * LANES + k]
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def render_block(a, out, frames):
     """Render ``frames`` samples of every voice into ``out`` (frames x channels, float32).
@@ -348,30 +396,31 @@ def render_block(a, out, frames):
     for c in range(n_ch):
         for j in range(frames):
             mix[c, j] = 0.0
-    fbuf, sbuf, gbuf, vout = a.fbuf, a.sbuf, a.gbuf, a.vout
-    for v in range(n_voices):
-        start = 0
-        while start < frames:
-            stop = frames
-            timed = ctrl[v, K_PHASE] != PHASE_PLAY
-            if timed and ctrl[v, K_PHASE_LEFT] < frames - start:
+    # every voice in step: the block is cut where any voice's lift or fade ends
+    # (the cuts do not change a voice's samples: its controls and its kernel
+    # carry all they need from one part to the next)
+    start = 0
+    while start < frames:
+        stop = frames
+        for v in range(n_voices):
+            if ctrl[v, K_PHASE] != PHASE_PLAY and ctrl[v, K_PHASE_LEFT] < stop - start:
                 stop = start + int(ctrl[v, K_PHASE_LEFT])
-            _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf)
-            if stop > start:
-                status = advance_bowl(states[v], a.coefs[v], a.orders[v], a.params[v], fbuf[v, start:stop],
-                                      sbuf[v, start:stop], a.lis_c[v], a.lis_s[v], vout[:, start:stop], a.no_diag,
-                                      a.works[v])
-                if status != STATUS_OK:
-                    stats[S_RESETS] += 1
-                    ctrl[v, K_RESETS] += 1
-                for c in range(n_ch):
-                    for j in range(start, stop):
-                        mix[c, j] += gbuf[v, j] * vout[c, j]
-            if timed:
+        if stop > start:
+            for v in range(n_voices):
+                _controls(v, start, stop, ctrl, glob, a.fbuf, a.sbuf, a.gbuf)
+            for v0 in range(0, n_voices, LANES):
+                count = min(LANES, n_voices - v0)
+                if count >= LANES_MIN and lanes_supported(a.params, v0, count):
+                    _advance_group(a, v0, count, start, stop)
+                else:
+                    for v in range(v0, v0 + count):
+                        _advance_voice(a, v, start, stop)
+        for v in range(n_voices):
+            if ctrl[v, K_PHASE] != PHASE_PLAY:
                 ctrl[v, K_PHASE_LEFT] -= stop - start
                 if ctrl[v, K_PHASE_LEFT] <= 0.0:
                     _end_phase(v, a)
-            start = stop
+        start = stop
     a_g = glob[G_A_GAIN]
     gain = glob[G_GAIN]
     gain_t = glob[G_GAIN_T]

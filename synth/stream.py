@@ -129,6 +129,10 @@ def unpack_table(t):
         cmds=_f2(t, FIELD.cmds), ring=_i1(t, FIELD.ring), stats=_i1(t, FIELD.stats),
         fbuf=_f2(t, FIELD.fbuf), sbuf=_f2(t, FIELD.sbuf), gbuf=_f2(t, FIELD.gbuf),
         vout=_f2(t, FIELD.vout), mix=_f2(t, FIELD.mix), no_diag=_f2(t, FIELD.no_diag),
+        lane_modes=_f1(t, FIELD.lane_modes), lane_consts=_f1(t, FIELD.lane_consts),
+        lane_listen=_f1(t, FIELD.lane_listen), lane_rows=_f1(t, FIELD.lane_rows),
+        lane_orders=_i1(t, FIELD.lane_orders), lane_status=_i1(t, FIELD.lane_status),
+        lane_force=_f1(t, FIELD.lane_force), lane_speed=_f1(t, FIELD.lane_speed), lane_out=_f1(t, FIELD.lane_out),
     )
 
 

@@ -1,0 +1,189 @@
+"""Bowls side by side (singingbowl.lanes) against the scalar kernel, bowl by bowl."""
+
+import numpy as np
+import pytest
+
+from singingbowl.contracts import ArrayContractError, check_lane_arrays
+from singingbowl.kernel import advance_bowl
+from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lane_sizes, scatter_lanes
+from singingbowl.layout import P_CONVECTIVE, P_MAX_ENERGY, STATUS_OK, STATUS_RESET, state_layout
+from singingbowl.rim import place_puja
+from singingbowl.synth.pool import VoicePool
+from singingbowl.synth.processor import Processor
+
+FS = 48000.0
+
+# one group of different bowls doing different things: (bowl, puja, side, force N, speed m/s)
+GROUP = [
+    ("inacio-bowl2", "soft", "external", 8.0, 0.4),
+    ("inacio-bowl3", "rigid", "external", 5.0, 0.3),
+    ("inacio-bowl2", "soft", "internal", 6.0, 0.3),  # inside: does not sing
+    ("wang-large-67", "rigid", "external", 8.0, -0.15),  # the other way round
+    ("inacio-bowl2", "soft", "external", 4.0, 0.2),  # convective terms off (below)
+    ("inacio-bowl3", "soft", "external", 0.0, 0.0),  # struck, then rings free
+    ("inacio-bowl2", "rigid", "external", 3.0, 0.5),  # unstable at once (energy limit below)
+    ("inacio-bowl2", "soft", "external", 10.0, 0.25),
+]
+
+
+def _group_pool():
+    pool = VoicePool(FS, voices=len(GROUP), max_block=16)
+    a = pool.arrays
+    n = pool.n_modes
+    for v, (bowl, puja, side, _, _) in enumerate(GROUP):
+        pool._fill_voice(v, bowl=_load(bowl), puja=_load_puja(puja), side=side)
+        place_puja(a.states[v], n, 0.0, 0.0)
+    a.params[4, P_CONVECTIVE] = 0.0
+    a.states[5, state_layout(n).zdot] = -1.0  # a strike at 1 m/s
+    a.params[6, P_MAX_ENERGY] = 1e-12
+    return pool
+
+
+def _load(name):
+    import singingbowl as sb
+
+    return sb.load_bowl(name)
+
+
+def _load_puja(name):
+    import singingbowl as sb
+
+    return sb.load_puja(name)
+
+
+def _profiles(samples):
+    """Force and speed per voice and sample: a press that eases on and a speed that
+    glides from rest, as the instrument's smoothing makes them, then a speed change."""
+    t = np.arange(samples) / FS
+    force = np.zeros((len(GROUP), samples))
+    speed = np.zeros((len(GROUP), samples))
+    for v, (_, _, _, f, s) in enumerate(GROUP):
+        force[v] = f * (1.0 - np.exp(-t / 0.01))
+        target = np.where(t < 0.15, s, 1.5 * s)
+        speed[v] = target * (1.0 - np.exp(-t / 0.03))
+    return force, speed
+
+
+def _run_scalar(pool, force, speed):
+    a = pool.arrays
+    states = a.states.copy()
+    works = a.works.copy()
+    out = np.zeros((len(GROUP), pool.n_channels, force.shape[1]))
+    status = np.zeros(len(GROUP), dtype=np.int64)
+    for v in range(len(GROUP)):
+        status[v] = advance_bowl(states[v], a.coefs[v], a.orders[v], a.params[v], force[v], speed[v], a.lis_c[v],
+                                 a.lis_s[v], out[v], a.no_diag, works[v])
+    return states, out, status
+
+
+def _run_lanes(pool, force, speed, blocks):
+    a = pool.arrays
+    n, n_ch = pool.n_modes, pool.n_channels
+    sizes = lane_sizes(n, n_ch)
+    modes, consts, listen, lane = (np.zeros(sizes[k]) for k in ("modes", "consts", "listen", "rows"))
+    orders = np.zeros(sizes["orders"], dtype=np.int64)
+    status = np.zeros(LANES, dtype=np.int64)
+    states = a.states.copy()
+    count = len(GROUP)
+    out = np.zeros((count, n_ch, force.shape[1]))
+    worst = np.zeros(count, dtype=np.int64)
+    for start, stop in blocks:
+        ns = stop - start
+        f = np.zeros((ns, LANES))
+        s = np.zeros((ns, LANES))
+        f[:, :count] = force[:, start:stop].T
+        s[:, :count] = speed[:, start:stop].T
+        o = np.zeros(ns * n_ch * LANES)
+        gather_lanes(states, a.coefs, a.orders, a.params, a.works, a.lis_c, a.lis_s, 0, count, modes, consts,
+                     listen, lane, orders)
+        args = (modes, consts, listen, lane, orders, f.ravel(), s.ravel(), o, status)
+        check_lane_arrays(*args)
+        advance_lanes(modes, consts, listen, lane, orders, 1, f.ravel(), s.ravel(), o, status)
+        scatter_lanes(modes, lane, states, 0, count)
+        out[:, :, start:stop] = o.reshape(ns, n_ch, LANES)[:, :, :count].transpose(2, 1, 0)
+        worst = np.maximum(worst, status[:count])
+    return states, out, worst
+
+
+def test_a_group_side_by_side_is_each_bowl_on_its_own():
+    """Eight different bowls, pujas, sides and gestures (a press from rest through
+    pseudo-adherence, a glide and a change of speed, a strike ringing free, a voice that
+    goes unstable): the group gives every bowl's own samples, to rounding."""
+    pool = _group_pool()
+    samples = int(0.3 * FS)
+    force, speed = _profiles(samples)
+    want_states, want, want_status = _run_scalar(pool, force, speed)
+    got_states, got, got_status = _run_lanes(pool, force, speed, [(0, samples)])
+    assert list(want_status) == list(got_status)
+    assert want_status[6] == STATUS_RESET and sum(want_status) == STATUS_RESET, "only the one meant to"
+    for v in range(len(GROUP)):
+        scale = np.abs(want[v]).max()
+        if v == 6:
+            quiet = np.flatnonzero(np.abs(want[v]).max(axis=0) > 0)[-1] + 1  # muted from here
+            assert quiet < samples // 2 and not np.any(got[v][:, quiet:]), "the unstable voice is muted"
+        else:
+            assert scale > 1e-4, f"voice {v} sounds"
+        np.testing.assert_allclose(got[v], want[v], rtol=0, atol=1e-8 * scale, err_msg=f"voice {v}")
+        np.testing.assert_allclose(got_states[v], want_states[v], rtol=0,
+                                   atol=1e-8 * np.abs(want_states[v]).max(), err_msg=f"voice {v}")
+
+
+def test_a_group_gives_the_same_samples_in_blocks_of_any_size():
+    pool = _group_pool()
+    samples = 3000
+    force, speed = _profiles(samples)
+    _, whole, _ = _run_lanes(pool, force, speed, [(0, samples)])
+    cuts = [0, 1, 64, 100, 1000, 1037, 2999, samples]
+    _, parts, _ = _run_lanes(pool, force, speed, list(zip(cuts[:-1], cuts[1:])))
+    assert np.array_equal(whole, parts)
+
+
+def test_the_lane_contract_names_the_wrong_array():
+    pool = _group_pool()
+    sizes = lane_sizes(pool.n_modes, pool.n_channels)
+    arrays = {k: np.zeros(sizes[k]) for k in ("modes", "consts", "listen", "rows")}
+    orders = np.zeros(sizes["orders"], dtype=np.int64)
+    status = np.zeros(LANES, dtype=np.int64)
+    f = np.zeros(4 * LANES)
+    good = (arrays["modes"], arrays["consts"], arrays["listen"], arrays["rows"], orders, f, f.copy(),
+            np.zeros(4 * LANES * pool.n_channels), status)
+    check_lane_arrays(*good)
+    for k, bad, name in ((0, np.zeros(3), "modes"), (5, np.zeros(4 * LANES + 1), "force"),
+                         (8, np.zeros(LANES, dtype=np.float64), "status"), (7, np.zeros(LANES), "out")):
+        args = list(good)
+        args[k] = bad
+        with pytest.raises(ArrayContractError, match=name):
+            check_lane_arrays(*args)
+
+
+def _play(voices, block, seconds=1.2):
+    """The same performance on the first voices of an instrument with ``voices``
+    voices, rendered in blocks of ``block``."""
+    p = Processor(voices=voices)
+    p.prepare(FS, 1024)
+    events = [(0, "/gain", (0.0,)), (0, "/bowl/0/force", (6.0,)), (0, "/bowl/0/press", ()),
+              (0, "/bowl/1/preset", ("inacio-bowl3", "rigid", 5.0)), (0, "/bowl/1/press", ()),
+              (12345, "/bowl/1/speed", (0.5,)), (20000, "/bowl/0/strike", (0.5,)),
+              (30001, "/bowl/1/side", ("internal",)), (41000, "/bowl/0/lift", ())]
+    total = int(seconds * FS)
+    out = np.zeros((total, p.n_channels), np.float32)
+    pos = 0
+    while pos < total:
+        n = min(block, total - pos)
+        p.process(out[pos:pos + n], [(o - pos, a, args) for (o, a, args) in events if pos <= o < pos + n])
+        pos += n
+    return out
+
+
+@pytest.mark.slow
+def test_voices_side_by_side_sound_as_voices_one_by_one():
+    """Two voices of an 8-voice instrument (a group side by side) against a
+    2-voice one (one by one): the same performance, the same sound; and the group
+    does not depend on the block size, whatever its voices' lifts and side
+    changes cut it into."""
+    one_by_one = _play(2, 512)
+    side_by_side = _play(8, 512)
+    peak = np.abs(one_by_one).max()
+    assert peak > 1e-3
+    np.testing.assert_allclose(side_by_side, one_by_one, rtol=0, atol=1e-6 * peak)
+    assert np.array_equal(_play(8, 37, seconds=0.9), side_by_side[:int(0.9 * FS)])
