@@ -322,7 +322,7 @@ def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
     ctrl[v, K_VGAIN] = g
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _advance_voice(a, v, start, stop):
     """Voice ``v`` over samples [start, stop) with the scalar kernel, into the mix."""
     status = advance_bowl(a.states[v], a.coefs[v], a.orders[v], a.params[v], a.fbuf[v, start:stop],
@@ -336,7 +336,7 @@ def _advance_voice(a, v, start, stop):
             a.mix[c, j] += a.gbuf[v, j] * a.vout[c, j]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _advance_group(a, v0, count, start, stop):
     """Voices ``v0 .. v0 + count - 1`` over samples [start, stop) side by side
     (:func:`singingbowl.lanes.advance_lanes`), into the mix in voice order."""

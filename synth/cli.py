@@ -679,11 +679,14 @@ def _compile_notice(instrument: bool) -> None:
     import singingbowl
 
     here = Path(__file__).resolve().parent
-    caches = [(Path(singingbowl.__file__).resolve().parent / "__pycache__", "kernel.advance_bowl-*.nbi")]
+    physics = Path(singingbowl.__file__).resolve().parent / "__pycache__"
+    caches = [(physics, "kernel.advance_bowl-*.nbi")]
     if instrument:
-        caches.append((here / "__pycache__", "block.render_block-*.nbi"))
+        caches += [(physics, "lanes.advance_lanes-*.nbi"), (here / "__pycache__", "block.render_block-*.nbi")]
     if not all(any(folder.glob(pattern)) for folder, pattern in caches):
-        print("singingbowl: compiling the synthesis kernels, once: about 10 s", file=sys.stderr, flush=True)
+        # measured on a 2-core machine: the kernel 7 s; the instrument's block and its voices side by side 30 s more
+        seconds = 40 if instrument else 10
+        print(f"singingbowl: compiling the synthesis kernels, once: about {seconds} s", file=sys.stderr, flush=True)
 
 
 def main(argv=None) -> int:

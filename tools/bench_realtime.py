@@ -6,11 +6,12 @@ Usage: python tools/bench_realtime.py [--seconds S] [--out docs/bench_realtime.m
    singing (Bowl 2, its playing defaults), 2000 blocks each of 64, 128 and 256
    frames, one thread: p50 and p99 per block in microseconds and as a share of
    the block's budget (frames / 48 kHz). Target (issue 10): 64 voices with p99
-   under 50 % of the budget at 128 frames.
+   under 50 % of the budget at 128 frames. Then the physics alone of 64 voices
+   side by side (``singingbowl.lanes``) against one by one, alternating.
 2. **Xruns** on a private JACK server (dummy driver, 48 kHz, period = block
    size), started as the tests start it (real-time priority where permitted):
-   first the machine's *floor* (a bare stream of one silent voice), then 8 and
-   32 voices singing, with and without a Python thread that burns CPU holding
+   first the machine's *floor* (a bare stream of one silent voice), then 8, 32
+   and 64 voices singing, with and without a Python thread that burns CPU holding
    the GIL; xruns are reported above the floor. A plain Python callback doing
    the same work (``VoicePool.render``, which needs the GIL) is the comparison.
 """
@@ -61,6 +62,50 @@ def compute_times(voices, blocksize, blocks=2000):
         pool.render(blocksize, out)
         times[k] = time.perf_counter() - t0
     return float(np.percentile(times, 50)), float(np.percentile(times, 99))
+
+
+def side_by_side_ratio(voices=64, blocksize=128, rounds=20, blocks=20):
+    """The physics alone for ``voices`` singing voices over one block: groups side by
+    side (singingbowl.lanes) against each voice on its own (singingbowl.kernel), from
+    the same states, alternating; the best of ``rounds`` for each, s per block."""
+    from singingbowl.kernel import advance_bowl
+    from singingbowl.lanes import LANES, advance_lanes, gather_lanes, scatter_lanes
+
+    pool = singing_pool(blocksize, voices)
+    out = np.zeros((blocksize, pool.n_channels), dtype=np.float32)
+    for _ in range(int(2.0 * 48000 / blocksize)):
+        pool.render(blocksize, out)
+    a = pool.arrays
+    f = a.fbuf[:, :blocksize].copy()
+    s = a.sbuf[:, :blocksize].copy()
+    vout = np.zeros((pool.n_channels, blocksize))
+    lf = np.zeros(blocksize * LANES)
+    ls = np.zeros(blocksize * LANES)
+    lo = np.zeros(blocksize * pool.n_channels * LANES)
+
+    def one_by_one():
+        for v in range(voices):
+            advance_bowl(a.states[v], a.coefs[v], a.orders[v], a.params[v], f[v], s[v], a.lis_c[v], a.lis_s[v],
+                         vout, a.no_diag, a.works[v])
+
+    def side_by_side():
+        for v0 in range(0, voices, LANES):
+            gather_lanes(a.states, a.coefs, a.orders, a.params, a.works, a.lis_c, a.lis_s, v0, LANES,
+                         a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows, a.lane_orders)
+            lf.reshape(blocksize, LANES)[:] = f[v0:v0 + LANES].T
+            ls.reshape(blocksize, LANES)[:] = s[v0:v0 + LANES].T
+            advance_lanes(a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows, a.lane_orders, 1, lf, ls, lo,
+                          a.lane_status)
+            scatter_lanes(a.lane_modes, a.lane_rows, a.states, v0, LANES)
+
+    best = {"one_by_one": np.inf, "side_by_side": np.inf}
+    for _ in range(rounds):
+        for name, fn in (("one_by_one", one_by_one), ("side_by_side", side_by_side)):
+            t0 = time.perf_counter()
+            for _ in range(blocks):
+                fn()
+            best[name] = min(best[name], (time.perf_counter() - t0) / blocks)
+    return best
 
 
 def burner(stop):
@@ -133,6 +178,9 @@ def main(argv=None):
                             "p50_budget": p50 / budget, "p99_budget": p99 / budget})
             print(f"compute {blocksize:4d} frames {voices:3d} voices  p50 {1e6 * p50:8.1f} us  p99 {1e6 * p99:8.1f} us"
                   f"  ({100 * p99 / budget:5.1f} % of the budget)", flush=True)
+    paths = side_by_side_ratio()
+    print(f"physics of 64 voices, 128 frames: one by one {1e6 * paths['one_by_one']:.0f} us, side by side "
+          f"{1e6 * paths['side_by_side']:.0f} us", flush=True)
     streams = []
     for blocksize in (64, 128, 256):
         try:
@@ -144,8 +192,9 @@ def main(argv=None):
             floor = run_compiled(blocksize, args.seconds, False, voices=1, sing=False)
             streams.append(dict(floor, blocksize=blocksize, callback="compiled (floor)", voices=1,
                                 python_load=False, above_floor=0, jack_realtime=server.realtime))
+            rows = len(streams)
             for kind, run in (("compiled", run_compiled), ("python", run_python)):
-                for voices in ((8, 32) if kind == "compiled" else (8,)):
+                for voices in ((8, 32, 64) if kind == "compiled" else (8,)):
                     for load in (False, True):
                         r = run(blocksize, args.seconds, load, voices=voices)
                         r.update(blocksize=blocksize, callback=kind, voices=voices, python_load=load,
@@ -154,6 +203,13 @@ def main(argv=None):
                         print(f"{kind:8s} {blocksize:4d} frames {voices:3d} voices load {'yes' if load else 'no ':3s} "
                               f"xruns {r['xruns']:4d} (floor {floor['xruns']})  cpu {100 * r['cpu_load']:5.1f} %",
                               flush=True)
+            # the floor again after the rows: how much it moves on its own is the rows' noise
+            again = run_compiled(blocksize, args.seconds, False, voices=1, sing=False)
+            high = max(floor["xruns"], again["xruns"])
+            for r in streams[rows:]:
+                r["above_floor"] = r["xruns"] - high
+            streams.append(dict(again, blocksize=blocksize, callback="compiled (floor, again)", voices=1,
+                                python_load=False, above_floor=0, jack_realtime=server.realtime))
         finally:
             server.stop()
     lines = ["# Real-time benchmark", "",
@@ -170,11 +226,18 @@ def main(argv=None):
         lines += ["", f"Target (issue 10): 64 voices, p99 under 50 % of the 128-frame budget: measured "
                       f"{100 * target['p99_budget']:.1f} %{'' if target['p99_budget'] < 0.5 else ' (not met)'}; "
                       f"{target['p50_us'] / 64:.1f} us per voice per block at p50."]
+    lines += ["", "The block runs its voices side by side, eight to a group (`singingbowl.lanes`: one vector "
+              "instruction for eight bowls). The physics of 64 singing voices over a 128-frame block, best of 20 "
+              f"rounds each, alternating, from the same states: one by one (`singingbowl.kernel`) "
+              f"{1e6 * paths['one_by_one']:.0f} us, side by side {1e6 * paths['side_by_side']:.0f} us: "
+              f"**{paths['one_by_one'] / paths['side_by_side']:.2f} times as fast**."]
     lines += ["", "## Xruns on a private JACK server", "",
               f"JACK dummy driver at 48 kHz, period = the block size, started as the tests start it (the server "
               f"and the callback thread at real-time priority where permitted), {args.seconds:g} s per row. The "
-              "floor is a bare stream of one silent voice: this shared machine drops the odd period whatever the "
-              "client does. 'python load' is a second Python thread burning CPU with the GIL.", "",
+              "floor is a bare stream of one silent voice, measured before and after the rows: this shared "
+              "machine drops the odd period whatever the client does, and how far the two floors differ is the "
+              "rows' noise; 'above the floor' is counted from the higher of the two. 'python load' is a second "
+              "Python thread burning CPU with the GIL.", "",
               "| callback | frames | voices | python load | xruns | above the floor | CPU load | callback thread |",
               "|---|---|---|---|---|---|---|---|"]
     for r in streams:
@@ -183,7 +246,7 @@ def main(argv=None):
     with open(args.out, "w") as fh:
         fh.write("\n".join(lines) + "\n")
     with open(os.path.splitext(args.out)[0] + ".json", "w") as fh:
-        json.dump({"compute": compute, "streams": streams}, fh, indent=2)
+        json.dump({"compute": compute, "paths_s_per_block": paths, "streams": streams}, fh, indent=2)
     print("wrote", args.out)
 
 
