@@ -79,6 +79,7 @@ from .layout import (  # noqa: E402
     D_VT,
     D_VT_CONV,
     D_Z,
+    E_REST_J,
     P_CC,
     P_CONVECTIVE,
     P_EPS,
@@ -556,6 +557,15 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 vr_th += (qb * c - qa * s) * work[W_N, i]
                 vt_th -= qa * c + qb * s
         e_modal *= 0.5
+        if 0.0 < e_modal < E_REST_J:
+            # a ring decayed to nothing: exactly at rest (layout.E_REST_J)
+            for i in range(n):
+                state[iqa + i] = 0.0
+                state[iva + i] = 0.0
+                state[iqb + i] = 0.0
+                state[ivb + i] = 0.0
+            e_modal = 0.0
+            e_kin = 0.0
         z = state[iz]
         zd = state[izd]
         delta = side * (yr - z)

@@ -64,6 +64,7 @@ from .layout import (  # noqa: E402
     C_GV,
     C_MASS,
     C_STIFF,
+    E_REST_J,
     P_CC,
     P_CONVECTIVE,
     P_EPS,
@@ -582,6 +583,22 @@ def advance_lanes(modes, consts, listen, lane, lane_orders, m_sub, force, speed,
             ob = (j * n_ch + ch) * LANES
             for k in range(nl):
                 out[ob + k] = lane[R_ACC * LANES + k]
+        n_rest = 0.0
+        for k in range(nl):
+            e_m = 0.5 * lane[R_E * LANES + k]
+            n_rest += 1.0 if (e_m > 0.0) & (e_m < E_REST_J) else 0.0
+        if n_rest > 0.0:
+            for k in range(nl):
+                e_r = 0.5 * lane[R_E * LANES + k]
+                if 0.0 < e_r < E_REST_J:
+                    # a ring decayed to nothing: exactly at rest (layout.E_REST_J)
+                    for i in range(n):
+                        mb = i * N_MODE_FIELDS * LANES + k
+                        modes[mb + M_QA * LANES] = 0.0
+                        modes[mb + M_VA * LANES] = 0.0
+                        modes[mb + M_QB * LANES] = 0.0
+                        modes[mb + M_VB * LANES] = 0.0
+                    lane[R_E * LANES + k] = 0.0
         n_bad = 0.0
         for k in range(nl):
             side_h = lane[R_SIDE * LANES + k]

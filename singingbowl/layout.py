@@ -166,6 +166,11 @@ N_DIAG = len(DIAG_NAMES)
 STATUS_OK = 0
 STATUS_RESET = 1  # the voice went unstable; it was muted and reset
 
+#: below this modal energy (J) a bowl is set exactly at rest: its rim then moves at about 1e-14 m/s,
+#: some 200 dB below a loud bowl, and a ring left to decay would otherwise reach subnormal numbers
+#: within minutes, which make every step about 15 times as slow
+E_REST_J = 1e-30
+
 
 def _compiled_layout():
     from numba import njit

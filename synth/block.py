@@ -88,6 +88,10 @@ from .sync import fence  # noqa: E402
 PHASE_PANIC = 3.0  # fading out before a reset without a load
 SILENT_J = 1e-12  # below this modal energy a voice is inaudible (rim velocity ~ 1e-5 m/s)
 QUIET_J = 1e-6  # below this a bowl is quiet enough for a press to push at once (rim velocity ~ 3 mm/s)
+#: a smoothed control (force N, speed m/s, gains) this close to its target takes it: a one-pole glide
+#: towards zero would otherwise end on a subnormal number (3.6e-321 m/s, some 22 s after a lift), and
+#: a subnormal speed or gain makes every sample's arithmetic of its voice about twice as slow
+SNAP = 1e-12
 #: a group of voices with at least this many runs side by side (singingbowl.lanes); fewer run one by one:
 #: a group of 8 lanes costs about what 3 voices cost one by one (tools/bench_realtime.py)
 LANES_MIN = 3
@@ -313,6 +317,10 @@ def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
             f += a_f * (f_target - f)
         sp += a_s * (sp_t - sp)
         g += a_g * (g_t - g)
+        # within SNAP of its target a control takes it (no subnormal tail)
+        f = f_target if abs(f_target - f) < SNAP else f
+        sp = sp_t if abs(sp_t - sp) < SNAP else sp
+        g = g_t if abs(g_t - g) < SNAP else g
         fbuf[v, j] = f
         sbuf[v, j] = sp
         gbuf[v, j] = g
@@ -427,6 +435,7 @@ def render_block(a, out, frames):
     clip = glob[G_CLIP]
     for j in range(frames):
         gain += a_g * (gain_t - gain)
+        gain = gain_t if abs(gain_t - gain) < SNAP else gain
         for c in range(n_ch):
             x = mix[c, j] * gain
             if not (x == x) or abs(x) == float("inf"):

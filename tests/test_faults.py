@@ -47,3 +47,32 @@ def test_energy_limit_mutes_then_the_voice_plays_again(bowl2):
 def test_simulate_reports_instability(bowl2):
     r = sb.simulate(bowl2, "soft", duration=0.05, state=np.full(6 * bowl2.n_modes + 4, np.nan))
     assert r.unstable and np.all(r.listener == 0)
+
+
+def test_a_ring_that_decays_to_nothing_comes_exactly_to_rest(bowl2):
+    """A strike left to ring: below layout.E_REST_J the bowl is set exactly at rest,
+    so the decay never reaches subnormal numbers (which make every step about 15
+    times as slow); until then it decays as it did."""
+    from singingbowl.layout import E_REST_J, state_layout
+
+    engine = sb.BowlEngine(bowl2, sb.load_puja("soft"), 48000.0)
+    engine.launch(1.0)
+    quiet = np.zeros(4800)
+    engine.run(quiet, quiet)  # the strike is over: the bowl rings free
+    L = state_layout(bowl2.n_modes)
+    state = engine.get_state()
+    state[:L.z] *= np.sqrt(30 * E_REST_J / engine.energy())  # 30 times the floor: about 15 dB to go
+    engine.set_state(state)
+    before, _ = engine.run(quiet, quiet)
+    assert engine.energy() > E_REST_J and np.all(np.abs(before[:, -100:]).max(axis=1) > 0)
+    modes = [engine.get_state()[:L.z]]
+    for _ in range(200):  # 20 s
+        out, _ = engine.run(quiet, quiet)
+        modes.append(engine.get_state()[:L.z])
+        if not np.any(modes[-1]):
+            break
+    assert not np.any(modes[-1]), "at rest within 20 s"
+    assert np.all(out[:, -10:] == 0.0)
+    tiny = np.finfo(np.float64).tiny
+    allvals = np.concatenate(modes)
+    assert np.all((allvals == 0.0) | (np.abs(allvals) >= tiny)), "no subnormal on the way"

@@ -182,3 +182,27 @@ def test_set_parameter_posts_validated_changes(proc):
         proc.set_parameter("force", 50.0, voice=0)
     with pytest.raises(ControlError, match="unknown parameter"):
         proc.set_parameter("colour", 1.0)
+
+
+def test_glides_end_on_their_targets_not_on_subnormal_numbers():
+    """After a lift the force and speed glide to zero: they reach it exactly (a
+    one-pole glide would stall on a subnormal number some 22 s later, which makes
+    every sample of the voice about twice as slow), and so do the gains."""
+    from singingbowl.synth import commands as C
+
+    p = Processor(voices=3)
+    p.prepare(FS, 1024)
+    for v in range(3):
+        p.process(np.zeros((0, 2), np.float32), [(0, f"/bowl/{v}/press", ())])
+    out = np.zeros((1024, 2), np.float32)
+    for _ in range(47):
+        p.process(out)
+    p.process(out, [(0, "/gain", (-80.0,))] + [(0, f"/bowl/{v}/lift", ()) for v in range(3)])
+    for _ in range(47 * 3):  # 3 s
+        p.process(out)
+    a = p.pool.arrays
+    assert np.all(a.ctrl[:3, C.K_FORCE] == 0.0) and np.all(a.ctrl[:3, C.K_SPEED] == 0.0)
+    assert a.glob[C.G_GAIN] == a.glob[C.G_GAIN_T]
+    tiny = np.finfo(np.float64).tiny
+    for name, x in (("ctrl", a.ctrl), ("glob", a.glob), ("states", a.states)):
+        assert np.all((x == 0.0) | (np.abs(x) >= tiny)), name

@@ -6,8 +6,8 @@ import pytest
 from singingbowl.contracts import ArrayContractError, check_lane_arrays
 from singingbowl.kernel import advance_bowl
 from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lane_sizes, scatter_lanes
-from singingbowl.layout import P_CONVECTIVE, P_MAX_ENERGY, STATUS_OK, STATUS_RESET, state_layout
-from singingbowl.rim import place_puja
+from singingbowl.layout import E_REST_J, P_CONVECTIVE, P_MAX_ENERGY, STATUS_RESET, state_layout
+from singingbowl.rim import modal_energy, place_puja
 from singingbowl.synth.pool import VoicePool
 from singingbowl.synth.processor import Processor
 
@@ -20,7 +20,7 @@ GROUP = [
     ("inacio-bowl2", "soft", "internal", 6.0, 0.3),  # inside: does not sing
     ("wang-large-67", "rigid", "external", 8.0, -0.15),  # the other way round
     ("inacio-bowl2", "soft", "external", 4.0, 0.2),  # convective terms off (below)
-    ("inacio-bowl3", "soft", "external", 0.0, 0.0),  # struck, then rings free
+    ("inacio-bowl3", "soft", "external", 0.0, 0.0),  # struck long ago: a ring that comes to rest
     ("inacio-bowl2", "rigid", "external", 3.0, 0.5),  # unstable at once (energy limit below)
     ("inacio-bowl2", "soft", "external", 10.0, 0.25),
 ]
@@ -34,7 +34,15 @@ def _group_pool():
         pool._fill_voice(v, bowl=_load(bowl), puja=_load_puja(puja), side=side)
         place_puja(a.states[v], n, 0.0, 0.0)
     a.params[4, P_CONVECTIVE] = 0.0
-    a.states[5, state_layout(n).zdot] = -1.0  # a strike at 1 m/s
+    # voice 5: a strike at 1 m/s, then its ring scaled down to just above the energy of rest
+    L = state_layout(n)
+    held_off = a.states[5].copy()
+    a.states[5, L.zdot] = -1.0
+    quiet = np.zeros(2400)
+    advance_bowl(a.states[5], a.coefs[5], a.orders[5], a.params[5], quiet, quiet, a.lis_c[5], a.lis_s[5],
+                 np.zeros((pool.n_channels, 2400)), a.no_diag, a.works[5])
+    a.states[5, :L.z] *= np.sqrt(1.05 * E_REST_J / modal_energy(a.states[5], a.coefs[5], n))
+    a.states[5, L.z:] = held_off[L.z:]
     a.params[6, P_MAX_ENERGY] = 1e-12
     return pool
 
@@ -107,8 +115,8 @@ def _run_lanes(pool, force, speed, blocks):
 
 def test_a_group_side_by_side_is_each_bowl_on_its_own():
     """Eight different bowls, pujas, sides and gestures (a press from rest through
-    pseudo-adherence, a glide and a change of speed, a strike ringing free, a voice that
-    goes unstable): the group gives every bowl's own samples, to rounding."""
+    pseudo-adherence, a glide and a change of speed, a ring decaying to rest, a voice
+    that goes unstable): the group gives every bowl's own samples, to rounding."""
     pool = _group_pool()
     samples = int(0.3 * FS)
     force, speed = _profiles(samples)
@@ -118,9 +126,10 @@ def test_a_group_side_by_side_is_each_bowl_on_its_own():
     assert want_status[6] == STATUS_RESET and sum(want_status) == STATUS_RESET, "only the one meant to"
     for v in range(len(GROUP)):
         scale = np.abs(want[v]).max()
-        if v == 6:
-            quiet = np.flatnonzero(np.abs(want[v]).max(axis=0) > 0)[-1] + 1  # muted from here
-            assert quiet < samples // 2 and not np.any(got[v][:, quiet:]), "the unstable voice is muted"
+        if v in (5, 6):
+            quiet = np.flatnonzero(np.abs(want[v]).max(axis=0) > 0)[-1] + 1  # silent from here
+            assert quiet < samples // 2 and not np.any(got[v][:, quiet:]), f"voice {v} falls silent"
+            assert not np.any(got_states[v][:4 * pool.n_modes]), f"voice {v} at rest"
         else:
             assert scale > 1e-4, f"voice {v} sounds"
         np.testing.assert_allclose(got[v], want[v], rtol=0, atol=1e-8 * scale, err_msg=f"voice {v}")
