@@ -187,6 +187,18 @@ def _turn_and_step(state, coef, work, L, i, fr, ft, at_end, want_diag):
     return 0.0, 0.0, 0.0, 0.0, 0.0
 
 
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _come_to_rest(state, n):
+    """The bowl's modes exactly at rest (q = v = 0), its phasors and the puja as they are.
+    Not inlined: it runs once in a ring's life, and kept out of the sample loop's code."""
+    L = state_layout_jit(n)
+    for i in range(n):
+        state[L.qa + i] = 0.0
+        state[L.va + i] = 0.0
+        state[L.qb + i] = 0.0
+        state[L.vb + i] = 0.0
+
+
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _free_puja_position(z0, zd0, force_n, pk):
     """The puja's position after a step under the player's push alone, m."""
@@ -558,12 +570,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 vt_th -= qa * c + qb * s
         e_modal *= 0.5
         if 0.0 < e_modal < E_REST_J:
-            # a ring decayed to nothing: exactly at rest (layout.E_REST_J)
-            for i in range(n):
-                state[iqa + i] = 0.0
-                state[iva + i] = 0.0
-                state[iqb + i] = 0.0
-                state[ivb + i] = 0.0
+            _come_to_rest(state, n)  # a ring decayed to nothing (layout.E_REST_J)
             e_modal = 0.0
             e_kin = 0.0
         z = state[iz]
