@@ -8,6 +8,7 @@ from singingbowl.kernel import advance_bowl
 from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lane_sizes, scatter_lanes
 from singingbowl.layout import E_REST_J, P_CONVECTIVE, P_MAX_ENERGY, STATUS_RESET, state_layout
 from singingbowl.rim import modal_energy, place_puja
+from singingbowl.model import Listener
 from singingbowl.synth.pool import VoicePool
 from singingbowl.synth.processor import Processor
 
@@ -26,8 +27,8 @@ GROUP = [
 ]
 
 
-def _group_pool():
-    pool = VoicePool(FS, voices=len(GROUP), max_block=16)
+def _group_pool(listener=None):
+    pool = VoicePool(FS, voices=len(GROUP), max_block=16, listener=listener)
     a = pool.arrays
     n = pool.n_modes
     for v, (bowl, puja, side, _, _) in enumerate(GROUP):
@@ -113,11 +114,13 @@ def _run_lanes(pool, force, speed, blocks):
     return states, out, worst
 
 
-def test_a_group_side_by_side_is_each_bowl_on_its_own():
+@pytest.mark.parametrize("azimuths", [None, (0.0, 72.0, 144.0, 216.0, 288.0)], ids=["stereo", "five"])
+def test_a_group_side_by_side_is_each_bowl_on_its_own(azimuths):
     """Eight different bowls, pujas, sides and gestures (a press from rest through
     pseudo-adherence, a glide and a change of speed, a ring decaying to rest, a voice
-    that goes unstable): the group gives every bowl's own samples, to rounding."""
-    pool = _group_pool()
+    that goes unstable): the group gives every bowl's own samples, to rounding, for
+    any number of listeners."""
+    pool = _group_pool(None if azimuths is None else Listener(azimuths_deg=azimuths))
     samples = int(0.3 * FS)
     force, speed = _profiles(samples)
     want_states, want, want_status = _run_scalar(pool, force, speed)
