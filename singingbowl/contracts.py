@@ -63,22 +63,22 @@ def check_kernel_arrays(state, coef, orders, par, force, speed, lis_c, lis_s, ou
     check_array("work", work, (N_WORK_ROWS, n), writable=True)
 
 
-def check_lane_arrays(modes, consts, listen, lane, lane_orders, force, speed, out, status) -> None:
-    """The arguments of :func:`singingbowl.lanes.advance_lanes`: one group of
-    ``LANES`` bowls with ``N = len(lane_orders) / LANES`` mode pairs and
+def check_lane_arrays(modes, consts, listen, lane, force, speed, out, status) -> None:
+    """The arguments of :func:`singingbowl.lanes.advance_lanes` (but ``m_sub``): one group of
+    ``LANES`` bowls with ``N = len(consts) / (N_MODE_CONSTS LANES)`` mode pairs and
     ``len(force) / LANES`` samples (lengths as :func:`singingbowl.lanes.lane_sizes` gives)."""
-    from .lanes import LANES, lane_sizes
+    from .lanes import LANES, N_MODE_CONSTS, lane_sizes
 
-    check_array("lane_orders", lane_orders, (None,), np.int64, contiguous=True)
-    if lane_orders.shape[0] == 0 or lane_orders.shape[0] % LANES:
-        raise ArrayContractError(f"lane_orders: expected a positive multiple of {LANES} values, got {lane_orders.shape[0]}")
-    n = lane_orders.shape[0] // LANES
+    check_array("consts", consts, (None,), contiguous=True)
+    per_mode = N_MODE_CONSTS * LANES
+    if consts.shape[0] == 0 or consts.shape[0] % per_mode:
+        raise ArrayContractError(f"consts: expected a positive multiple of {per_mode} values, got {consts.shape[0]}")
+    n = consts.shape[0] // per_mode
     check_array("listen", listen, (None,), contiguous=True)
     if listen.shape[0] == 0 or listen.shape[0] % (n * 2 * LANES):
         raise ArrayContractError(f"listen: expected channels x {n * 2 * LANES} values, got {listen.shape[0]}")
     sizes = lane_sizes(n, listen.shape[0] // (n * 2 * LANES))
     check_array("modes", modes, (sizes["modes"],), writable=True, contiguous=True)
-    check_array("consts", consts, (sizes["consts"],), contiguous=True)
     check_array("lane", lane, (sizes["rows"],), writable=True, contiguous=True)
     check_array("status", status, (LANES,), np.int64, writable=True, contiguous=True)
     check_array("force", force, (None,), contiguous=True)

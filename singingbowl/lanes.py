@@ -109,7 +109,7 @@ N_MODE_CONSTS = 18
 # per lane: lane[R_* * LANES + lane]
 (
     # parameters (from singingbowl.layout's P_* and derived as the scalar kernel derives them)
-    R_SIDE, R_H, R_INV_H, R_HH2M, R_KAPPA, R_KC, R_CC, R_MU_A, R_MUS, R_MUD, R_EPS, R_V0, R_INV_V0, R_MASS,
+    R_SIDE, R_H, R_INV_H, R_HH2M, R_KAPPA, R_KC, R_CC, R_MU_A, R_MUS, R_MUD, R_EPS, R_INV_V0, R_MASS,
     R_INV_MP, R_MAX_ENERGY, R_HAND_GAP, R_RADIUS, R_CONV, R_SPLIT, R_SRR_C, R_STT_C,
     # state (StateLayout's z, zdot, cos_c, sin_c)
     R_Z, R_ZD, R_CC_C, R_SC_C,
@@ -117,15 +117,14 @@ N_MODE_CONSTS = 18
     R_FORCE, R_SPEED, R_DTHETA, R_LAST_DTHETA, R_CD, R_SD, R_CDN, R_SDN,
     R_YR0, R_YT0, R_YR0P, R_YT0P, R_HYR1, R_HYT1, R_SRR, R_STT, R_SRT,
     R_ALPHA, R_BETA, R_AW, R_BW, R_EXP_ARG, R_EXP, R_SLOW, R_FR, R_FT, R_ZHAT, R_E, R_ACC, R_DEAD,
-) = range(56)
-N_LANE_ROWS = 56
+) = range(55)
+N_LANE_ROWS = 55
 
 
 def lane_sizes(n_modes: int, channels: int) -> dict:
     """Lengths of one group's flat arrays for ``n_modes`` pairs and ``channels`` listeners."""
     return {"modes": n_modes * N_MODE_FIELDS * LANES, "consts": n_modes * N_MODE_CONSTS * LANES,
-            "listen": n_modes * channels * 2 * LANES, "rows": N_LANE_ROWS * LANES,
-            "orders": n_modes * LANES, "status": LANES}
+            "listen": n_modes * channels * 2 * LANES, "rows": N_LANE_ROWS * LANES, "status": LANES}
 
 
 @njit(cache=True, error_model="numpy")
@@ -139,8 +138,7 @@ def lanes_supported(params, v0, count):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def gather_lanes(states, coefs, orders, params, works, lis_c, lis_s, v0, count, modes, consts, listen, lane,
-                 lane_orders):
+def gather_lanes(states, coefs, orders, params, works, lis_c, lis_s, v0, count, modes, consts, listen, lane):
     """Voices ``v0 .. v0 + count - 1`` of the instrument's voice-major arrays
     (:data:`singingbowl.synth.arrays.BLOCK_ARRAYS`) into lanes ``0 .. count - 1``
     of a group; the other lanes are inert (no modes, the puja a metre off the rim)."""
@@ -163,7 +161,6 @@ def gather_lanes(states, coefs, orders, params, works, lis_c, lis_s, v0, count, 
         lane[R_MUS * LANES + k] = par[P_MUS]
         lane[R_MUD * LANES + k] = par[P_MUD]
         lane[R_EPS * LANES + k] = par[P_EPS]
-        lane[R_V0 * LANES + k] = par[P_V0]
         lane[R_INV_V0 * LANES + k] = 1.0 / par[P_V0]
         lane[R_MASS * LANES + k] = par[P_MASS]
         lane[R_INV_MP * LANES + k] = 1.0 / par[P_MASS]
@@ -187,7 +184,6 @@ def gather_lanes(states, coefs, orders, params, works, lis_c, lis_s, v0, count, 
                 listen[lb + LANES] = lis_s[v, ch, i] if real else 0.0
             inv = works[v, W_INV_N, i] if real else 1.0 / (i + 1)
             consts[kb + K_INV_N * LANES] = inv
-            lane_orders[i * LANES + k] = orders[v, i] if real else i + 1
             consts[kb + K_GAP * LANES] = (orders[v, i] - (orders[v, i - 1] if i > 0 else 0)) if real else 1.0
             if real:
                 modes[mb + M_QA * LANES] = st[L.qa + i]
@@ -262,7 +258,7 @@ def _reset_lane(modes, lane, n, k):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", nogil=True)
-def advance_lanes(modes, consts, listen, lane, lane_orders, m_sub, force, speed, out, status):
+def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status):
     """Advance a group of :data:`LANES` bowls over ``force.shape[0] // LANES`` samples.
 
     The sizes are a contract that compiled code does not check
@@ -274,8 +270,6 @@ def advance_lanes(modes, consts, listen, lane, lane_orders, m_sub, force, speed,
     modes, consts, listen, lane : np.ndarray [dtype=float64]
         The group's bowls in the layout of the module docstring (from
         :func:`gather_lanes`); ``modes`` and ``lane`` are updated.
-    lane_orders : np.ndarray [shape=(N * LANES,), dtype=int64]
-        Circumferential orders, ascending per lane (``consts`` holds their gaps).
     m_sub : int
         Sub-steps per sample, the same for every lane.
     force, speed : np.ndarray [shape=(S * LANES,)]
@@ -287,7 +281,7 @@ def advance_lanes(modes, consts, listen, lane, lane_orders, m_sub, force, speed,
         (reset to rest, silent for the rest of the block).
     """
     nl = status.shape[0]  # == LANES; read at run time so that the lane loops stay loops
-    n = lane_orders.shape[0] // LANES
+    n = consts.shape[0] // (N_MODE_CONSTS * LANES)
     n_samples = force.shape[0] // LANES
     n_ch = listen.shape[0] // (n * 2 * LANES)
     split = False

@@ -66,7 +66,6 @@ BLOCK_ARRAYS = (
     ("lane_consts", np.float64, ("lane_consts",), "scratch: a group's exact-step coefficients, m, k, 1/n"),
     ("lane_listen", np.float64, ("lane_listen",), "scratch: a group's listener weights"),
     ("lane_rows", np.float64, ("lane_rows",), "scratch: a group's parameters, puja state and per-step scalars"),
-    ("lane_orders", np.int64, ("lane_orders",), "scratch: a group's orders"),
     ("lane_status", np.int64, ("lanes",), "scratch: a group's kernel status per lane"),
     ("lane_force", np.float64, ("lane_samples",), "scratch: a group's force per sample and lane, N"),
     ("lane_speed", np.float64, ("lane_samples",), "scratch: a group's speed per sample and lane, m/s"),

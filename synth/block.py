@@ -351,13 +351,13 @@ def _advance_group(a, v0, count, start, stop):
     ns = stop - start
     n_ch = a.mix.shape[0]
     gather_lanes(a.states, a.coefs, a.orders, a.params, a.works, a.lis_c, a.lis_s, v0, count, a.lane_modes,
-                 a.lane_consts, a.lane_listen, a.lane_rows, a.lane_orders)
+                 a.lane_consts, a.lane_listen, a.lane_rows)
     force, speed = a.lane_force, a.lane_speed
     for k in range(LANES):
         for j in range(ns):
             force[j * LANES + k] = a.fbuf[v0 + k, start + j] if k < count else 0.0
             speed[j * LANES + k] = a.sbuf[v0 + k, start + j] if k < count else 0.0
-    advance_lanes(a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows, a.lane_orders,
+    advance_lanes(a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows,
                   int(a.params[v0, P_SUBSTEPS]), force[:ns * LANES], speed[:ns * LANES],
                   a.lane_out[:ns * n_ch * LANES], a.lane_status)
     scatter_lanes(a.lane_modes, a.lane_rows, a.states, v0, count)

@@ -131,7 +131,7 @@ def unpack_table(t):
         vout=_f2(t, FIELD.vout), mix=_f2(t, FIELD.mix), no_diag=_f2(t, FIELD.no_diag),
         lane_modes=_f1(t, FIELD.lane_modes), lane_consts=_f1(t, FIELD.lane_consts),
         lane_listen=_f1(t, FIELD.lane_listen), lane_rows=_f1(t, FIELD.lane_rows),
-        lane_orders=_i1(t, FIELD.lane_orders), lane_status=_i1(t, FIELD.lane_status),
+        lane_status=_i1(t, FIELD.lane_status),
         lane_force=_f1(t, FIELD.lane_force), lane_speed=_f1(t, FIELD.lane_speed), lane_out=_f1(t, FIELD.lane_out),
     )
 

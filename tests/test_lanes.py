@@ -90,7 +90,6 @@ def _run_lanes(pool, force, speed, blocks):
     n, n_ch = pool.n_modes, pool.n_channels
     sizes = lane_sizes(n, n_ch)
     modes, consts, listen, lane = (np.zeros(sizes[k]) for k in ("modes", "consts", "listen", "rows"))
-    orders = np.zeros(sizes["orders"], dtype=np.int64)
     status = np.zeros(LANES, dtype=np.int64)
     states = a.states.copy()
     count = len(GROUP)
@@ -104,10 +103,9 @@ def _run_lanes(pool, force, speed, blocks):
         s[:, :count] = speed[:, start:stop].T
         o = np.zeros(ns * n_ch * LANES)
         gather_lanes(states, a.coefs, a.orders, a.params, a.works, a.lis_c, a.lis_s, 0, count, modes, consts,
-                     listen, lane, orders)
-        args = (modes, consts, listen, lane, orders, f.ravel(), s.ravel(), o, status)
-        check_lane_arrays(*args)
-        advance_lanes(modes, consts, listen, lane, orders, 1, f.ravel(), s.ravel(), o, status)
+                     listen, lane)
+        check_lane_arrays(modes, consts, listen, lane, f.ravel(), s.ravel(), o, status)
+        advance_lanes(modes, consts, listen, lane, 1, f.ravel(), s.ravel(), o, status)
         scatter_lanes(modes, lane, states, 0, count)
         out[:, :, start:stop] = o.reshape(ns, n_ch, LANES)[:, :, :count].transpose(2, 1, 0)
         worst = np.maximum(worst, status[:count])
@@ -154,14 +152,13 @@ def test_the_lane_contract_names_the_wrong_array():
     pool = _group_pool()
     sizes = lane_sizes(pool.n_modes, pool.n_channels)
     arrays = {k: np.zeros(sizes[k]) for k in ("modes", "consts", "listen", "rows")}
-    orders = np.zeros(sizes["orders"], dtype=np.int64)
     status = np.zeros(LANES, dtype=np.int64)
     f = np.zeros(4 * LANES)
-    good = (arrays["modes"], arrays["consts"], arrays["listen"], arrays["rows"], orders, f, f.copy(),
+    good = (arrays["modes"], arrays["consts"], arrays["listen"], arrays["rows"], f, f.copy(),
             np.zeros(4 * LANES * pool.n_channels), status)
     check_lane_arrays(*good)
-    for k, bad, name in ((0, np.zeros(3), "modes"), (5, np.zeros(4 * LANES + 1), "force"),
-                         (8, np.zeros(LANES, dtype=np.float64), "status"), (7, np.zeros(LANES), "out")):
+    for k, bad, name in ((0, np.zeros(3), "modes"), (1, np.zeros(7), "consts"), (4, np.zeros(4 * LANES + 1), "force"),
+                         (7, np.zeros(LANES, dtype=np.float64), "status"), (6, np.zeros(LANES), "out")):
         args = list(good)
         args[k] = bad
         with pytest.raises(ArrayContractError, match=name):

@@ -91,10 +91,10 @@ def side_by_side_ratio(voices=64, blocksize=128, rounds=20, blocks=20):
     def side_by_side():
         for v0 in range(0, voices, LANES):
             gather_lanes(a.states, a.coefs, a.orders, a.params, a.works, a.lis_c, a.lis_s, v0, LANES,
-                         a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows, a.lane_orders)
+                         a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows)
             lf.reshape(blocksize, LANES)[:] = f[v0:v0 + LANES].T
             ls.reshape(blocksize, LANES)[:] = s[v0:v0 + LANES].T
-            advance_lanes(a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows, a.lane_orders, 1, lf, ls, lo,
+            advance_lanes(a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows, 1, lf, ls, lo,
                           a.lane_status)
             scatter_lanes(a.lane_modes, a.lane_rows, a.states, v0, LANES)
 
