@@ -241,6 +241,12 @@ def scatter_lanes(modes, lane, states, v0, count):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _turned(c, s, cd, sd):
+    """The phasor ``(c, s)`` turned by ``(cd, sd)``: the scalar kernel's complex product, term for term."""
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _reset_lane(modes, lane, n, k):
     """Lane ``k`` at rest, puja at Z = 0, contact angle 0 (rim.reset_state)."""
     for i in range(n):
@@ -362,10 +368,7 @@ def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status)
                     vb = modes[mb + M_VB * LANES + k]
                     c0 = modes[mb + M_CN * LANES + k]
                     s0 = modes[mb + M_SN * LANES + k]
-                    cdn = modes[mb + M_CD * LANES + k]
-                    sdn = modes[mb + M_SD * LANES + k]
-                    c1 = c0 * cdn - s0 * sdn
-                    s1 = s0 * cdn + c0 * sdn
+                    c1, s1 = _turned(c0, s0, modes[mb + M_CD * LANES + k], modes[mb + M_SD * LANES + k])
                     inv = consts[kb + K_INV_N * LANES + k]
                     hqa = consts[kb + K_A_A * LANES + k] * qa + consts[kb + K_A_B * LANES + k] * va
                     hqb = consts[kb + K_B_A * LANES + k] * qb + consts[kb + K_B_B * LANES + k] * vb
@@ -379,16 +382,14 @@ def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status)
                         qb_f = modes[mb + M_QB * LANES + k]
                         c0_f = modes[mb + M_CN * LANES + k]
                         s0_f = modes[mb + M_SN * LANES + k]
-                        c1_f = c0_f * modes[mb + M_CD * LANES + k] - s0_f * modes[mb + M_SD * LANES + k]
-                        s1_f = s0_f * modes[mb + M_CD * LANES + k] + c0_f * modes[mb + M_SD * LANES + k]
+                        c1_f, s1_f = _turned(c0_f, s0_f, modes[mb + M_CD * LANES + k], modes[mb + M_SD * LANES + k])
                         lane[R_YR0P * LANES + k] += qa_f * c1_f + qb_f * s1_f
                         lane[R_YT0P * LANES + k] += (qb_f * c1_f - qa_f * s1_f) * consts[kb + K_INV_N * LANES + k]
                 if split:
                     for k in range(nl):
                         c0_s = modes[mb + M_CN * LANES + k]
                         s0_s = modes[mb + M_SN * LANES + k]
-                        c1_s = c0_s * modes[mb + M_CD * LANES + k] - s0_s * modes[mb + M_SD * LANES + k]
-                        s1_s = s0_s * modes[mb + M_CD * LANES + k] + c0_s * modes[mb + M_SD * LANES + k]
+                        c1_s, s1_s = _turned(c0_s, s0_s, modes[mb + M_CD * LANES + k], modes[mb + M_SD * LANES + k])
                         inv_s = consts[kb + K_INV_N * LANES + k]
                         ga = consts[kb + K_A_G * LANES + k]
                         gb = consts[kb + K_B_G * LANES + k]
@@ -501,10 +502,7 @@ def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status)
                 for k in range(nl):
                     c0_t = modes[mb + M_CN * LANES + k]
                     s0_t = modes[mb + M_SN * LANES + k]
-                    cd_t = modes[mb + M_CD * LANES + k]
-                    sd_t = modes[mb + M_SD * LANES + k]
-                    c1_t = c0_t * cd_t - s0_t * sd_t
-                    s1_t = s0_t * cd_t + c0_t * sd_t
+                    c1_t, s1_t = _turned(c0_t, s0_t, modes[mb + M_CD * LANES + k], modes[mb + M_SD * LANES + k])
                     modes[mb + M_CN * LANES + k] = c1_t
                     modes[mb + M_SN * LANES + k] = s1_t
                     inv_t = consts[kb + K_INV_N * LANES + k]
