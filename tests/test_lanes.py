@@ -165,15 +165,16 @@ def test_the_lane_contract_names_the_wrong_array():
             check_lane_arrays(*args)
 
 
-def _play(voices, block, seconds=1.2):
-    """The same performance on the first voices of an instrument with ``voices``
-    voices, rendered in blocks of ``block``."""
+def _play(voices, block, seconds=1.2, first=0):
+    """The same performance on voices ``first`` and ``first + 1`` of an instrument
+    with ``voices`` voices, rendered in blocks of ``block``."""
     p = Processor(voices=voices)
     p.prepare(FS, 1024)
-    events = [(0, "/gain", (0.0,)), (0, "/bowl/0/force", (6.0,)), (0, "/bowl/0/press", ()),
-              (0, "/bowl/1/preset", ("inacio-bowl3", "rigid", 5.0)), (0, "/bowl/1/press", ()),
-              (12345, "/bowl/1/speed", (0.5,)), (20000, "/bowl/0/strike", (0.5,)),
-              (30001, "/bowl/1/side", ("internal",)), (41000, "/bowl/0/lift", ())]
+    a, b = first, first + 1
+    events = [(0, "/gain", (0.0,)), (0, f"/bowl/{a}/force", (6.0,)), (0, f"/bowl/{a}/press", ()),
+              (0, f"/bowl/{b}/preset", ("inacio-bowl3", "rigid", 5.0)), (0, f"/bowl/{b}/press", ()),
+              (12345, f"/bowl/{b}/speed", (0.5,)), (20000, f"/bowl/{a}/strike", (0.5,)),
+              (30001, f"/bowl/{b}/side", ("internal",)), (41000, f"/bowl/{a}/lift", ())]
     total = int(seconds * FS)
     out = np.zeros((total, p.n_channels), np.float32)
     pos = 0
@@ -186,7 +187,8 @@ def _play(voices, block, seconds=1.2):
 
 @pytest.mark.slow
 def test_voices_side_by_side_sound_as_voices_one_by_one():
-    """Two voices of an 8-voice instrument (a group side by side) against a
+    """Two voices of an 8-voice instrument (a group side by side), and of a
+    12-voice one's second group (four voices and four empty lanes), against a
     2-voice one (one by one): the same performance, the same sound; and the group
     does not depend on the block size, whatever its voices' lifts and side
     changes cut it into."""
@@ -195,4 +197,5 @@ def test_voices_side_by_side_sound_as_voices_one_by_one():
     peak = np.abs(one_by_one).max()
     assert peak > 1e-3
     np.testing.assert_allclose(side_by_side, one_by_one, rtol=0, atol=1e-6 * peak)
+    np.testing.assert_allclose(_play(12, 512, first=8), one_by_one, rtol=0, atol=1e-6 * peak)
     assert np.array_equal(_play(8, 37, seconds=0.9), side_by_side[:int(0.9 * FS)])
