@@ -33,7 +33,7 @@ import math  # noqa: E402
 
 from singingbowl.kernel import advance_bowl  # noqa: E402
 from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lanes_supported, scatter_lanes  # noqa: E402
-from singingbowl.layout import P_SIDE, P_SUBSTEPS, STATUS_OK  # noqa: E402
+from singingbowl.layout import P_HAND_GAP, P_SIDE, P_SUBSTEPS, STATUS_OK, state_layout_jit  # noqa: E402
 from singingbowl.rim import modal_energy, place_puja, reset_state, rim_velocity, set_contact_angle  # noqa: E402
 
 from .commands import (  # noqa: E402
@@ -330,6 +330,40 @@ def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
     ctrl[v, K_VGAIN] = g
 
 
+@njit(cache=True, error_model="numpy")
+def _voice_idle(a, v, start, stop):
+    """True when stepping voice ``v`` over samples [start, stop) would change nothing:
+    its modes exactly at rest, its puja still, off the rim and within the hand's gap,
+    no push and no speed, and its phasors where their renormalisation leaves them. A
+    step would then give back the same state (to the sign of its zeros) and silence,
+    so the block skips it: a silent voice costs next to nothing."""
+    for j in range(start, stop):
+        if a.fbuf[v, j] != 0.0 or a.sbuf[v, j] != 0.0:
+            return False
+    st = a.states[v]
+    n = a.orders.shape[1]
+    L = state_layout_jit(n)
+    for k in range(L.z):  # q_A, v_A, q_B, v_B
+        if st[k] != 0.0:
+            return False
+    z_out = a.params[v, P_SIDE] * st[L.z]
+    gap = a.params[v, P_HAND_GAP]
+    if st[L.zdot] != 0.0 or not z_out > 0.0 or (gap > 0.0 and z_out > gap):
+        return False
+    ct = st[L.cos_c]
+    sc = st[L.sin_c]
+    norm = 1.0 / math.sqrt(ct * ct + sc * sc)
+    if ct * norm != ct or sc * norm != sc:
+        return False
+    for i in range(n):
+        c = st[L.cos_n + i]
+        s = st[L.sin_n + i]
+        fix = 1.5 - 0.5 * (c * c + s * s)
+        if c * fix != c or s * fix != s:
+            return False
+    return True
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _advance_voice(a, v, start, stop):
     """Voice ``v`` over samples [start, stop) with the scalar kernel, into the mix."""
@@ -419,10 +453,15 @@ def render_block(a, out, frames):
             for v0 in range(0, n_voices, LANES):
                 count = min(LANES, n_voices - v0)
                 if count >= LANES_MIN and lanes_supported(a.params, v0, count):
-                    _advance_group(a, v0, count, start, stop)
+                    busy = False
+                    for v in range(v0, v0 + count):
+                        busy = busy or not _voice_idle(a, v, start, stop)
+                    if busy:
+                        _advance_group(a, v0, count, start, stop)
                 else:
                     for v in range(v0, v0 + count):
-                        _advance_voice(a, v, start, stop)
+                        if not _voice_idle(a, v, start, stop):
+                            _advance_voice(a, v, start, stop)
         for v in range(n_voices):
             if ctrl[v, K_PHASE] != PHASE_PLAY:
                 ctrl[v, K_PHASE_LEFT] -= stop - start

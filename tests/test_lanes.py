@@ -165,9 +165,9 @@ def test_the_lane_contract_names_the_wrong_array():
             check_lane_arrays(*args)
 
 
-def _play(voices, block, seconds=1.2, first=0):
+def _play(voices, block, seconds=1.2, first=0, delay=0):
     """The same performance on voices ``first`` and ``first + 1`` of an instrument
-    with ``voices`` voices, rendered in blocks of ``block``."""
+    with ``voices`` voices, ``delay`` samples in, rendered in blocks of ``block``."""
     p = Processor(voices=voices)
     p.prepare(FS, 1024)
     a, b = first, first + 1
@@ -175,6 +175,7 @@ def _play(voices, block, seconds=1.2, first=0):
               (0, f"/bowl/{b}/preset", ("inacio-bowl3", "rigid", 5.0)), (0, f"/bowl/{b}/press", ()),
               (12345, f"/bowl/{b}/speed", (0.5,)), (20000, f"/bowl/{a}/strike", (0.5,)),
               (30001, f"/bowl/{b}/side", ("internal",)), (41000, f"/bowl/{a}/lift", ())]
+    events = events[:1] + [(o + delay, addr, args) for (o, addr, args) in events[1:]]
     total = int(seconds * FS)
     out = np.zeros((total, p.n_channels), np.float32)
     pos = 0
@@ -199,3 +200,16 @@ def test_voices_side_by_side_sound_as_voices_one_by_one():
     np.testing.assert_allclose(side_by_side, one_by_one, rtol=0, atol=1e-6 * peak)
     np.testing.assert_allclose(_play(12, 512, first=8), one_by_one, rtol=0, atol=1e-6 * peak)
     assert np.array_equal(_play(8, 37, seconds=0.9), side_by_side[:int(0.9 * FS)])
+
+
+def test_a_silent_group_wakes_as_it_would():
+    """A group whose voices are all at rest is not stepped (only its phasors are
+    renormalised; what that saves: tools/bench_realtime.py): its voices then start
+    from exactly where a stepped group would have them, in blocks of any size."""
+    delay = 14000
+    one_by_one = _play(2, 512, first=0, delay=delay)
+    woken = _play(16, 512, first=8, delay=delay)
+    peak = np.abs(one_by_one).max()
+    assert not np.any(one_by_one[:delay]) and peak > 1e-3
+    np.testing.assert_allclose(woken, one_by_one, rtol=0, atol=1e-6 * peak)
+    assert np.array_equal(_play(16, 37, seconds=0.9, first=8, delay=delay), woken[:int(0.9 * FS)])

@@ -6,8 +6,9 @@ Usage: python tools/bench_realtime.py [--seconds S] [--out docs/bench_realtime.m
    singing (Bowl 2, its playing defaults), 2000 blocks each of 64, 128 and 256
    frames, one thread: p50 and p99 per block in microseconds and as a share of
    the block's budget (frames / 48 kHz). Target (issue 10): 64 voices with p99
-   under 50 % of the budget at 128 frames. Then the physics alone of 64 voices
-   side by side (``singingbowl.lanes``) against one by one, alternating.
+   under 50 % of the budget at 128 frames. Then 64 voices of which 0, 8 or 32
+   sing, and the physics alone of 64 voices side by side (``singingbowl.lanes``)
+   against one by one, alternating.
 2. **Xruns** on a private JACK server (dummy driver, 48 kHz, period = block
    size), started as the tests start it (real-time priority where permitted):
    first the machine's *floor* (a bare stream of one silent voice), then 8, 32
@@ -35,13 +36,14 @@ from singingbowl.synth.processor import Processor  # noqa: E402
 
 
 def singing_processor(voices, blocksize, sing=True):
+    """An instrument of ``voices`` voices; ``sing``: all of them rub (True), none (False),
+    or the first ``sing`` of them."""
     proc = Processor(voices=voices)
     proc.prepare(48000.0, max(1024, blocksize), live=True)
     proc.send("/gain", -14.0 - 10 * np.log10(max(voices, 1) / 8))
     proc.pool.glob[C.G_GAIN] = proc.pool.glob[C.G_GAIN_T]
-    if sing:
-        for v in range(voices):
-            proc.send(f"/bowl/{v}/press")
+    for v in range(voices if sing is True else int(sing)):
+        proc.send(f"/bowl/{v}/press")
     proc.pool.render(0)
     return proc
 
@@ -50,9 +52,10 @@ def singing_pool(blocksize, voices=8, sing=True):
     return singing_processor(voices, blocksize, sing).pool
 
 
-def compute_times(voices, blocksize, blocks=2000):
-    """p50 and p99 of the block's compute time, s, for ``voices`` singing voices."""
-    pool = singing_pool(blocksize, voices)
+def compute_times(voices, blocksize, blocks=2000, singing=None):
+    """p50 and p99 of the block's compute time, s, for ``voices`` voices of which
+    ``singing`` (default: all) sing and the others are silent."""
+    pool = singing_pool(blocksize, voices, sing=voices if singing is None else singing)
     out = np.zeros((blocksize, pool.n_channels), dtype=np.float32)
     for _ in range(int(1.0 * 48000 / blocksize)):  # one second to sing first
         pool.render(blocksize, out)
@@ -178,6 +181,12 @@ def main(argv=None):
                             "p50_budget": p50 / budget, "p99_budget": p99 / budget})
             print(f"compute {blocksize:4d} frames {voices:3d} voices  p50 {1e6 * p50:8.1f} us  p99 {1e6 * p99:8.1f} us"
                   f"  ({100 * p99 / budget:5.1f} % of the budget)", flush=True)
+    partial = []
+    for singing in (0, 8, 32):
+        p50, p99 = compute_times(64, 128, singing=singing)
+        partial.append({"voices": 64, "singing": singing, "p50_us": 1e6 * p50, "p99_us": 1e6 * p99})
+        print(f"compute  128 frames  64 voices, {singing:2d} singing  p50 {1e6 * p50:8.1f} us  p99 {1e6 * p99:8.1f} us",
+              flush=True)
     paths = side_by_side_ratio()
     print(f"physics of 64 voices, 128 frames: one by one {1e6 * paths['one_by_one']:.0f} us, side by side "
           f"{1e6 * paths['side_by_side']:.0f} us", flush=True)
@@ -226,6 +235,12 @@ def main(argv=None):
         lines += ["", f"Target (issue 10): 64 voices, p99 under 50 % of the 128-frame budget: measured "
                       f"{100 * target['p99_budget']:.1f} %{'' if target['p99_budget'] < 0.5 else ' (not met)'}; "
                       f"{target['p50_us'] / 64:.1f} us per voice per block at p50."]
+    full = next((r for r in compute if r["blocksize"] == 128 and r["voices"] == 64), None)
+    lines += ["", "64 voices at 128 frames of which only some sing (the others silent, never played): a group of "
+              "eight silent voices is not stepped, only its phasors are renormalised.", "",
+              "| singing | p50 us | p99 us |", "|---|---|---|"]
+    for r in partial + ([{"singing": 64, **full}] if full else []):
+        lines.append(f"| {r['singing']} | {r['p50_us']:.0f} | {r['p99_us']:.0f} |")
     lines += ["", "The block runs its voices side by side, eight to a group (`singingbowl.lanes`: one vector "
               "instruction for eight bowls). The physics of 64 singing voices over a 128-frame block, best of 20 "
               f"rounds each, alternating, from the same states: one by one (`singingbowl.kernel`) "
@@ -246,7 +261,8 @@ def main(argv=None):
     with open(args.out, "w") as fh:
         fh.write("\n".join(lines) + "\n")
     with open(os.path.splitext(args.out)[0] + ".json", "w") as fh:
-        json.dump({"compute": compute, "paths_s_per_block": paths, "streams": streams}, fh, indent=2)
+        json.dump({"compute": compute, "partly_singing": partial, "paths_s_per_block": paths, "streams": streams},
+                  fh, indent=2)
     print("wrote", args.out)
 
 
