@@ -236,8 +236,8 @@ def main(argv=None):
                       f"{100 * target['p99_budget']:.1f} %{'' if target['p99_budget'] < 0.5 else ' (not met)'}; "
                       f"{target['p50_us'] / 64:.1f} us per voice per block at p50."]
     full = next((r for r in compute if r["blocksize"] == 128 and r["voices"] == 64), None)
-    lines += ["", "64 voices at 128 frames of which only some sing (the others silent, never played): a group of "
-              "eight silent voices is not stepped, only its phasors are renormalised.", "",
+    lines += ["", "64 voices at 128 frames of which only some sing (the others silent, never played): the block "
+              "skips a silent voice, whose step would change nothing.", "",
               "| singing | p50 us | p99 us |", "|---|---|---|"]
     for r in partial + ([{"singing": 64, **full}] if full else []):
         lines.append(f"| {r['singing']} | {r['p50_us']:.0f} | {r['p99_us']:.0f} |")
