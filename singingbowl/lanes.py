@@ -37,9 +37,7 @@ through :func:`singingbowl.friction.solve_contact_friction`, a turn over
 muted and held at rest for the rest of the block (``status[lane]``), as the
 scalar kernel does. A change of speed (every sample while a speed glides)
 renews the per-order rotations for all lanes at once, by the scalar kernel's
-recurrence. A group whose bowls are all exactly at rest, their pujas still and
-off the rim (a group of silent voices), costs only the renormalisation of its
-phasors: a step would give back the same state, to the sign of its zeros.
+recurrence.
 
 Only the implicit scheme without diagnostics, with one sub-step count for the
 group (the live setting): :func:`lanes_supported` says whether bowls qualify.
@@ -298,7 +296,6 @@ def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status)
         status[k] = STATUS_OK
         lane[R_DEAD * LANES + k] = 0.0
         lane[R_LAST_DTHETA * LANES + k] = math.nan
-        lane[R_E * LANES + k] = 1.0  # not known to be at rest: the first sample is stepped
         split = split or lane[R_SPLIT * LANES + k] != 0.0
         need_fixed = need_fixed or lane[R_CONV * LANES + k] == 0.0
     any_dead = False
@@ -349,36 +346,6 @@ def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status)
                 for k in range(nl):
                     modes[mb + M_CD * LANES + k] = lane[R_CDN * LANES + k]
                     modes[mb + M_SD * LANES + k] = lane[R_SDN * LANES + k]
-        n_busy = 0.0
-        for k in range(nl):
-            z_out = lane[R_SIDE * LANES + k] * lane[R_Z * LANES + k]  # > 0: off the rim
-            gap_r = lane[R_HAND_GAP * LANES + k]
-            idle = ((lane[R_E * LANES + k] == 0.0) & (lane[R_FORCE * LANES + k] == 0.0)
-                    & (lane[R_SPEED * LANES + k] == 0.0) & (lane[R_ZD * LANES + k] == 0.0) & (z_out > 0.0)
-                    & ((gap_r <= 0.0) | (z_out <= gap_r)))
-            n_busy += 0.0 if idle else 1.0
-        if n_busy == 0.0:
-            # every bowl of the group exactly at rest (no energy) and its puja still, off the
-            # rim, unpushed: a step gives back the same state (to the sign of its zeros) and
-            # silence, and only renormalises the phasors (rounding): do just that
-            for k in range(nl):
-                ct_i = lane[R_CC_C * LANES + k]
-                st_i = lane[R_SC_C * LANES + k]
-                norm_i = 1.0 / math.sqrt(ct_i * ct_i + st_i * st_i)
-                lane[R_CC_C * LANES + k] = ct_i * norm_i
-                lane[R_SC_C * LANES + k] = st_i * norm_i
-            for i in range(n):
-                mb = i * N_MODE_FIELDS * LANES
-                for k in range(nl):
-                    c_i = modes[mb + M_CN * LANES + k]
-                    s_i = modes[mb + M_SN * LANES + k]
-                    fix_i = 1.5 - 0.5 * (c_i * c_i + s_i * s_i)
-                    modes[mb + M_CN * LANES + k] = c_i * fix_i
-                    modes[mb + M_SN * LANES + k] = s_i * fix_i
-            for ch in range(n_ch):
-                for k in range(nl):
-                    out[(j * n_ch + ch) * LANES + k] = 0.0
-            continue
         for _ in range(m_sub):
             # 1. the rim at the contact before the step, the free step, the compliances
             for k in range(nl):

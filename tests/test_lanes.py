@@ -203,9 +203,9 @@ def test_voices_side_by_side_sound_as_voices_one_by_one():
 
 
 def test_a_silent_group_wakes_as_it_would():
-    """A group whose voices are all at rest is not stepped (only its phasors are
-    renormalised; what that saves: tools/bench_realtime.py): its voices then start
-    from exactly where a stepped group would have them, in blocks of any size."""
+    """A group whose voices are all at rest is not stepped (what that saves:
+    tools/bench_realtime.py): its voices then start from exactly where a stepped
+    group would have them, in blocks of any size."""
     delay = 14000
     one_by_one = _play(2, 512, first=0, delay=delay)
     woken = _play(16, 512, first=8, delay=delay)
