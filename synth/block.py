@@ -10,9 +10,10 @@ Per voice and per sample it smooths the force, speed and voice gain (one-pole,
 so that no change clicks), runs the puja's lift / press / side-switch
 sequence at exact sample positions (so an offline render does not depend on
 the block size), and runs the physics: groups of :data:`singingbowl.lanes.LANES`
-voices side by side (:func:`singingbowl.lanes.advance_lanes`, about 2.6 times
+voices side by side (:func:`singingbowl.lanes.advance_lanes`, 2.3-2.6 times
 as fast a voice), a group of fewer than :data:`LANES_MIN` voices one by one
-(:func:`singingbowl.kernel.advance_bowl`). The mix is scaled by the master
+(:func:`singingbowl.kernel.advance_bowl`); a voice whose step would change
+nothing is skipped (:func:`_voice_idle`). The mix is scaled by the master
 gain, cleaned of non-finite values and limited to ``G_CLIP``.
 """
 
