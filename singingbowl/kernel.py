@@ -108,7 +108,7 @@ from .layout import (  # noqa: E402
     ContactScalars,
     state_layout_jit,
 )
-from .rim import reset_state  # noqa: E402
+from .rim import nearer_unit_phasor, reset_state, unit_phasor  # noqa: E402
 from .numba_flags import FASTMATH  # noqa: E402
 
 
@@ -525,16 +525,9 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 if fr != 0.0:
                     n_contact += 1
             ct, st = ct * cd - st * sd, st * cd + ct * sd
-        norm = 1.0 / math.sqrt(ct * ct + st * st)
-        state[L.cos_c] = ct * norm
-        state[L.sin_c] = st * norm
+        state[L.cos_c], state[L.sin_c] = unit_phasor(ct, st)
         for i in range(n):
-            # one Newton step towards unit length: |z|^2 = 1 + e -> 1 + O(e^2)
-            c = state[ic + i]
-            s = state[is_ + i]
-            fix = 1.5 - 0.5 * (c * c + s * s)
-            state[ic + i] = c * fix
-            state[is_ + i] = s * fix
+            state[ic + i], state[is_ + i] = nearer_unit_phasor(state[ic + i], state[is_ + i])
         # sample-end quantities, in one pass over the modes: the listeners,
         # then the modal energy (rim.modal_energy), the rim displacement at
         # the contact (rim.rim_displacement) and the diagnostics' velocities

@@ -90,6 +90,7 @@ from .layout import (  # noqa: E402
     state_layout_jit,
 )
 from .numba_flags import FASTMATH  # noqa: E402
+from .rim import nearer_unit_phasor, unit_phasor  # noqa: E402
 
 #: bowls per group: four AVX2 (two AVX-512) registers of float64
 LANES = 8
@@ -222,7 +223,7 @@ def gather_lanes(states, coefs, orders, params, works, lis_c, lis_s, v0, count, 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def scatter_lanes(modes, lane, states, v0, count):
     """Lanes ``0 .. count - 1`` of a group's state back into voices ``v0 ..`` of ``states``."""
-    n = (states.shape[1] - 4) // 6
+    n = modes.shape[0] // (N_MODE_FIELDS * LANES)
     L = state_layout_jit(n)
     for k in range(count):
         st = states[v0 + k]
@@ -247,14 +248,22 @@ def _turned(c, s, cd, sd):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _reset_lane(modes, lane, n, k):
-    """Lane ``k`` at rest, puja at Z = 0, contact angle 0 (rim.reset_state)."""
+def _modes_at_rest(modes, n, k):
+    """Lane ``k``'s modes exactly at rest (q = v = 0), its phasors as they are."""
     for i in range(n):
         mb = i * N_MODE_FIELDS * LANES + k
         modes[mb + M_QA * LANES] = 0.0
         modes[mb + M_VA * LANES] = 0.0
         modes[mb + M_QB * LANES] = 0.0
         modes[mb + M_VB * LANES] = 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _reset_lane(modes, lane, n, k):
+    """Lane ``k`` at rest, puja at Z = 0, contact angle 0 (rim.reset_state)."""
+    _modes_at_rest(modes, n, k)
+    for i in range(n):
+        mb = i * N_MODE_FIELDS * LANES + k
         modes[mb + M_CN * LANES] = 1.0
         modes[mb + M_SN * LANES] = 0.0
     lane[R_Z * LANES + k] = 0.0
@@ -537,22 +546,16 @@ def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status)
                 lane[R_SC_C * LANES + k] = st * cd + ct * sd
         # the sample's end: phasors back to unit length, listeners, energy, the hand
         for k in range(nl):
-            ct_n = lane[R_CC_C * LANES + k]
-            st_n = lane[R_SC_C * LANES + k]
-            norm = 1.0 / math.sqrt(ct_n * ct_n + st_n * st_n)
-            lane[R_CC_C * LANES + k] = ct_n * norm
-            lane[R_SC_C * LANES + k] = st_n * norm
+            ct_n, st_n = unit_phasor(lane[R_CC_C * LANES + k], lane[R_SC_C * LANES + k])
+            lane[R_CC_C * LANES + k] = ct_n
+            lane[R_SC_C * LANES + k] = st_n
             lane[R_E * LANES + k] = 0.0
             lane[R_YR0 * LANES + k] = 0.0
         for i in range(n):
             mb = i * N_MODE_FIELDS * LANES
             kb = i * N_MODE_CONSTS * LANES
             for k in range(nl):
-                c_e = modes[mb + M_CN * LANES + k]
-                s_e = modes[mb + M_SN * LANES + k]
-                fix = 1.5 - 0.5 * (c_e * c_e + s_e * s_e)
-                c_e = c_e * fix
-                s_e = s_e * fix
+                c_e, s_e = nearer_unit_phasor(modes[mb + M_CN * LANES + k], modes[mb + M_SN * LANES + k])
                 modes[mb + M_CN * LANES + k] = c_e
                 modes[mb + M_SN * LANES + k] = s_e
                 qa_e = modes[mb + M_QA * LANES + k]
@@ -583,13 +586,7 @@ def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status)
             for k in range(nl):
                 e_r = 0.5 * lane[R_E * LANES + k]
                 if 0.0 < e_r < E_REST_J:
-                    # a ring decayed to nothing: exactly at rest (layout.E_REST_J)
-                    for i in range(n):
-                        mb = i * N_MODE_FIELDS * LANES + k
-                        modes[mb + M_QA * LANES] = 0.0
-                        modes[mb + M_VA * LANES] = 0.0
-                        modes[mb + M_QB * LANES] = 0.0
-                        modes[mb + M_VB * LANES] = 0.0
+                    _modes_at_rest(modes, n, k)  # a ring decayed to nothing (layout.E_REST_J)
                     lane[R_E * LANES + k] = 0.0
         n_bad = 0.0
         for k in range(nl):

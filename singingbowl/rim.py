@@ -21,6 +21,21 @@ from .numba_flags import FASTMATH  # noqa: E402
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def unit_phasor(c, s):
+    """The contact phasor ``(c, s)`` scaled to unit length (each sample's end)."""
+    norm = 1.0 / math.sqrt(c * c + s * s)
+    return c * norm, s * norm
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def nearer_unit_phasor(c, s):
+    """A per-order phasor ``(c, s)`` one Newton step towards unit length
+    (``|z|^2 = 1 + e -> 1 + O(e^2)``; each sample's end)."""
+    fix = 1.5 - 0.5 * (c * c + s * s)
+    return c * fix, s * fix
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _at_contact(state, n, first_a, first_b):
     """Sum over the modes of a family-A block times cos n theta_c plus the
     family-B block times sin n theta_c (the radial shapes at the contact)."""

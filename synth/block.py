@@ -35,7 +35,9 @@ import math  # noqa: E402
 from singingbowl.kernel import advance_bowl  # noqa: E402
 from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lanes_supported, scatter_lanes  # noqa: E402
 from singingbowl.layout import P_HAND_GAP, P_SIDE, P_SUBSTEPS, STATUS_OK, state_layout_jit  # noqa: E402
-from singingbowl.rim import modal_energy, place_puja, reset_state, rim_velocity, set_contact_angle  # noqa: E402
+from singingbowl.numba_flags import FASTMATH  # noqa: E402
+from singingbowl.rim import (  # noqa: E402
+    modal_energy, nearer_unit_phasor, place_puja, reset_state, rim_velocity, set_contact_angle, unit_phasor)
 
 from .commands import (  # noqa: E402
     CMD_FORCE,
@@ -331,14 +333,16 @@ def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
     ctrl[v, K_VGAIN] = g
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _voice_idle(a, v, start, stop):
     """True when stepping voice ``v`` over samples [start, stop) would change nothing:
     its modes exactly at rest, its puja still, off the rim and within the hand's gap,
     no push and no speed, and its phasors where their renormalisation leaves them. A
     step would then give back the same state (to the sign of its zeros) and silence,
-    so the block skips it: a silent voice costs next to nothing. Inlined: a call that
-    takes the whole record costs its 36 reference counts (20 us a block for 64 voices)."""
+    so the block skips it: a silent voice costs next to nothing. The phasors are judged
+    by the kernels' own renormalisation (rim.py, with their compiler flags), so a skip
+    is exactly a step. Inlined: a call that takes the whole record costs its 36
+    reference counts (20 us a block for 64 voices)."""
     for j in range(start, stop):
         if a.fbuf[v, j] != 0.0 or a.sbuf[v, j] != 0.0:
             return False
@@ -352,16 +356,10 @@ def _voice_idle(a, v, start, stop):
     gap = a.params[v, P_HAND_GAP]
     if st[L.zdot] != 0.0 or not z_out > 0.0 or (gap > 0.0 and z_out > gap):
         return False
-    ct = st[L.cos_c]
-    sc = st[L.sin_c]
-    norm = 1.0 / math.sqrt(ct * ct + sc * sc)
-    if ct * norm != ct or sc * norm != sc:
+    if unit_phasor(st[L.cos_c], st[L.sin_c]) != (st[L.cos_c], st[L.sin_c]):
         return False
     for i in range(n):
-        c = st[L.cos_n + i]
-        s = st[L.sin_n + i]
-        fix = 1.5 - 0.5 * (c * c + s * s)
-        if c * fix != c or s * fix != s:
+        if nearer_unit_phasor(st[L.cos_n + i], st[L.sin_n + i]) != (st[L.cos_n + i], st[L.sin_n + i]):
             return False
     return True
 
