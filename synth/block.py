@@ -182,6 +182,9 @@ def _apply_command(code, v, value, a):
             ctrl[u, K_PRESSED] = 0.0
             ctrl[u, K_FORCE_T] = 0.0
             ctrl[u, K_VGAIN_T] = 0.0
+            # nothing that waits survives a panic: a strike waiting for a
+            # preset load would otherwise sound when the fade ends
+            ctrl[u, K_PEND_STRIKE] = 0.0
             ctrl[u, K_PHASE] = PHASE_PANIC
             ctrl[u, K_PHASE_LEFT] = glob[G_FADE_SAMPLES]
         return
@@ -244,11 +247,17 @@ def _apply_command(code, v, value, a):
             _release_slot(a, a.pending[v])  # a newer load replaces the one still waiting
         a.pending[v] = slot
         ctrl[v, K_VGAIN_T] = 0.0
-        ctrl[v, K_PHASE] = PHASE_FADING
         # a silent voice loads at once (the note starts on its sample); a
-        # sounding one fades out first so that the change does not click
+        # sounding one fades out first so that the change does not click. A
+        # load that arrives during a fade (or a panic's fade) takes the time
+        # that fade has left: a stream of loads faster than the fade would
+        # otherwise restart it for ever and the voice would never load
         quiet = modal_energy(states[v], a.coefs[v], n) < SILENT_J
-        ctrl[v, K_PHASE_LEFT] = 0.0 if quiet else glob[G_FADE_SAMPLES]
+        left = 0.0 if quiet else glob[G_FADE_SAMPLES]
+        if ctrl[v, K_PHASE] == PHASE_FADING or ctrl[v, K_PHASE] == PHASE_PANIC:
+            left = min(left, ctrl[v, K_PHASE_LEFT])
+        ctrl[v, K_PHASE] = PHASE_FADING
+        ctrl[v, K_PHASE_LEFT] = left
     else:
         stats[S_BAD_COMMANDS] += 1
 

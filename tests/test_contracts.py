@@ -170,25 +170,63 @@ def test_preset_loads_from_two_threads_during_fades_are_never_mixed():
         t.start()
     seen = set()
     out = np.zeros((64, 2), dtype=np.float32)
+
+
+    def check_block():
+        pool.render(64, out)
+        a = pool.arrays
+        match = [k for k, (c, o, pr) in enumerate(rows)
+                 if np.array_equal(a.coefs[0], c) and np.array_equal(a.orders[0], o)
+                 and np.array_equal(a.params[0], pr)]
+        assert len(match) == 1, "voice 0 holds a mix of two presets"
+        seen.add(match[0])
+        assert np.all(np.isfinite(out))
+
     try:
-        deadline = time.monotonic() + 3.0
-        while time.monotonic() < deadline and min(loads) < 40:
-            pool.render(64, out)
-            a = pool.arrays
-            match = [k for k, (c, o, pr) in enumerate(rows)
-                     if np.array_equal(a.coefs[0], c) and np.array_equal(a.orders[0], o)
-                     and np.array_equal(a.params[0], pr)]
-            assert len(match) == 1, "voice 0 holds a mix of two presets"
-            seen.add(match[0])
-            assert np.all(np.isfinite(out))
+        # until both presets have sounded and each producer has loaded 40 times (a busy
+        # machine may take a while: the deadline only bounds a hang)
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline and (len(seen) < 2 or min(loads) < 40):
+            check_block()
     finally:
         stop.set()
+        # the block keeps rendering until the producers have stopped: a producer
+        # waiting for a slot is only freed by the block (as with a stream)
+        while any(t.is_alive() for t in threads) and time.monotonic() < deadline + 5.0:
+            check_block()
         for t in threads:
             t.join(timeout=5)
     assert not errors, errors
     assert not reused, f"a producer wrote into slots a voice was waiting to load: {reused[:5]}"
     assert seen == {0, 1} and min(loads) > 10, (seen, loads)
     assert np.all(pool.arrays.slot_busy[pool.arrays.pending[pool.arrays.pending >= 0]] == 1)
+
+
+def test_a_stream_of_loads_faster_than_the_fade_still_loads():
+    """Preset changes every 5 ms on a ringing voice (the fade is 20 ms): a load that
+    arrives during a fade takes the time that fade has left, so the voice loads within
+    one fade of the first change (newest wins) instead of fading for ever."""
+    p = Processor(voices=1, puja="rigid")
+    p.prepare(FS, 48)
+    pool = p.pool
+    bowl3 = _preset_rows(pool, "inacio-bowl3", "rigid")
+    bowl1 = _preset_rows(pool, "inacio-bowl1", "rigid")
+    out = np.zeros((48, 2), dtype=np.float32)
+    p.send("/bowl/0/strike", 1.0)
+    for _ in range(100):
+        p.process(out)
+    loaded_at = None
+    for block in range(40):  # 40 ms, a load every 5 blocks of 1 ms
+        if block % 5 == 0:
+            p.send("/bowl/0/preset", "inacio-bowl3" if block % 10 == 0 else "inacio-bowl1", "rigid")
+        p.process(out)
+        a = pool.arrays
+        now = [np.array_equal(a.coefs[0], r[0]) and np.array_equal(a.params[0], r[2]) for r in (bowl3, bowl1)]
+        if any(now) and loaded_at is None:
+            loaded_at = block
+    assert loaded_at is not None and loaded_at <= 20, loaded_at
+    a = pool.arrays
+    assert np.array_equal(a.coefs[0], bowl1[0]), "the newest preset is the one that stays"
 
 
 def saved_without_vibration(state):

@@ -66,3 +66,28 @@ def test_cli_bad_score_is_one_line(tmp_path, capsys):
     assert main(["render", str(tmp_path / "x.wav"), "--score", str(score)]) == 2
     err = capsys.readouterr().err
     assert "duration_s" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("after_ms", [2.0, 10.0, 19.0])
+def test_panic_silences_a_strike_that_waits_on_a_preset_load(tmp_path, after_ms):
+    """As an OSC performer's messages arrive: a ringing bowl, a preset change with a
+    strike (the strike waits for the load's fade), then /panic inside that fade. The
+    panic wins: the voice is silent within its fade and stays silent."""
+    t = 0.5 + after_ms / 1000
+    body = ('[score]\nduration_s = 1.5\nvoices = 1\nbowl = "inacio-bowl2"\npuja = "rigid"\n'
+            '[[event]]\ntime_s = 0.0\naddress = "/bowl/0/strike"\nvalue = 1.0\n'
+            '[[event]]\ntime_s = 0.5\naddress = "/bowl/0/preset"\nargs = ["inacio-bowl1", "rigid", 0.0]\n'
+            '[[event]]\ntime_s = 0.5\naddress = "/bowl/0/strike"\nvalue = 1.0\n'
+            f'[[event]]\ntime_s = {t}\naddress = "/panic"\n')
+    path = tmp_path / "panic.toml"
+    path.write_text(body)
+    p = Processor(voices=1)
+    p.prepare(FS_SCORE, 480)
+    audio = render_score(p, load_score(path))
+    ring = np.abs(audio[:, int(0.3 * FS_SCORE):int(0.5 * FS_SCORE)]).max()
+    assert ring > 1e-2, "the first strike rings"
+    after = np.abs(audio[:, int((t + 0.025) * FS_SCORE):]).max()
+    assert after == 0.0, f"{20 * np.log10(after / ring):.1f} dB re the ring after the panic"
+
+
+FS_SCORE = 48000.0
