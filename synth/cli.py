@@ -284,7 +284,8 @@ def _apply_playing_preset(args) -> None:
             setattr(args, opt, play[key])
     if args.strike is None and play.get("strike_m_per_s"):
         args.strike = play["strike_m_per_s"]
-    for opt in ("bowl", "side", "seconds"):
+    # with --midi an unset --seconds stays unset: the file's length plus its ring decides
+    for opt in ("bowl", "side") + (() if args.midi else ("seconds",)):
         if getattr(args, opt) is None:
             setattr(args, opt, DEFAULTS[opt])
     if args.score or args.midi:

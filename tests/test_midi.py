@@ -112,6 +112,26 @@ def test_cli_renders_a_midi_file(tmp_path, capsys):
     assert out.exists()
 
 
+@pytest.mark.parametrize("held_s", [1.0, 15.0, 40.0])
+def test_cli_midi_render_lasts_the_file_plus_its_ring(tmp_path, capsys, held_s):
+    """Without --seconds a MIDI render is the file's length plus 4 s of ringing (a
+    15 s file was cut to the 12 s default of a single-bowl render)."""
+    import soundfile as sf
+
+    mid = mido.MidiFile(ticks_per_beat=480)  # 120 bpm: 960 ticks a second
+    tr = mido.MidiTrack()
+    mid.tracks.append(tr)
+    tr.append(mido.Message("note_on", note=62, velocity=30, time=0))
+    tr.append(mido.Message("note_off", note=62, velocity=0, time=int(held_s * 960)))
+    path = tmp_path / "held.mid"
+    mid.save(path)
+    out = tmp_path / "held.wav"
+    assert main(["render", str(out), "--midi", str(path), "--voices", "1", "--no-progress"]) == 0
+    info = sf.info(out)
+    assert info.frames == int(round((held_s + 4.0) * info.samplerate)), info.frames / info.samplerate
+    assert f"{held_s + 4.0:.2f} s" in capsys.readouterr().out
+
+
 def test_bad_midi_file_is_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.mid"
     bad.write_bytes(b"not midi at all")
