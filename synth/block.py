@@ -152,6 +152,23 @@ def _release_slot(a, slot):
     a.slot_busy[slot] = 0
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def copy_rows(coefs, orders, params, works, weights, to_coefs, to_orders, to_params, to_works, to_weights):
+    """One preset's rows (coefs, orders, params, works, weights) copied element by element."""
+    for f in range(coefs.shape[0]):
+        for r in range(coefs.shape[1]):
+            for i in range(coefs.shape[2]):
+                to_coefs[f, r, i] = coefs[f, r, i]
+    for i in range(orders.shape[0]):
+        to_orders[i] = orders[i]
+        to_weights[i] = weights[i]
+    for k in range(params.shape[0]):
+        to_params[k] = params[k]
+    for r in range(works.shape[0]):
+        for i in range(works.shape[1]):
+            to_works[r, i] = works[r, i]
+
+
 @njit(cache=True, error_model="numpy")
 def _load_slot(a, v):
     """Copy voice ``v``'s pending preset slot into its live arrays and free the slot."""
@@ -160,11 +177,10 @@ def _load_slot(a, v):
     if s < 0:
         return
     fence()  # the producer's writes to the slot are visible
-    a.coefs[v, :, :, :] = a.slot_coefs[s]
-    a.orders[v, :] = a.slot_orders[s]
-    a.params[v, :] = a.slot_params[s]
-    a.works[v, :, :] = a.slot_works[s]
-    a.weights[v, :] = a.slot_weights[s]
+    # element by element: a slice assignment may copy through a temporary array
+    # (an allocation), which the plugin's code must not contain
+    copy_rows(a.slot_coefs[s], a.slot_orders[s], a.slot_params[s], a.slot_works[s], a.slot_weights[s],
+              a.coefs[v], a.orders[v], a.params[v], a.works[v], a.weights[v])
     listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
     _release_slot(a, s)
 
@@ -415,6 +431,21 @@ def _advance_group(a, v0, count, start, stop):
                 a.mix[c, start + j] += a.gbuf[v, start + j] * out[(j * n_ch + c) * LANES + k]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def apply_commands(a):
+    """Apply every command posted to the ring so far (the block does at its start;
+    a producer on the audio thread itself, the compiled MIDI map, does when it
+    needs a preset slot that only a posted load can free)."""
+    cmds, ring = a.cmds, a.ring
+    size = cmds.shape[0]
+    written = ring[0]
+    fence()  # the payloads of the commands up to `written` are visible
+    while ring[1] < written:
+        k = ring[1] % size
+        _apply_command(int(cmds[k, 0]), int(cmds[k, 1]), cmds[k, 2], a)
+        ring[1] += 1
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
 def render_block(a, out, frames):
     """Render ``frames`` samples of every voice into ``out`` (frames x channels, float32).
@@ -430,16 +461,9 @@ def render_block(a, out, frames):
         Samples to render (0 is allowed: the commands are applied).
     """
     states, ctrl, glob, stats, mix = a.states, a.ctrl, a.glob, a.stats, a.mix
-    cmds, ring = a.cmds, a.ring
     n_voices = states.shape[0]
     n_ch = mix.shape[0]
-    size = cmds.shape[0]
-    written = ring[0]
-    fence()  # the payloads of the commands up to `written` are visible
-    while ring[1] < written:
-        k = ring[1] % size
-        _apply_command(int(cmds[k, 0]), int(cmds[k, 1]), cmds[k, 2], a)
-        ring[1] += 1
+    apply_commands(a)
     stats[S_BLOCKS] += 1
     stats[S_FRAMES] += frames
     if frames <= 0:

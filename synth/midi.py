@@ -1,9 +1,12 @@
-"""MIDI: a player's mapping onto the control vocabulary, live input and MIDI files.
+"""MIDI: a player's mapping, live input and MIDI files, through one compiled map.
 
-:class:`MidiMapper` turns MIDI messages into control messages of
-:mod:`singingbowl.synth.control` (the OSC address space), so that live input (python-rtmidi,
-any backend: ALSA, or JACK MIDI where there is no ALSA sequencer) and MIDI files
-rendered offline (mido, tempo changes at sample accuracy) share one mapping.
+The mapping itself is compiled (:mod:`singingbowl.synth.midimap`): MIDI bytes
+in, the audio block's commands out, the same code for MIDI files rendered
+offline (mido, tempo changes at sample accuracy), live input (python-rtmidi,
+any backend: ALSA, or JACK MIDI where there is no ALSA sequencer) and the
+plugin. This module computes what the map reads (:class:`MidiBank`: which bank
+bowl each note plays and its preset rows), binds it to an instrument
+(:class:`MidiMapper`) and reads files and ports.
 
 Default map (``examples/midi-map.toml`` documents every key; a file given with
 ``--midi-map`` changes any of them):
@@ -27,9 +30,8 @@ from __future__ import annotations
 
 import logging
 import math
-import queue
 import threading
-from collections import Counter
+import time
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -39,14 +41,14 @@ from singingbowl import load_bowl
 from singingbowl.params import BY_ID
 from singingbowl.tomlfile import Table, read_toml
 
-from .control import ControlError
+from . import commands as C
+from .ratelog import RateLimitedLog
 
 log = logging.getLogger("singingbowl.midi")
 
 ALL_SOUND_OFF = 120  # channel mode messages (MIDI 1.0): silence at once
 RESET_ALL_CONTROLLERS = 121  # controllers back to their defaults, sustain released
 ALL_NOTES_OFF = 123  # every held note released (sustained ones ring on until the pedal is up)
-MIDI_QUEUE_LIMIT = 65536  # messages waiting for the MIDI thread; more are dropped and counted
 
 
 class MidiFileError(ValueError):
@@ -193,19 +195,21 @@ def rub_pitch(bowl) -> float:
     return 0.5 * float(bowl.frequency_a_hz[0] + bowl.frequency_b_hz[0])
 
 
-class MidiMapper:
-    """MIDI messages (mido) to control messages, with voice allocation.
+class MidiBank:
+    """Which bank bowl, puja and transposition every MIDI note plays, struck and rubbed.
+
+    Computed once when the instrument is prepared (or the plugin built): the
+    compiled map (:mod:`singingbowl.synth.midimap`) only reads its tables.
 
     Parameters
     ----------
-    n_voices : int
-        Voices of the instrument.
-    mapping : MidiMap
+    mapping : MidiMap, optional
+    listener_deg : sequence of float, optional
+        Listener azimuths (deg): a strike is tuned by the pitch heard there.
     """
 
-    def __init__(self, n_voices: int, mapping: MidiMap | None = None, listener_deg=None):
+    def __init__(self, mapping: MidiMap | None = None, listener_deg=None):
         self.map = (mapping or MidiMap()).validate()
-        self.n_voices = n_voices
         if listener_deg is None:
             listener_deg = (BY_ID["listener_left"].default, BY_ID["listener_right"].default)
         self.bank = []  # BankBowl per bowl of the map's bank
@@ -216,22 +220,23 @@ class MidiMapper:
             struck = bowl.play_strike_hz if measured and math.isfinite(bowl.play_strike_hz) else \
                 strike_pitch(bowl, self.map.contact_angle_deg, listener_deg)
             self.bank.append(BankBowl(name, bowl, self._note(struck), self._note(rub_pitch(bowl))))
-        self.voice_note = [None] * n_voices  # note held (or ringing) on each voice
-        self.voice_preset = [None] * n_voices  # (bowl, puja, shift) loaded
-        self.voice_rubbing = [False] * n_voices
-        self.voice_age = [0] * n_voices
-        self.voice_released = [True] * n_voices  # note off received
-        self.sustain = False
-        self.clock = 0
-        self.msb = {}  # (channel, cc) -> last MSB for 14-bit pairs
-        self.force_value = None
-        self.speed_value = None
-        self.angle_value = None
-        self.handled = 0
-        self.ignored = 0
-        self.ignored_kinds = Counter()  # message type -> messages ignored
+        self.presets = []  # (bowl name, puja, semitones) of each preset some note plays
+        self.note_preset = np.full((2, 128), -1, dtype=np.int64)  # struck (row 0), rubbed (row 1)
+        index = {}
+        for row, strike in enumerate((True, False)):
+            for note in range(128):
+                tuned = self.tune(note, strike)
+                if tuned is None:
+                    continue
+                name, shift = tuned
+                bowl = next(b.bowl for b in self.bank if b.name == name)
+                puja = self.map.strike_puja if strike else (self.map.puja or bowl.play_puja)
+                key = (name, puja, round(shift, 6))
+                if key not in index:
+                    index[key] = len(self.presets)
+                    self.presets.append((name, puja, float(shift)))
+                self.note_preset[row, note] = index[key]
 
-    # -- helpers -------------------------------------------------------------
     def _note(self, hz: float) -> float:
         """The (fractional) MIDI note of a frequency at the map's tuning."""
         return 69 + 12 * math.log2(hz / self.map.tuning_a4_hz)
@@ -253,152 +258,148 @@ class MidiMapper:
             shift -= float(np.interp(shift, shifts, cents)) / 100.0
         return b.name, shift
 
-    def _allocate(self, note: int) -> int:
-        for v, held in enumerate(self.voice_note):
-            if held == note:
-                return v
-        free = [v for v in range(self.n_voices) if self.voice_released[v] and not self.voice_rubbing[v]]
-        pool = free or list(range(self.n_voices))
-        return min(pool, key=lambda v: self.voice_age[v])
+    def config(self) -> np.ndarray:
+        """The map's settings as the compiled map reads them (``midimap.CF_*``)."""
+        from . import midimap as M
 
-    def _scale(self, value, top, lo, hi):
-        return lo + (hi - lo) * value / top
-
-    def _accepts(self, msg) -> bool:
-        return self.map.channel == 0 or getattr(msg, "channel", 0) == self.map.channel - 1
-
-    # -- mapping -------------------------------------------------------------
-    def handle(self, msg) -> list:
-        """Control messages ``[(address, args), ...]`` for one mido message."""
-        t = msg.type
-        if t in ("clock", "active_sensing", "start", "stop", "continue", "songpos", "song_select",
-                 "quarter_frame", "tune_request", "reset"):
-            return []
-        if t in ("sysex",) or not self._accepts(msg):
-            return []
-        if t == "note_on" and msg.velocity > 0:
-            return self._note_on(msg.note, msg.velocity)
-        if t == "note_off" or (t == "note_on" and msg.velocity == 0):
-            return self._note_off(msg.note)
-        if t == "control_change":
-            return self._control(msg.channel, msg.control, msg.value)
-        if t == "aftertouch" and self.map.aftertouch_force:
-            return self._force_all(self._scale(msg.value, 127, self.map.force_min_n, self.map.force_max_n))
-        if t == "polytouch" and self.map.aftertouch_force:
-            force = self._scale(msg.value, 127, self.map.force_min_n, self.map.force_max_n)
-            return [(f"/bowl/{v}/force", (force,)) for v, n in enumerate(self.voice_note)
-                    if n == msg.note and self.voice_rubbing[v]]
-        # pitch bend and program change do nothing in this map (a note is tuned by the bank, a
-        # bowl chosen by the note): counted as ignored, by kind
-        self.ignored += 1
-        self.ignored_kinds[t] += 1
-        return []
-
-    def _note_on(self, note, velocity):
-        strike = self.map.mode == "strike" or (self.map.mode == "split" and velocity >= self.map.split_velocity)
-        tuned = self.tune(note, strike)
-        if tuned is None:
-            self.ignored += 1
-            log.warning("MIDI note %d is outside the bank's range (+-%g semitones of %s): ignored", note,
-                        self.map.max_shift_semitones, ", ".join(b.name for b in self.bank))
-            return []
-        name, shift = tuned
-        bowl = next(b.bowl for b in self.bank if b.name == name)
-        v = self._allocate(note)
-        self.clock += 1
-        self.voice_age[v] = self.clock
-        self.voice_note[v] = note
-        self.voice_released[v] = False
-        puja = self.map.strike_puja if strike else (self.map.puja or bowl.play_puja)
-        preset = (name, puja, round(shift, 6))
-        out = []
-        if self.voice_preset[v] != preset:
-            out.append((f"/bowl/{v}/preset", (name, puja, float(shift))))
-            self.voice_preset[v] = preset
-        angle = float(self.angle_value if self.angle_value is not None else self.map.contact_angle_deg)
-        if strike:
-            if self.voice_rubbing[v]:
-                out.append((f"/bowl/{v}/lift", ()))
-                self.voice_rubbing[v] = False
-            speed = self._scale(velocity, 127, self.map.strike_speed_min_m_per_s, self.map.strike_speed_max_m_per_s)
-            out.append((f"/bowl/{v}/strike", (speed, angle)))
-        else:
-            force = self.force_value if self.force_value is not None else (self.map.rub_force_n or bowl.play_force_n)
-            speed = self.speed_value if self.speed_value is not None else (
-                self.map.rub_speed_m_per_s or bowl.play_speed_m_per_s)
-            out += [(f"/bowl/{v}/force", (force,)), (f"/bowl/{v}/speed", (speed,)), (f"/bowl/{v}/press", (angle,))]
-            top = max(1, self.map.split_velocity - 1) if self.map.mode == "split" else 127
-            tap = self._scale(min(velocity, top), top, self.map.rub_strike_min_m_per_s,
-                              self.map.rub_strike_max_m_per_s)
-            if tap > 0:
-                out.append((f"/bowl/{v}/strike", (tap,)))  # a light strike: it speaks at once
-            self.voice_rubbing[v] = True
-        return out
-
-    def _note_off(self, note):
-        out = []
-        for v, held in enumerate(self.voice_note):
-            if held == note and not self.voice_released[v]:
-                self.voice_released[v] = True
-                if self.voice_rubbing[v] and not self.sustain:
-                    out.append((f"/bowl/{v}/lift", ()))
-                    self.voice_rubbing[v] = False
-        return out
-
-    def _value14(self, channel, cc, value):
-        """Controller value 0..1: 7-bit, or 14-bit when the LSB (cc + 32) follows."""
-        if cc < 32:
-            self.msb[(channel, cc)] = value
-            return value / 127.0
-        msb = self.msb.get((channel, cc - 32), 0)
-        return (msb * 128 + value) / 16383.0
-
-    def _control(self, channel, cc, value):
         m = self.map
-        if cc == ALL_SOUND_OFF:
-            for v in range(self.n_voices):
-                self.voice_rubbing[v] = False
-                self.voice_released[v] = True
-            return [("/panic", ())]
-        if cc == ALL_NOTES_OFF:
-            out = []
-            for note in sorted({n for n in self.voice_note if n is not None}):
-                out += self._note_off(note)
-            return out
-        if cc == RESET_ALL_CONTROLLERS:
-            self.force_value = self.speed_value = self.angle_value = None
-            self.msb.clear()
-            return self._control(channel, m.sustain_cc, 0)
-        if cc == m.sustain_cc:
-            down = value >= 64
-            out = []
-            if self.sustain and not down:
-                for v in range(self.n_voices):
-                    if self.voice_released[v] and self.voice_rubbing[v]:
-                        out.append((f"/bowl/{v}/lift", ()))
-                        self.voice_rubbing[v] = False
-            self.sustain = down
-            return out
-        if cc in (m.force_cc, m.force_cc + 32):
-            x = self._value14(channel, cc, value)
-            self.force_value = m.force_min_n + x * (m.force_max_n - m.force_min_n)
-            return self._force_all(self.force_value)
-        if cc in (m.speed_cc, m.speed_cc + 32):
-            x = self._value14(channel, cc, value)
-            self.speed_value = m.speed_min_m_per_s + x * (m.speed_max_m_per_s - m.speed_min_m_per_s)
-            return [(f"/bowl/{v}/speed", (self.speed_value,)) for v in range(self.n_voices) if self.voice_rubbing[v]]
-        if cc == m.angle_cc:
-            self.angle_value = -180.0 + 360.0 * value / 127.0
-            return []  # taken by the next note: a pressing puja is not moved
-        if cc == m.side_cc:
-            side = "internal" if value >= 64 else "external"
-            return [(f"/bowl/{v}/side", (side,)) for v in range(self.n_voices) if self.voice_rubbing[v]]
-        if cc < 32:
-            self.msb[(channel, cc)] = value
-        return []
+        cfg = np.zeros(M.N_CFG)
+        cfg[M.CF_CHANNEL] = m.channel
+        cfg[M.CF_MODE] = M.MODES[m.mode]
+        cfg[M.CF_SPLIT_VELOCITY] = m.split_velocity
+        cfg[M.CF_STRIKE_MIN], cfg[M.CF_STRIKE_MAX] = m.strike_speed_min_m_per_s, m.strike_speed_max_m_per_s
+        cfg[M.CF_FORCE_MIN], cfg[M.CF_FORCE_MAX] = m.force_min_n, m.force_max_n
+        cfg[M.CF_SPEED_MIN], cfg[M.CF_SPEED_MAX] = m.speed_min_m_per_s, m.speed_max_m_per_s
+        cfg[M.CF_RUB_FORCE], cfg[M.CF_RUB_SPEED] = m.rub_force_n, m.rub_speed_m_per_s
+        cfg[M.CF_TAP_MIN], cfg[M.CF_TAP_MAX] = m.rub_strike_min_m_per_s, m.rub_strike_max_m_per_s
+        cfg[M.CF_ANGLE_DEG] = m.contact_angle_deg
+        cfg[M.CF_ANGLE_CC], cfg[M.CF_FORCE_CC], cfg[M.CF_SPEED_CC] = m.angle_cc, m.force_cc, m.speed_cc
+        cfg[M.CF_SIDE_CC], cfg[M.CF_SUSTAIN_CC] = m.side_cc, m.sustain_cc
+        cfg[M.CF_AFTERTOUCH] = 1.0 if m.aftertouch_force else 0.0
+        return cfg
 
-    def _force_all(self, force):
-        return [(f"/bowl/{v}/force", (force,)) for v in range(self.n_voices) if self.voice_rubbing[v]]
+    def preset_rows(self, pool):
+        """Every preset's rows for ``pool`` (its sample rate, width and listener):
+        ``(coefs, orders, params, works, weights, play)``, stacked by preset; ``play``
+        holds each bowl's playing force (N) and speed (m/s)."""
+        from singingbowl import load_puja
+
+        from .control import transposed
+
+        key = (pool.sample_rate, pool.n_modes, pool.substeps, tuple(pool.listener.azimuths_deg),
+               tuple(self.presets))
+        if key not in _ROWS:
+            rows = [pool.engine_rows(transposed(name, shift), load_puja(puja), "external")
+                    for name, puja, shift in self.presets]
+            stacked = [np.ascontiguousarray(np.stack([r[k] for r in rows])) for k in range(5)]
+            play = np.array([[transposed(name, shift).play_force_n, transposed(name, shift).play_speed_m_per_s]
+                             for name, puja, shift in self.presets], dtype=np.float64)
+            _ROWS.clear()  # one shape at a time is what a process uses
+            _ROWS[key] = (*stacked, play)
+        return _ROWS[key]
+
+
+_ROWS = {}  # MidiBank.preset_rows, by instrument shape and presets (shared, never written)
+
+
+class MidiMapper:
+    """The compiled MIDI map bound to one instrument: MIDI bytes in, commands posted.
+
+    Parameters
+    ----------
+    processor : singingbowl.synth.processor.Processor
+        A prepared instrument.
+    mapping : MidiMap, optional
+    live : bool
+        False: the caller renders too (offline): a load waits for no one. True: a
+        control thread (the audio thread renders): a load that finds no free preset
+        slot waits for the block, at most ``pool.SLOT_WAIT_S``.
+    """
+
+    def __init__(self, processor, mapping: MidiMap | None = None, live: bool = False):
+        from . import midimap as M
+
+        self._M = M
+        self.processor = processor
+        self.pool = processor.pool
+        self.bank = MidiBank(mapping, processor.listener.azimuths_deg)
+        self.map = self.bank.map
+        self.cfg = self.bank.config()
+        self.st, self.vs, self.msb = M.new_state(processor.n_voices)
+        *self.rows, self.play = self.bank.preset_rows(self.pool)
+        self.out = np.zeros((M.out_rows(processor.n_voices), 3))
+        self.live = live
+        self._log = RateLimitedLog(log, "MIDI")
+
+    # -- counts ---------------------------------------------------------------
+    @property
+    def events(self) -> int:
+        """Channel messages read."""
+        return int(self.st[self._M.ST_EVENTS])
+
+    @property
+    def ignored(self) -> int:
+        return int(self.st[self._M.ST_IGNORED])
+
+    @property
+    def ignored_kinds(self) -> dict:
+        """Ignored messages by kind."""
+        M = self._M
+        kinds = {"out_of_range": M.ST_OUT_OF_RANGE, "pitchwheel": M.ST_BEND, "program_change": M.ST_PROGRAM,
+                 "other": M.ST_OTHER}
+        return {k: int(self.st[i]) for k, i in kinds.items() if self.st[i]}
+
+    def preset(self, index: int):
+        """``(bowl, puja, semitones)`` of bank preset ``index`` (a ``CMD_LOAD``'s value)."""
+        return self.bank.presets[int(index)]
+
+    # -- mapping ----------------------------------------------------------------
+    def map_bytes(self, status: int, d1: int = 0, d2: int = 0) -> int:
+        """Map one message into :attr:`out` (nothing posted); returns the commands' count."""
+        M = self._M
+        before = self.st[M.ST_OUT_OF_RANGE]
+        count = M.map_event(self.cfg, self.st, self.vs, self.msb, self.bank.note_preset, self.play,
+                            int(status), int(d1), int(d2), self.out)
+        if self.st[M.ST_OUT_OF_RANGE] != before:
+            self._log.warning("note outside the bank", f"note {int(self.st[M.ST_LAST_OUT_OF_RANGE])} is outside "
+                              f"the bank's range (+-{self.map.max_shift_semitones:g} semitones of its bowls): "
+                              "ignored")
+        return count
+
+    def feed(self, status: int, d1: int = 0, d2: int = 0) -> list:
+        """Map one message and post its commands. Returns them as ``(code, voice, value)``
+        (a load's value: the bank preset, :meth:`preset`)."""
+        count = self.map_bytes(status, d1, d2)
+        commands = [(int(c), int(v), float(x)) for c, v, x in self.out[:count]]
+        if count:
+            self._post(count)
+        return commands
+
+    def handle(self, msg) -> list:
+        """:meth:`feed` for a mido message (sysex and meta messages are ignored)."""
+        if msg.type == "sysex" or getattr(msg, "is_meta", False):
+            return []
+        raw = msg.bytes()
+        return self.feed(raw[0], raw[1] if len(raw) > 1 else 0, raw[2] if len(raw) > 2 else 0)
+
+    def _post(self, count):
+        import time
+
+        from .pool import SLOT_WAIT_S
+
+        pool, M = self.pool, self._M
+        deadline = time.monotonic() + SLOT_WAIT_S
+        while True:
+            with pool.lock:
+                done = M.post_mapped(pool.arrays, *self.rows, self.out, count, not self.live)
+            if done >= 0:
+                return
+            if time.monotonic() > deadline:
+                pool.arrays.stats[C.S_DROPPED] += count
+                self._log.warning("no preset slot", "every preset slot is waiting for the audio thread: "
+                                  f"{count} commands dropped")
+                return
+            time.sleep(0.001)
 
 
 def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None, total_s=None):
@@ -418,7 +419,8 @@ def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None, t
 
 
 def midi_file_messages(processor, path, tail_s=4.0, mapping=None, total_s=None):
-    """The control messages of a MIDI file through the map, ``([(sample, address, args)], total samples)``
+    """The messages of a MIDI file as timed events for the processor, ``([(sample, event, args)],
+    total samples)``: each event feeds the message's bytes to the compiled map at its sample
     (see :func:`render_midi_file`)."""
     import mido
 
@@ -439,17 +441,17 @@ def midi_file_messages(processor, path, tail_s=4.0, mapping=None, total_s=None):
         raise MidiFileError(f"{path}: the MIDI file is truncated (it ends inside a track)") from None
     except (OSError, ValueError, KeyError, IndexError) as exc:
         raise MidiFileError(f"{path}: not a readable MIDI file: {exc or type(exc).__name__}") from None
-    mapper = MidiMapper(processor.n_voices, mapping, processor.listener.azimuths_deg)
+    mapper = MidiMapper(processor, mapping)
     fs = processor.sample_rate
     t = 0.0
     timed = []
     for msg in midi:  # mido yields real-time deltas with tempo changes applied
         t += msg.time
-        if msg.is_meta:
+        if msg.is_meta or msg.type == "sysex":
             continue
-        mapper.handled += 1
-        for address, args in mapper.handle(msg):
-            timed.append((int(round(t * fs)), address, args))
+        raw = msg.bytes()
+        timed.append((int(round(t * fs)), mapper.feed, (raw[0], raw[1] if len(raw) > 1 else 0,
+                                                        raw[2] if len(raw) > 2 else 0)))
     total = int(round((t + tail_s) * fs)) if total_s is None else int(round(total_s * fs))
     return timed, total
 
@@ -487,33 +489,36 @@ def input_port_names(api="auto") -> list:
         midi_in.delete()
 
 
+#: messages rtmidi's own input queue holds (a burst of this many in one period arrives whole)
+RTMIDI_QUEUE = 16384
+POLL_S = 0.0005  # how long the MIDI thread sleeps when rtmidi's queue is empty
+
+
 class MidiInput:
     """Live MIDI input (python-rtmidi) feeding a :class:`singingbowl.synth.processor.Processor`
-    through :class:`MidiMapper`.
+    through the compiled map (:class:`MidiMapper`).
 
-    Bytes from the port are parsed with mido; malformed or unknown messages
-    are ignored and counted, never raised into the MIDI thread.
+    No Python runs on rtmidi's thread (with the JACK backend, JACK's process
+    thread): rtmidi keeps what arrives in its own queue (:data:`RTMIDI_QUEUE`
+    messages) and the MIDI thread polls it, maps each message and posts its
+    commands. A queue overflow is counted (``dropped``, from rtmidi's error
+    report); malformed messages are ignored and counted, never raised.
     """
 
     def __init__(self, processor, mapping=None, port=None, virtual=None, api="auto"):
-        import mido
-
-        self._mido = mido
         self.processor = processor
-        self.mapper = MidiMapper(processor.n_voices, mapping, processor.listener.azimuths_deg)
-        self.handled = 0
-        self.ignored = 0
+        self.mapper = MidiMapper(processor, mapping, live=True)
         self.malformed = 0
-        self.dropped = 0  # messages the queue had no room for
-        self._lock = threading.Lock()
-        self._queue = queue.SimpleQueue()
+        self.dropped = 0  # messages rtmidi's queue had no room for
+        self._stop = threading.Event()
         self._thread = None
         rtmidi, rtapi = _rtmidi(api)
         try:
-            self.midi_in = rtmidi.MidiIn(rtapi=rtapi, name="singingbowl")
+            self.midi_in = rtmidi.MidiIn(rtapi=rtapi, name="singingbowl", queue_size_limit=RTMIDI_QUEUE)
         except rtmidi.SystemError as exc:
             raise OSError(f"MIDI: cannot open the {api} backend: {exc}") from None
         self.midi_in.ignore_types(sysex=True, timing=True, active_sense=True)
+        self.midi_in.set_error_callback(self._error)
         if virtual:
             self.midi_in.open_virtual_port(virtual)
             self.port_name = virtual
@@ -525,55 +530,52 @@ class MidiInput:
             self.midi_in.open_port(match[0])
             self.port_name = ports[match[0]]
 
-    def _callback(self, event, data=None):
-        """rtmidi's callback (on the JACK process thread with the JACK backend):
-        it only copies the bytes into the queue; the mapping, preset loads and
-        logging happen on the MIDI thread, so that MIDI cannot hold up audio."""
-        if self._queue.qsize() >= MIDI_QUEUE_LIMIT:
+    def _error(self, kind, text, data=None):
+        # rtmidi reports a full queue ("message queue limit reached") through here
+        if "limit" in str(text).lower():
             self.dropped += 1
-            return
-        self._queue.put_nowait(bytes(event[0]))
+        self.mapper._log.warning("input", f"rtmidi: {text}")
+
+    @property
+    def handled(self) -> int:
+        """Messages mapped (not ignored)."""
+        return self.mapper.events - self.mapper.ignored
+
+    @property
+    def ignored(self) -> int:
+        return self.mapper.ignored + self.malformed
 
     def _work(self):
-        while True:
-            raw = self._queue.get()
-            if raw is None:
-                return
-            self._handle(raw)
+        get = self.midi_in.get_message
+        while not self._stop.is_set():
+            item = get()
+            if item is None:
+                time.sleep(POLL_S)
+                continue
+            self.handle_bytes(item[0])
 
-    def _handle(self, raw: bytes):
-        try:
-            msg = self._mido.Message.from_bytes(raw)
-        except (ValueError, TypeError, IndexError):
+    def handle_bytes(self, raw) -> None:
+        """Map and post one message's bytes (the MIDI thread; tests call it too)."""
+        if not raw or not 0x80 <= raw[0] < 0xF0 or len(raw) > 3 or any(not 0 <= b < 128 for b in raw[1:]):
+            if raw and raw[0] >= 0xF0:
+                return  # system messages: nothing to map
             self.malformed += 1
-            self.ignored += 1
-            log.warning("MIDI: malformed message %s ignored", list(raw))
+            self.mapper._log.warning("malformed", f"message {list(raw)[:8]} ignored")
             return
         try:
-            with self._lock:
-                before = self.mapper.ignored
-                messages = self.mapper.handle(msg)
-                for address, args in messages:
-                    self.processor.send(address, *args)
-                self.handled += 1
-                self.ignored += self.mapper.ignored - before
-        except (ControlError, ValueError) as exc:
-            self.ignored += 1
-            log.warning("MIDI %s ignored: %s", msg, exc)
+            self.mapper.feed(raw[0], raw[1] if len(raw) > 1 else 0, raw[2] if len(raw) > 2 else 0)
         except Exception:  # never let a message stop the MIDI thread
-            self.ignored += 1
-            log.exception("MIDI %s ignored after an unexpected error", msg)
+            self.malformed += 1
+            log.exception("MIDI %s ignored after an unexpected error", list(raw))
 
     def start(self):
         self._thread = threading.Thread(target=self._work, name="singingbowl-midi", daemon=True)
         self._thread.start()
-        self.midi_in.set_callback(self._callback)
         return self
 
     def stop(self):
-        self.midi_in.cancel_callback()
-        self.midi_in.close_port()
-        self.midi_in.delete()
-        self._queue.put(None)
+        self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2)
+        self.midi_in.close_port()
+        self.midi_in.delete()

@@ -30,30 +30,12 @@ from collections import Counter
 from singingbowl import PresetError
 
 from .control import ControlError
+from .ratelog import RateLimitedLog
 from .oscwire import MAX_DATAGRAM, OscParseError, parse_datagram
 
 log = logging.getLogger("singingbowl.osc")
 
 QUEUE_LIMIT = 65536  # messages waiting for the control worker; more are dropped and counted
-LOG_INTERVAL_S = 1.0
-
-
-class RateLimitedLog:
-    """At most one log line per reason per interval, with the count since the last line."""
-
-    def __init__(self, logger, interval_s=LOG_INTERVAL_S):
-        self.logger, self.interval = logger, interval_s
-        self.last = {}
-        self.pending = Counter()
-
-    def warning(self, reason, text):
-        now = time.monotonic()
-        self.pending[reason] += 1
-        if now - self.last.get(reason, -1e9) >= self.interval:
-            n = self.pending.pop(reason)
-            more = f" ({n - 1} more like it since the last line)" if n > 1 else ""
-            self.logger.warning("OSC %s: %s%s", reason, text, more)
-            self.last[reason] = now
 
 
 class OscControl:
@@ -74,7 +56,7 @@ class OscControl:
         self.received = 0  # messages parsed from datagrams
         self.applied = 0
         self.rejected = Counter()  # reason -> datagrams or messages refused
-        self._log = RateLimitedLog(log)
+        self._log = RateLimitedLog(log, "OSC")
         try:
             self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * MAX_DATAGRAM)

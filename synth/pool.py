@@ -70,7 +70,7 @@ class VoicePool:
         self.dims = dimensions(self.n_voices, self.n_modes, self.n_channels, self.max_block)
         self.arrays = allocate(self.dims)
         a = self.arrays
-        self._lock = threading.Lock()  # producers only; the audio block never takes it
+        self.lock = threading.Lock()  # producers only; the audio block never takes it
         self.drain_when_full = False  # True where the thread that posts also renders (offline)
         self.presets = [None] * self.n_voices  # (bowl, puja) per voice, as loaded or posted
         fs = self.sample_rate
@@ -89,7 +89,7 @@ class VoicePool:
         bowl = bowl if isinstance(bowl, Bowl) else load_bowl(bowl)
         puja = puja if isinstance(puja, Puja) else load_puja(puja)
         for v in range(self.n_voices):
-            self._fill_voice(v, bowl, puja, side)
+            self.fill_voice(v, bowl, puja, side)
             self.presets[v] = (bowl, puja)
             a.ctrl[v, C.K_VGAIN] = a.ctrl[v, C.K_VGAIN_T] = 1.0
             a.ctrl[v, C.K_SIDE_T] = side_sign(side)
@@ -111,7 +111,7 @@ class VoicePool:
     def glob(self) -> np.ndarray:
         return self.arrays.glob
 
-    def _engine_rows(self, bowl, puja, side):
+    def engine_rows(self, bowl, puja, side):
         """A preset as the pool's padded rows: coefs, orders, params, works, weights."""
         if bowl.n_modes > self.n_modes:
             raise ValueError(f"bowl {bowl.name!r} has {bowl.n_modes} mode pairs; this instrument was prepared "
@@ -132,11 +132,11 @@ class VoicePool:
         weights[:m] = self.listener.mode_weights(bowl, self.sample_rate)
         return coefs, orders, engine.params, works, weights
 
-    def _fill_voice(self, v, bowl, puja, side):
+    def fill_voice(self, v, bowl, puja, side):
         """Write voice ``v``'s preset straight into the live arrays (before any
         block runs), the puja held just off the rim until the first press."""
         a = self.arrays
-        a.coefs[v], a.orders[v], a.params[v], a.works[v], a.weights[v] = self._engine_rows(bowl, puja, side)
+        a.coefs[v], a.orders[v], a.params[v], a.works[v], a.weights[v] = self.engine_rows(bowl, puja, side)
         listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
         reset_state(a.states[v], self.n_modes)
         angle = np.deg2rad(BY_ID["contact_angle"].default)
@@ -149,7 +149,7 @@ class VoicePool:
         """Queue a command for the next block. Thread-safe for any number of
         producers; never blocks the audio block. Returns False (and counts it)
         when the ring is full."""
-        with self._lock:
+        with self.lock:
             ok = publish_command(self.arrays.cmds, self.arrays.ring, float(code), float(voice), float(value))
             if not ok:
                 self.arrays.stats[C.S_DROPPED] += 1
@@ -179,8 +179,8 @@ class VoicePool:
         puja = puja if isinstance(puja, Puja) else load_puja(puja)
         a = self.arrays
         side = side or ("external" if a.params[voice, P_SIDE] > 0 else "internal")
-        rows = self._engine_rows(bowl, puja, side)
-        with self._lock:
+        rows = self.engine_rows(bowl, puja, side)
+        with self.lock:
             slot = self._claim_slot()
             a.slot_coefs[slot], a.slot_orders[slot], a.slot_params[slot], a.slot_works[slot], \
                 a.slot_weights[slot] = rows

@@ -110,10 +110,11 @@ class Processor:
         ----------
         out : np.ndarray [shape=(frames, channels), dtype=float32]
             Any number of frames, 0 included (longer than ``max_block`` is split).
-        events : iterable of (int, str, tuple)
+        events : iterable of (int, str or callable, tuple)
             ``(offset, address, args)``: control messages (see
             :mod:`singingbowl.synth.control`) applied at sample ``offset`` of this block
-            (0 <= offset <= frames).
+            (0 <= offset <= frames); an ``address`` that is callable is called with
+            ``args`` there (:meth:`singingbowl.synth.midi.MidiMapper.feed`).
         """
         self._require()
         frames = out.shape[0]
@@ -125,7 +126,10 @@ class Processor:
                 raise ValueError(f"event offset {offset} outside the block (0 to {frames})")
             self._render(out, pos, offset)
             pos = offset
-            self.send(address, *args)
+            if callable(address):
+                address(*args)  # a typed event (the compiled MIDI map's bytes), applied here
+            else:
+                self.send(address, *args)
         self._render(out, pos, frames)
         return out
 

@@ -126,7 +126,7 @@ def test_callback_renders_what_the_offline_block_renders():
 
 
 def _preset_rows(pool, bowl, puja):
-    coefs, orders, params, works, weights = pool._engine_rows(sb.load_bowl(bowl), sb.load_puja(puja), "external")
+    coefs, orders, params, works, weights = pool.engine_rows(sb.load_bowl(bowl), sb.load_puja(puja), "external")
     return coefs, orders, params
 
 

@@ -191,11 +191,15 @@ def test_midi_maps(tmp_path_factory, text):
 @FUZZ
 @given(st.lists(st.binary(min_size=1, max_size=4), max_size=40))
 def test_midi_byte_streams(instrument, chunks):
-    mapper = MidiMapper(instrument.n_voices)
+    mapper = MidiMapper(instrument)
+    bad_before = int(instrument.pool.stats[C.S_BAD_COMMANDS])
     parser = mido.Parser()
     for chunk in chunks:
         parser.feed(chunk)
     for msg in parser:
-        for address, args in mapper.handle(msg):
-            instrument.send(address, *args)  # what the map makes is always valid
+        mapper.handle(msg)  # mapped and posted by the compiled map
+    for chunk in chunks:  # and the raw bytes, whatever they are
+        mapper.feed(*(list(chunk) + [0, 0])[:3])
+    instrument.pool.render(64)
+    assert instrument.pool.stats[C.S_BAD_COMMANDS] == bad_before, "what the map makes is always valid"
     engine_is_sane(instrument)

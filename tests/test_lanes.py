@@ -32,7 +32,7 @@ def _group_pool(listener=None):
     a = pool.arrays
     n = pool.n_modes
     for v, (bowl, puja, side, _, _) in enumerate(GROUP):
-        pool._fill_voice(v, bowl=_load(bowl), puja=_load_puja(puja), side=side)
+        pool.fill_voice(v, bowl=_load(bowl), puja=_load_puja(puja), side=side)
         place_puja(a.states[v], n, 0.0, 0.0)
     a.params[4, P_CONVECTIVE] = 0.0
     # voice 5: a strike at 1 m/s, then its ring scaled down to just above the energy of rest

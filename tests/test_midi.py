@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import singingbowl as sb
+from singingbowl.synth import commands as C
 
 from singingbowl.synth.cli import main
 from singingbowl.synth.midi import (MidiFileError, MidiMap, MidiMapper, load_midi_map, render_midi_file,
@@ -14,15 +15,35 @@ from singingbowl.synth.processor import Processor
 FS = 48000.0
 
 
+@pytest.fixture(scope="module")
+def instrument():
+    p = Processor(voices=4)
+    p.prepare(FS, 512)
+    return p
+
+
 @pytest.fixture
-def mapper():
-    return MidiMapper(4)
+def mapper(instrument):
+    """The compiled map bound to a 4-voice instrument, fresh for each test."""
+    return MidiMapper(instrument)
+
+
+def on(note, velocity):
+    return mido.Message("note_on", note=note, velocity=velocity)
+
+
+def cc(control, value):
+    return mido.Message("control_change", control=control, value=value)
+
+
+def codes(commands):
+    return [(code, voice) for code, voice, _ in commands]
 
 
 def test_loud_note_strikes_the_nearest_bank_bowl_retuned(mapper):
-    out = mapper.handle(mido.Message("note_on", note=62, velocity=100))
-    assert out[0][0] == "/bowl/0/preset"
-    bowl, puja, shift = out[0][1]
+    out = mapper.handle(on(62, 100))
+    assert codes(out) == [(C.CMD_LOAD, 0), (C.CMD_FORCE, 0), (C.CMD_SPEED, 0), (C.CMD_ANGLE, 0), (C.CMD_STRIKE, 0)]
+    bowl, puja, shift = mapper.preset(out[0][2])
     # tuned by the pitch heard of the struck (2,0) pair (measured in the preset), not the pair's mean;
     # the impulse estimate agrees with the measurement to a tenth of a cent for this bowl
     b2 = sb.load_bowl("inacio-bowl2")
@@ -31,45 +52,61 @@ def test_loud_note_strikes_the_nearest_bank_bowl_retuned(mapper):
     assert abs(1200 * np.log2(0.5 * (b2.frequency_a_hz[0] + b2.frequency_b_hz[0]) / heard)) > 1
     assert bowl == "inacio-bowl2" and puja == "rigid"
     assert shift == pytest.approx(62 - (69 + 12 * np.log2(heard / 440.0)), abs=1e-9)
-    assert out[1][0] == "/bowl/0/strike" and 0.1 < out[1][1][0] <= 2.0 and out[1][1][1] == 9.0
+    assert out[1][2] == b2.play_force_n and out[2][2] == b2.play_speed_m_per_s, "a load brings the bowl's defaults"
+    assert out[3][2] == pytest.approx(np.radians(9.0)) and out[4][2] == pytest.approx(0.1 + 1.4 * 100 / 127)
 
 
 def test_soft_note_rubs_and_note_off_lifts(mapper):
-    on = mapper.handle(mido.Message("note_on", note=62, velocity=30))
-    assert [a for a, _ in on] == ["/bowl/0/preset", "/bowl/0/force", "/bowl/0/speed", "/bowl/0/press"]
-    assert mapper.handle(mido.Message("note_off", note=62)) == [("/bowl/0/lift", ())]
+    out = mapper.handle(on(62, 30))
+    assert codes(out) == [(C.CMD_LOAD, 0), (C.CMD_FORCE, 0), (C.CMD_SPEED, 0), (C.CMD_FORCE, 0), (C.CMD_SPEED, 0),
+                          (C.CMD_ANGLE, 0), (C.CMD_PRESS, 0)]
+    bowl = sb.load_bowl(mapper.preset(out[0][2])[0])
+    assert mapper.preset(out[0][2])[1] == bowl.play_puja, "a rub uses the bowl's own puja"
+    assert mapper.handle(mido.Message("note_off", note=62)) == [(C.CMD_LIFT, 0, 0.0)]
 
 
 def test_sustain_keeps_rubbing_until_released(mapper):
-    mapper.handle(mido.Message("note_on", note=62, velocity=30))
-    mapper.handle(mido.Message("control_change", control=64, value=127))
-    assert mapper.handle(mido.Message("note_on", note=62, velocity=0)) == []
-    assert mapper.handle(mido.Message("control_change", control=64, value=0)) == [("/bowl/0/lift", ())]
+    mapper.handle(on(62, 30))
+    mapper.handle(cc(64, 127))
+    assert mapper.handle(on(62, 0)) == []
+    assert mapper.handle(cc(64, 0)) == [(C.CMD_LIFT, 0, 0.0)]
 
 
 def test_fourteen_bit_force_and_aftertouch(mapper):
-    mapper.handle(mido.Message("note_on", note=62, velocity=30))
-    mapper.handle(mido.Message("control_change", control=1, value=127))
-    (addr, (force,)), = mapper.handle(mido.Message("control_change", control=33, value=127))
-    assert addr == "/bowl/0/force" and force == pytest.approx(MidiMap().force_max_n)
-    (_, (f2,)), = mapper.handle(mido.Message("aftertouch", value=0))
+    mapper.handle(on(62, 30))
+    mapper.handle(cc(1, 127))
+    (code, voice, force), = mapper.handle(cc(33, 127))
+    assert (code, voice) == (C.CMD_FORCE, 0) and force == pytest.approx(MidiMap().force_max_n)
+    (_, _, f2), = mapper.handle(mido.Message("aftertouch", value=0))
     assert f2 == pytest.approx(0.5)
-    assert mapper.handle(mido.Message("control_change", control=4, value=100)) == [("/bowl/0/side", ("internal",))]
+    assert mapper.handle(cc(4, 100)) == [(C.CMD_SIDE, 0, -1.0)]
 
 
 def test_same_note_reuses_its_ringing_voice_and_new_notes_get_others(mapper):
-    a = mapper.handle(mido.Message("note_on", note=62, velocity=100))
-    b = mapper.handle(mido.Message("note_on", note=62, velocity=100))
-    assert a[0][0].startswith("/bowl/0/") and b == [("/bowl/0/strike", b[0][1])], "strike adds, no reload"
-    c = mapper.handle(mido.Message("note_on", note=58, velocity=100))
-    assert c[0][0].startswith("/bowl/1/")
+    a = mapper.handle(on(62, 100))
+    b = mapper.handle(on(62, 100))
+    assert a[0][1] == 0 and codes(b) == [(C.CMD_ANGLE, 0), (C.CMD_STRIKE, 0)], "strike adds, no reload"
+    c = mapper.handle(on(58, 100))
+    assert c[0][1] == 1
 
 
 def test_clock_and_active_sensing_are_ignored_out_of_range_notes_counted(mapper):
     assert mapper.handle(mido.Message("clock")) == [] and mapper.ignored == 0
     assert mapper.handle(mido.Message("active_sensing")) == []
-    assert mapper.handle(mido.Message("note_on", note=10, velocity=100)) == []
-    assert mapper.ignored == 1
+    assert mapper.handle(on(10, 100)) == []
+    assert mapper.ignored == 1 and mapper.ignored_kinds == {"out_of_range": 1}
+
+
+def test_a_burst_of_out_of_range_notes_logs_one_line(mapper, caplog):
+    """1000 notes outside the bank: counted, one log line (was one line each)."""
+    import logging
+
+    with caplog.at_level(logging.WARNING, logger="singingbowl.midi"):
+        for _ in range(1000):
+            mapper.handle(on(5, 100))
+    assert mapper.ignored_kinds["out_of_range"] == 1000
+    lines = [r for r in caplog.records if r.name == "singingbowl.midi"]
+    assert len(lines) == 1 and len(lines[0].getMessage()) < 400
 
 
 def _tempo_file(path, second_note=True):
@@ -176,7 +213,6 @@ def test_live_midi_over_jack_virtual_ports(jack_server):
 
     import rtmidi
 
-    from singingbowl.synth import commands as C
     from singingbowl.synth.midi import MidiInput
     from singingbowl.synth.processor import Processor
 
@@ -214,15 +250,16 @@ def test_live_midi_over_jack_virtual_ports(jack_server):
 
 
 def test_channel_mode_messages_do_what_the_midi_spec_says(mapper):
-    mapper.handle(mido.Message("note_on", note=62, velocity=30))  # a rub
-    mapper.handle(mido.Message("control_change", control=1, value=127))  # force up
-    assert mapper.handle(mido.Message("control_change", control=123, value=0)) == [("/bowl/0/lift", ())], \
-        "all notes off lifts the rubbing puja"
-    mapper.handle(mido.Message("note_on", note=62, velocity=30))
-    assert mapper.force_value is not None
-    mapper.handle(mido.Message("control_change", control=121, value=0))
-    assert mapper.force_value is None, "reset all controllers forgets the force controller"
-    assert mapper.handle(mido.Message("control_change", control=120, value=0)) == [("/panic", ())]
+    from singingbowl.synth import midimap as M
+
+    mapper.handle(on(62, 30))  # a rub
+    mapper.handle(cc(1, 127))  # force up
+    assert mapper.handle(cc(123, 0)) == [(C.CMD_LIFT, 0, 0.0)], "all notes off lifts the rubbing puja"
+    mapper.handle(on(62, 30))
+    assert mapper.st[M.ST_FORCE] == pytest.approx(MidiMap().force_max_n)
+    mapper.handle(cc(121, 0))
+    assert np.isnan(mapper.st[M.ST_FORCE]), "reset all controllers forgets the force controller"
+    assert mapper.handle(cc(120, 0)) == [(C.CMD_PANIC, -1, 0.0)]
     before = mapper.ignored
     mapper.handle(mido.Message("pitchwheel", pitch=1000))
     mapper.handle(mido.Message("program_change", program=3))

@@ -10,7 +10,7 @@
   or below -1 dBFS at the default gain.
 """
 
-import mido
+
 import numpy as np
 import pytest
 
@@ -57,10 +57,9 @@ def instrument():
 def play_note(note, velocity, seconds):
     proc = Processor(voices=1)
     proc.prepare(FS, 4800)
-    mapper = MidiMapper(1, listener_deg=proc.listener.azimuths_deg)
-    messages = mapper.handle(mido.Message("note_on", note=note, velocity=velocity))
-    assert messages, f"note {note} is in the bank's range"
-    audio = proc.render_messages([(0, a, args) for a, args in messages], int(seconds * FS)).astype(np.float64)
+    mapper = MidiMapper(proc)
+    assert mapper.bank.note_preset[0 if velocity >= 64 else 1, note] >= 0, f"note {note} is in the bank's range"
+    audio = proc.render_messages([(0, mapper.feed, (0x90, note, velocity))], int(seconds * FS)).astype(np.float64)
     return audio, 440.0 * 2 ** ((note - 69) / 12)
 
 

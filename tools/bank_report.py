@@ -106,24 +106,23 @@ def bowl_rows(name):
 
 def note_row(args):
     note, strike = args
-    import mido
 
     from singingbowl.synth.midi import MidiMapper
     from singingbowl.synth.processor import Processor
 
     proc = Processor(voices=1)
     proc.prepare(FS, 4800)
-    mapper = MidiMapper(1, listener_deg=proc.listener.azimuths_deg)
+    mapper = MidiMapper(proc)
     velocity = 127 if strike else 40
-    messages = mapper.handle(mido.Message("note_on", note=note, velocity=velocity))
-    if not messages:
+    preset = mapper.bank.note_preset[0 if strike else 1, note]
+    if preset < 0:
         return {"note": note, "strike": strike, "played": False}
     seconds = NOTE_STRIKE_S if strike else NOTE_RUB_S
-    audio = proc.render_messages([(0, a, args) for a, args in messages], int(seconds * FS))
+    audio = proc.render_messages([(0, mapper.feed, (0x90, note, velocity))], int(seconds * FS))
     target = mapper.map.tuning_a4_hz * 2 ** ((note - 69) / 12)
     x = audio[0].astype(np.float64)
     row = {"note": note, "strike": strike, "played": True, "target_hz": target,
-           "bowl": messages[0][1][0] if messages[0][0].endswith("/preset") else "?",
+           "bowl": mapper.preset(preset)[0],
            "peak_db": 20 * np.log10(np.abs(audio).max() + 1e-30)}
     band = (target * 2 ** (-3 / 12), target * 2 ** (3 / 12))
     heard = heard_pitch(audio.astype(np.float64), band, 0.0 if strike else seconds - 7)

@@ -114,9 +114,9 @@ def rub_cents(name, shift):
 def rub_tuning_table(name, workers):
     """``(shifts, cents)``: rub_cents at the shifts the default MIDI map plays this bowl at
     (and at -4, 0, +4 semitones): the MIDI map corrects its rubbed notes by it."""
-    from singingbowl.synth.midi import MidiMapper
+    from singingbowl.synth.midi import MidiBank
 
-    mapper = MidiMapper(1)
+    mapper = MidiBank()
     shifts = {-4.0, 0.0, 4.0}
     for note in range(0, 128):  # the nominal shifts (before any correction) this bowl plays notes at
         nearest = min(mapper.bank, key=lambda b: abs(note - b.rub_note))
