@@ -197,6 +197,19 @@ def build_parser() -> argparse.ArgumentParser:
     pn.add_argument("--name", help="name of the new preset (default: from the source and pitch)")
     pn.add_argument("-o", "--output", help="file to write (default: the user preset folder; .toml is appended)")
     pn.add_argument("--force", action="store_true", help="replace an existing file")
+
+    pg = sub.add_parser("plugin", help="build the instrument as LV2, VST3 and CLAP plugins (needs DPF and g++)")
+    pgsub = pg.add_subparsers(dest="plugin_command", metavar="ACTION")
+    pb = pgsub.add_parser("build", help="compile the block to native code and build the plugins",
+                          description="Build singingbowl.lv2/, singingbowl.vst3/ and singingbowl.clap from the "
+                                      "instrument's compiled block (no Python at run time). Needs Debian's "
+                                      "dpf-source and g++.")
+    pb.add_argument("-o", "--output", default="plugins", help="folder for the plugins (default: ./plugins)")
+    pb.add_argument("--bank", metavar="DIR", help="bake this folder's bowl presets as the MIDI bank "
+                                                  "(default: the factory bank)")
+    pb.add_argument("--voices", type=_ranged("--voices", 1, 128, int), default=None,
+                    help="voices of the plugin (default: 16)")
+    pb.add_argument("--install", action="store_true", help="copy the plugins to ~/.lv2, ~/.vst3 and ~/.clap")
     return parser
 
 
@@ -674,6 +687,27 @@ def threading_main() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
+def _plugin(args, parser) -> int:
+    """``plugin build``: the plugins from the compiled block."""
+    if args.plugin_command != "build":
+        parser.parse_args(["plugin", "--help"])
+        return 2
+    from singingbowl import PresetError
+    from singingbowl.synth.plugin import DEFAULT_VOICES, PluginBuildError, build
+
+    try:
+        built = build(args.output, voices=int(args.voices or DEFAULT_VOICES), bank_dir=args.bank,
+                      install=args.install, log=lambda text: print(text, file=sys.stderr, flush=True))
+    except (PluginBuildError, PresetError) as exc:
+        print(f"singingbowl: error: {exc}", file=sys.stderr)
+        return 2
+    for kind, path in built.items():
+        print(f"{kind}: {path}")
+    if "clap" in built:
+        print("(the CLAP plugin is built but not tested here: no headless CLAP host)", file=sys.stderr)
+    return 0
+
+
 def _compile_notice(instrument: bool) -> None:
     """Say so on stderr when the compiled code a command needs is not cached yet (a first run):
     the physics kernel, and for the instrument (scores, MIDI files, play) its block too."""
@@ -718,5 +752,7 @@ def _main(args, parser) -> int:
         return _map(args, parser)
     if args.command == "presets":
         return _presets(args, parser)
+    if args.command == "plugin":
+        return _plugin(args, parser)
     parser.print_help(sys.stderr)
     return 2

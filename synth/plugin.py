@@ -1,0 +1,379 @@
+"""Build the instrument as LV2, VST3 and CLAP plugins: the compiled block as a native object.
+
+``singingbowl plugin build`` (:func:`build`):
+
+1. compiles the plugin's entry points (:mod:`singingbowl.synth.plugin_dsp`: the
+   block, the voices side by side, the kernel and the MIDI map, the code that
+   ``play`` runs), takes their LLVM IR, keeps the three entries and what they
+   reach (every other symbol internal, the rest dropped), and emits one object
+   for this machine's CPU with llvmlite (:func:`dsp_object`);
+2. checks the object's undefined symbols: libm's and ``memcpy``/``memset``/``memmove``
+   only (no allocator, no thread, no Python or Numba runtime);
+3. writes ``singingbowl_dsp.h`` (the array sizes and order from
+   :data:`singingbowl.synth.arrays.BLOCK_ARRAYS`, the parameters, the entry points) and
+   ``singingbowl_data.cpp`` (the instrument at rest and the MIDI bank's presets
+   baked for each sample rate, from the Python code that computes them for ``play``);
+4. builds the C++ shell (``plugin_shell/SingingBowlPlugin.cpp``) with Debian's DPF and
+   g++, and the LV2 bundle's TTL with DPF's generator.
+
+Numba's compiled code references the runtime's refcount release
+(``NRT_MemInfo_call_dtor``) wherever it takes an array view; every array here
+is a view of memory the shell owns (no meminfo), and the object has no
+allocation symbol (checked), so that call can never be reached: it is defined
+as an empty function inside the object.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+#: the sample rates the plugin is built for, Hz (the exact-step coefficients depend on it)
+RATES = (44100.0, 48000.0, 88200.0, 96000.0)
+DEFAULT_VOICES = 16
+MAX_BLOCK = 1024  # frames per call of the block; the shell splits longer host blocks
+DPF_PATH = Path(os.environ.get("DPF_PATH", "/usr/share/dpf"))
+SHELL = Path(__file__).resolve().parent / "plugin_shell"
+#: symbols the DSP object may need from outside: libm, and libc's memory copies
+ALLOWED_SYMBOLS = frozenset({
+    "memcpy", "memmove", "memset", "sin", "cos", "tan", "exp", "expm1", "log", "log1p", "log10", "log2", "pow",
+    "sqrt", "floor", "ceil", "round", "trunc", "fmod", "atan", "atan2", "asin", "acos", "sinh", "cosh", "tanh",
+    "hypot", "sincos", "exp2", "fma", "fmin", "fmax", "cbrt", "sinf", "cosf", "expf", "logf", "powf",
+})
+
+
+class PluginBuildError(RuntimeError):
+    """The plugin cannot be built here; the message says what to install or what went wrong."""
+
+
+def _target_machine():
+    import llvmlite.binding as llvm
+    from numba.core import config
+
+    llvm.initialize_native_target()
+    llvm.initialize_native_asmprinter()
+    target = llvm.Target.from_default_triple()
+    # the CPU and features Numba compiles for (play's code), position-independent for a shared library
+    cpu = config.CPU_NAME or llvm.get_host_cpu_name()
+    features = config.CPU_FEATURES or llvm.get_host_cpu_features().flatten()
+    return target.create_target_machine(cpu=cpu, features=features, opt=3, reloc="pic", codemodel="default")
+
+
+_DTOR = re.compile(r"^declare [^\n]*@NRT_MemInfo_call_dtor\(ptr[^)]*\)[^\n]*$", re.M)
+
+
+def dsp_object(path) -> list:
+    """Emit the plugin's DSP object to ``path``; returns its undefined symbols.
+
+    Raises :class:`PluginBuildError` when a symbol outside :data:`ALLOWED_SYMBOLS` is
+    needed (the compiled code would then allocate, lock or call Python)."""
+    import llvmlite.binding as llvm
+
+    from .plugin_dsp import ENTRIES
+
+    tm = _target_machine()
+    linked = None
+    for name, entry in ENTRIES.items():
+        ir = entry.inspect_llvm()
+        ir = _DTOR.sub("define internal void @NRT_MemInfo_call_dtor(ptr %mi) {\n  ret void\n}", ir)
+        module = llvm.parse_assembly(ir)
+        inner = entry.native_name[len("cfunc."):]
+        for fn in module.functions:
+            if fn.is_declaration:
+                continue
+            if fn.name == inner:
+                fn.name = f"{name}_numba"
+                fn.linkage = "external"
+            else:
+                fn.linkage = "internal"
+        for g in module.global_variables:
+            if not g.is_declaration:
+                g.linkage = "internal"
+        if linked is None:
+            linked = module
+        else:
+            linked.link_in(module)  # internal names that clash are renamed
+    pb = llvm.create_pass_builder(tm, llvm.create_pipeline_tuning_options(speed_level=0))
+    mpm = llvm.create_new_module_pass_manager()
+    mpm.add_global_dead_code_eliminate_pass()
+    mpm.add_strip_dead_prototype_pass()
+    mpm.run(linked, pb)
+    linked.verify()
+    Path(path).write_bytes(tm.emit_object(linked))
+    undefined = undefined_symbols(path)
+    bad = sorted(set(undefined) - ALLOWED_SYMBOLS)
+    if bad:
+        raise PluginBuildError(f"the compiled block needs symbols a plugin's audio thread must not call: "
+                               f"{', '.join(bad)}")
+    return undefined
+
+
+def undefined_symbols(path) -> list:
+    """Undefined symbols of an object or shared library (``nm``), without version suffixes."""
+    nm = shutil.which("nm")
+    if nm is None:
+        raise PluginBuildError("nm is missing: install binutils (Debian: apt-get install binutils)")
+    flags = ["-D"] if str(path).endswith(".so") or ".so." in str(path) else []
+    text = subprocess.run([nm, *flags, "--undefined-only", str(path)], check=True, capture_output=True,
+                          text=True).stdout
+    return sorted({line.split()[-1].split("@")[0] for line in text.splitlines() if line.strip()})
+
+
+# -- baked data -------------------------------------------------------------------------------------------
+
+def _c_number(x, integer):
+    if integer:
+        return str(int(x))
+    x = float(x)
+    if math.isnan(x):
+        return "__builtin_nan(\"\")"
+    if math.isinf(x):
+        return "__builtin_inf()" if x > 0 else "-__builtin_inf()"
+    return x.hex()
+
+
+def _c_array(name, array):
+    integer = np.issubdtype(array.dtype, np.integer)
+    ctype = "int64_t" if integer else "double"
+    flat = np.ascontiguousarray(array).ravel()
+    body = ",".join(_c_number(x, integer) for x in flat)
+    return f"static const {ctype} {name}[{max(1, flat.size)}] = {{{body}}};\n"
+
+
+def instrument_at(rate, voices, mapping=None):
+    """The instrument as ``play`` prepares it at ``rate`` (Hz) and its MIDI map:
+    ``(block arrays, map arrays)`` in the orders of the two tables."""
+    from .midi import MidiMapper
+    from .processor import Processor
+
+    proc = Processor(voices=voices)
+    proc.prepare(rate, MAX_BLOCK)
+    mapper = MidiMapper(proc, mapping)
+    block = list(proc.pool.arrays)
+    rows = mapper.rows
+    maps = [mapper.cfg, mapper.st, mapper.vs, mapper.msb, mapper.bank.note_preset, mapper.play, *rows, mapper.out]
+    return block, maps
+
+
+def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
+    """``singingbowl_dsp.h`` and ``singingbowl_data.cpp`` in ``folder``."""
+    from .arrays import BLOCK_ARRAYS, FIELD
+    from .plugin_dsp import MAP_ARRAYS, PLUGIN_PARAMETERS
+    from .stream import SLOTS, TABLE_LEN
+
+    folder = Path(folder)
+    per_rate = [instrument_at(rate, voices, mapping) for rate in RATES]
+    block0, map0 = per_rate[0]
+    for block, maps in per_rate[1:]:
+        for a, b in zip(block + maps, block0 + map0):
+            if a.shape != b.shape:
+                raise PluginBuildError("the instrument's arrays differ in shape between sample rates")
+
+    def info(arrays, names):
+        rows = []
+        for name, a in zip(names, arrays):
+            dims = list(a.shape) + [0] * (4 - a.ndim)
+            rows.append(f"    {{{a.size}, {a.ndim}, {{{', '.join(str(d) for d in dims)}}}}},  /* {name} */")
+        return "\n".join(rows)
+
+    block_names = [row[0] for row in BLOCK_ARRAYS]
+    map_names = [row[0] for row in MAP_ARRAYS]
+    params = "\n".join(f'    {{"{name}", "{pid}", "{unit}", {lo!r}f, {hi!r}f, {default!r}f, {int(pid == "side")}}},'
+                       f"  /* {what} */" for pid, name, unit, lo, hi, default, what in PLUGIN_PARAMETERS)
+    header = f"""/* Generated by `singingbowl plugin build` from the instrument's tables: do not edit. */
+#ifndef SINGINGBOWL_DSP_H
+#define SINGINGBOWL_DSP_H
+#include <stdint.h>
+
+#define SB_VOICES {voices}
+#define SB_CHANNELS {block0[FIELD.azimuths].shape[0]}
+#define SB_MAX_BLOCK {MAX_BLOCK}
+#define SB_SLOTS {SLOTS}
+#define SB_N_BLOCK_ARRAYS {len(BLOCK_ARRAYS)}
+#define SB_TABLE_LEN {TABLE_LEN}
+#define SB_N_MAP_ARRAYS {len(MAP_ARRAYS)}
+#define SB_MAP_TABLE_LEN {len(MAP_ARRAYS) * SLOTS}
+#define SB_N_RATES {len(RATES)}
+#define SB_N_PARAMS {len(PLUGIN_PARAMETERS)}
+
+/* one array: elements (8 bytes each), dimensions, shape */
+typedef struct {{ int64_t count; int ndim; int64_t dims[4]; }} SbArray;
+/* one host parameter */
+typedef struct {{ const char* name; const char* symbol; const char* unit; float min, max, def; int is_toggle; }} SbParam;
+
+static const SbArray SB_BLOCK_ARRAYS[SB_N_BLOCK_ARRAYS] = {{
+{info(block0, block_names)}
+}};
+static const SbArray SB_MAP_ARRAYS[SB_N_MAP_ARRAYS] = {{
+{info(map0, map_names)}
+}};
+static const SbParam SB_PARAMS[SB_N_PARAMS] = {{
+{params}
+}};
+static const double SB_RATES[SB_N_RATES] = {{{", ".join(repr(r) for r in RATES)}}};
+
+#ifdef __cplusplus
+extern "C" {{
+#endif
+/* the baked instrument per rate and array (NULL: zeros) */
+extern const void* const SB_BLOCK_INIT[SB_N_RATES][SB_N_BLOCK_ARRAYS];
+extern const void* const SB_MAP_INIT[SB_N_RATES][SB_N_MAP_ARRAYS];
+/* the compiled entries (Numba's calling convention: status, result pointer, exception slot) */
+int32_t sb_render_numba(int32_t* result, void** exc, void* table, void* out, int64_t frames);
+int32_t sb_midi_numba(int32_t* result, void** exc, void* table, void* mtable, int64_t status, int64_t d1,
+                      int64_t d2);
+int32_t sb_param_numba(int32_t* result, void** exc, void* table, void* mtable, int64_t index, double value);
+#ifdef __cplusplus
+}}
+#endif
+
+static inline int32_t sb_render(void* table, void* out, int64_t frames)
+{{ int32_t r = 0; void* e = 0; return sb_render_numba(&r, &e, table, out, frames) ? -1 : r; }}
+static inline int32_t sb_midi(void* table, void* mtable, int64_t status, int64_t d1, int64_t d2)
+{{ int32_t r = 0; void* e = 0; return sb_midi_numba(&r, &e, table, mtable, status, d1, d2) ? -1 : r; }}
+static inline int32_t sb_param(void* table, void* mtable, int64_t index, double value)
+{{ int32_t r = 0; void* e = 0; return sb_param_numba(&r, &e, table, mtable, index, value) ? -1 : r; }}
+#endif
+"""
+    (folder / "singingbowl_dsp.h").write_text(header)
+    parts = ['/* Generated by `singingbowl plugin build`: the instrument at rest and its MIDI bank, per rate. */\n',
+             '#include "singingbowl_dsp.h"\n\n']
+    block_refs, map_refs = [], []
+    for r, (block, maps) in enumerate(per_rate):
+        row = []
+        for name, a in zip(block_names, block):
+            if name != "stats" and np.any(a != 0):
+                parts.append(_c_array(f"r{r}_{name}", a))
+                row.append(f"r{r}_{name}")
+            else:
+                row.append("0")
+        block_refs.append(row)
+        row = []
+        for name, a in zip(map_names, maps):
+            if name != "out" and (np.any(a != 0) or np.any(np.isnan(a))):
+                parts.append(_c_array(f"m{r}_{name}", a))
+                row.append(f"m{r}_{name}")
+            else:
+                row.append("0")
+        map_refs.append(row)
+    parts.append("extern \"C\" const void* const SB_BLOCK_INIT[SB_N_RATES][SB_N_BLOCK_ARRAYS] = {\n"
+                 + ",\n".join("    {" + ", ".join(row) + "}" for row in block_refs) + "\n};\n")
+    parts.append("extern \"C\" const void* const SB_MAP_INIT[SB_N_RATES][SB_N_MAP_ARRAYS] = {\n"
+                 + ",\n".join("    {" + ", ".join(row) + "}" for row in map_refs) + "\n};\n")
+    (folder / "singingbowl_data.cpp").write_text("".join(parts))
+
+
+# -- the build ----------------------------------------------------------------------------------------------
+
+def check_tools() -> None:
+    """Raise :class:`PluginBuildError` naming what to install when a part is missing."""
+    if not (DPF_PATH / "Makefile.plugins.mk").exists():
+        raise PluginBuildError(f"DPF is missing ({DPF_PATH}/Makefile.plugins.mk): install it "
+                               "(Debian/Ubuntu: apt-get install dpf-source) or set DPF_PATH to a DPF checkout")
+    for tool, package in (("g++", "g++"), ("gcc", "gcc"), ("make", "make"), ("nm", "binutils")):
+        if shutil.which(tool) is None:
+            raise PluginBuildError(f"{tool} is missing: install it (Debian/Ubuntu: apt-get install {package})")
+
+
+#: DPF's VST3 wrapper turns a host's controller change (VST3 carries MIDI controllers as parameters,
+#: normalised 0..1) back into a 7-bit value by truncation: with a host that normalises in single
+#: precision (JUCE: pedalboard, and many DAWs) 67 of the 128 values arrive one lower (100 as 99).
+#: The build uses a copy of DPF that rounds instead.
+_VST3_TRUNCATION = "std::min(127, (int)(normalized * 127))"
+_VST3_ROUNDING = "std::min(127, (int)(normalized * 127 + 0.5))"
+
+
+def _patched_dpf(dest) -> Path:
+    """A copy of DPF with the VST3 controller rounding fixed (or DPF itself where already fixed)."""
+    source = DPF_PATH / "distrho/src/DistrhoPluginVST3.cpp"
+    text = source.read_text()
+    if _VST3_TRUNCATION not in text:
+        return DPF_PATH
+    shutil.copytree(DPF_PATH, dest, symlinks=True)
+    (dest / "distrho/src/DistrhoPluginVST3.cpp").write_text(text.replace(_VST3_TRUNCATION, _VST3_ROUNDING))
+    return dest
+
+
+def _bank_map(bank_dir):
+    """The MIDI map whose bank is every bowl preset in ``bank_dir`` (which is searched first)."""
+    from singingbowl import load_bowl
+
+    from .midi import MidiMap
+
+    folder = Path(bank_dir)
+    if not folder.is_dir():
+        raise PluginBuildError(f"--bank {folder}: not a folder (a folder of bowl presets, .toml)")
+    files = sorted(set(folder.glob("*.toml")) | set(folder.glob("bowls/*.toml")))
+    if not files:
+        raise PluginBuildError(f"--bank {folder}: no .toml bowl presets in it (or in its bowls/ folder)")
+    os.environ["SINGINGBOWL_PRESET_DIR"] = str(folder.resolve())
+    names = []
+    for f in files:
+        bowl = load_bowl(f.stem)  # validated, found as the instrument finds it
+        names.append((bowl.play_sung_hz if math.isfinite(bowl.play_sung_hz) else bowl.frequency_a_hz[0], f.stem))
+    return MidiMap(bank=tuple(name for _, name in sorted(names)))
+
+
+def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, log=print) -> dict:
+    """Build ``singingbowl.lv2/``, ``singingbowl.vst3/`` and ``singingbowl.clap`` into ``out_dir``.
+
+    Returns the paths built, by format. ``install`` copies them to ``~/.lv2``, ``~/.vst3``
+    and ``~/.clap``. Raises :class:`PluginBuildError` with a one-line reason."""
+    import tempfile
+
+    check_tools()
+    out_dir = Path(out_dir).resolve()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    # the build's files beside the plugins would be scanned by hosts (LV2_PATH): a folder of its own
+    work = Path(tempfile.mkdtemp(prefix="singingbowl-plugin-"))
+    try:
+        built = _build_in(work, out_dir, voices, bank_dir, log)
+    except BaseException:
+        log(f"(the build's files are kept in {work})")
+        raise
+    shutil.rmtree(work, ignore_errors=True)
+    if install:
+        home = Path.home()
+        for kind, path in built.items():
+            dest = home / f".{kind}" / path.name
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            if dest.exists():
+                shutil.rmtree(dest) if dest.is_dir() else dest.unlink()
+            (shutil.copytree if path.is_dir() else shutil.copyfile)(path, dest)
+            built[kind] = dest
+    return built
+
+
+def _build_in(work, out_dir, voices, bank_dir, log) -> dict:
+    mapping = _bank_map(bank_dir) if bank_dir else None
+    for f in ("DistrhoPluginInfo.h", "SingingBowlPlugin.cpp", "Makefile"):
+        shutil.copyfile(SHELL / f, work / f)
+    dpf = _patched_dpf(work / "dpf")
+    log("compiling the instrument's block and MIDI map to a native object ...")
+    symbols = dsp_object(work / "singingbowl_dsp.o")
+    log(f"  needs only: {', '.join(symbols)}")
+    log(f"baking the instrument at {', '.join(f'{r / 1000:g}' for r in RATES)} kHz ({voices} voices) ...")
+    write_sources(work, voices, mapping)
+    log("building LV2, VST3 and CLAP with DPF ...")
+    run = subprocess.run(["make", "-C", str(work), f"DPF_PATH={dpf}", f"DPF_TARGET_DIR={out_dir}",
+                          f"DPF_BUILD_DIR={work / 'obj'}", "SKIP_STRIPPING=true", "-j2"],
+                         capture_output=True, text=True)
+    if run.returncode != 0:
+        tail = "\n".join((run.stdout + run.stderr).strip().splitlines()[-15:])
+        raise PluginBuildError(f"the plugin's C++ build failed:\n{tail}")
+    gen = work / "lv2_ttl_generator"
+    subprocess.run(["gcc", str(dpf / "utils/lv2-ttl-generator/lv2_ttl_generator.c"), "-ldl", "-o", str(gen)],
+                   check=True, capture_output=True)
+    lv2 = out_dir / "singingbowl.lv2"
+    subprocess.run([str(gen), "./singingbowl_dsp.so"], cwd=lv2, check=True, capture_output=True)
+    built = {"lv2": lv2, "vst3": out_dir / "singingbowl.vst3", "clap": out_dir / "singingbowl.clap"}
+    for kind, path in built.items():
+        if not path.exists():
+            raise PluginBuildError(f"the {kind} plugin was not made ({path})")
+    return built

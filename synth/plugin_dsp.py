@@ -1,0 +1,163 @@
+"""The plugin's DSP: the instrument's compiled block and MIDI map behind three C entry points.
+
+A plugin host calls native code on its audio thread, with no interpreter.
+The three ``cfunc`` below are what the plugin's C++ shell calls; they are the
+same compiled Python that ``play`` and ``render --midi`` run
+(:func:`singingbowl.synth.block.render_block`,
+:func:`singingbowl.synth.midimap.map_event` and
+:func:`singingbowl.synth.midimap.post_mapped`), reached through tables of
+array addresses that the shell fills (as the real-time callback's,
+:mod:`singingbowl.synth.stream`). :mod:`singingbowl.synth.plugin` turns their
+LLVM IR into one native object.
+
+- ``sb_render(table, out, frames)``: ``frames`` samples into ``out`` (frames x
+  channels, float32, interleaved);
+- ``sb_midi(table, mtable, status, d1, d2)``: one MIDI message, mapped and posted;
+- ``sb_param(table, mtable, index, value)``: a host parameter (:data:`PLUGIN_PARAMETERS`).
+
+Each returns 0. They allocate nothing, take no lock and call no Python: the
+build checks the object's undefined symbols (libm's, memcpy, memset only).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import carray, cfunc, njit, types
+
+from . import commands as C
+from . import midimap as M
+from .block import render_block
+from .stream import N_ARRAYS, SLOTS, TABLE_LEN, _address_as_pointer, unpack_table
+
+#: the host parameters: id, name, unit, minimum, maximum, default, what it does. Ranges and units of
+#: force, speed, angle, gain and listeners are those of :data:`singingbowl.params.PARAMETERS`; force and
+#: speed have 0 for "each bowl's own" (its [play] table), as the MIDI map's rub_force_n and rub_speed_m_per_s.
+PLUGIN_PARAMETERS = (
+    ("force", "Force", "N", 0.0, 20.0, 0.0, "normal force of the rubbing voices (0: each bowl's own)"),
+    ("speed", "Speed", "m/s", 0.0, 2.0, 0.0, "rubbing speed round the rim (0: each bowl's own)"),
+    ("side", "Side", "", 0.0, 1.0, 0.0, "0: rub outside (it sings), 1: inside (it does not)"),
+    ("contact_angle", "Contact angle", "deg", -180.0, 180.0, 9.0, "where the next notes strike and start to rub"),
+    ("gain", "Gain", "dB", -80.0, 24.0, -12.0, "output gain (full scale per m/s of rim velocity)"),
+    ("listener_left", "Left listener", "deg", -180.0, 180.0, -27.0, "azimuth of the left channel's listener"),
+    ("listener_right", "Right listener", "deg", -180.0, 180.0, 70.0, "azimuth of the right channel's listener"),
+)
+PARAM_FORCE, PARAM_SPEED, PARAM_SIDE, PARAM_ANGLE, PARAM_GAIN, PARAM_LISTENER_L, PARAM_LISTENER_R = range(7)
+
+#: the MIDI map's arrays in the order of the map table: name, dtype, number of dimensions
+MAP_ARRAYS = (
+    ("cfg", np.float64, 1), ("st", np.float64, 1), ("vs", np.float64, 2), ("msb", np.float64, 2),
+    ("note_preset", np.int64, 2), ("preset_play", np.float64, 2), ("p_coefs", np.float64, 4),
+    ("p_orders", np.int64, 2), ("p_params", np.float64, 2), ("p_works", np.float64, 3),
+    ("p_weights", np.float64, 2), ("out", np.float64, 2),
+)
+MAP_TABLE_LEN = len(MAP_ARRAYS) * SLOTS
+
+
+@njit(inline="always")
+def _mf1(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1],), np.float64)
+
+
+@njit(inline="always")
+def _mf2(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2]), np.float64)
+
+
+@njit(inline="always")
+def _mf3(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2], t[b + 3]), np.float64)
+
+
+@njit(inline="always")
+def _mf4(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2], t[b + 3], t[b + 4]), np.float64)
+
+
+@njit(inline="always")
+def _mi2(t, k):
+    b = k * SLOTS
+    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2]), np.int64)
+
+
+@njit(error_model="numpy")
+def param_event(cfg, st, vs, preset_play, index, value, out):
+    """The commands of a host parameter change, into ``out``; returns how many.
+
+    Force and speed set the map's rub force and speed (0: each bowl's own) and move
+    every rubbing voice to them; a controller (CC 1, CC 2, pressure) still wins
+    over them, as it does over the bowls' own. Side moves every voice (a rubbing
+    one lifts, goes round and presses again). The contact angle is taken by the
+    next notes. Gain (dB) and the listeners (deg) act on the whole instrument.
+    """
+    n = 0
+    if index == PARAM_FORCE or index == PARAM_SPEED:
+        col = M.CF_RUB_FORCE if index == PARAM_FORCE else M.CF_RUB_SPEED
+        ctl = M.ST_FORCE if index == PARAM_FORCE else M.ST_SPEED
+        code = C.CMD_FORCE if index == PARAM_FORCE else C.CMD_SPEED
+        cfg[col] = max(0.0, value)
+        if st[ctl] == st[ctl]:
+            return 0  # the controller's value holds
+        for v in range(vs.shape[0]):
+            if vs[v, M.VS_RUBBING] != 0.0:
+                p = int(vs[v, M.VS_PRESET])
+                own = preset_play[p, 0 if index == PARAM_FORCE else 1] if p >= 0 else 0.0
+                n = M._emit(out, n, code, v, cfg[col] if cfg[col] > 0.0 else own)
+    elif index == PARAM_SIDE:
+        for v in range(vs.shape[0]):
+            n = M._emit(out, n, C.CMD_SIDE, v, -1.0 if value >= 0.5 else 1.0)
+    elif index == PARAM_ANGLE:
+        cfg[M.CF_ANGLE_DEG] = min(180.0, max(-180.0, value))
+    elif index == PARAM_GAIN:
+        n = M._emit(out, n, C.CMD_GAIN, -1, math.pow(10.0, min(24.0, max(-80.0, value)) / 20.0))
+    elif index == PARAM_LISTENER_L or index == PARAM_LISTENER_R:
+        channel = 0 if index == PARAM_LISTENER_L else 1
+        n = M._emit(out, n, C.CMD_LISTENER, channel, math.radians(min(180.0, max(-180.0, value))))
+    return n
+
+
+@njit(inline="always")
+def _map_arrays(m):
+    return (_mf1(m, 0), _mf1(m, 1), _mf2(m, 2), _mf2(m, 3), _mi2(m, 4), _mf2(m, 5), _mf4(m, 6), _mi2(m, 7),
+            _mf2(m, 8), _mf3(m, 9), _mf2(m, 10), _mf2(m, 11))
+
+
+@cfunc(types.int32(types.voidptr, types.voidptr, types.int64), error_model="numpy")
+def sb_render(table, outp, frames):
+    t = carray(table, (TABLE_LEN,), np.int64)
+    a = unpack_table(t)
+    out = carray(outp, (frames, t[N_ARRAYS * SLOTS]), np.float32)
+    render_block(a, out, frames)
+    return 0
+
+
+@cfunc(types.int32(types.voidptr, types.voidptr, types.int64, types.int64, types.int64), error_model="numpy")
+def sb_midi(table, mtable, status, d1, d2):
+    a = unpack_table(carray(table, (TABLE_LEN,), np.int64))
+    cfg, st, vs, msb, note_preset, play, p_coefs, p_orders, p_params, p_works, p_weights, out = \
+        _map_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
+    count = M.map_event(cfg, st, vs, msb, note_preset, play, status, d1, d2, out)
+    if count > 0:
+        M.post_mapped(a, p_coefs, p_orders, p_params, p_works, p_weights, out, count, True)
+    return 0
+
+
+@cfunc(types.int32(types.voidptr, types.voidptr, types.int64, types.float64), error_model="numpy")
+def sb_param(table, mtable, index, value):
+    a = unpack_table(carray(table, (TABLE_LEN,), np.int64))
+    cfg, st, vs, msb, note_preset, play, p_coefs, p_orders, p_params, p_works, p_weights, out = \
+        _map_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
+    if not (value == value):
+        return 0  # a NaN from a host is ignored
+    count = param_event(cfg, st, vs, play, index, value, out)
+    if count > 0:
+        M.post_mapped(a, p_coefs, p_orders, p_params, p_works, p_weights, out, count, True)
+    return 0
+
+
+ENTRIES = {"sb_render": sb_render, "sb_midi": sb_midi, "sb_param": sb_param}

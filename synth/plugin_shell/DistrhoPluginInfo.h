@@ -1,0 +1,29 @@
+/* The plugin's description for DPF (DISTRHO Plugin Framework): an instrument, MIDI in, stereo out. */
+#ifndef DISTRHO_PLUGIN_INFO_H_INCLUDED
+#define DISTRHO_PLUGIN_INFO_H_INCLUDED
+
+#include "singingbowl_dsp.h"
+
+#define DISTRHO_PLUGIN_BRAND "singingbowl"
+#define DISTRHO_PLUGIN_NAME  "Singing Bowl"
+#define DISTRHO_PLUGIN_URI   "urn:singingbowl:instrument"
+#define DISTRHO_PLUGIN_CLAP_ID "org.singingbowl.instrument"
+#define DISTRHO_PLUGIN_BRAND_ID Sbwl
+#define DISTRHO_PLUGIN_UNIQUE_ID Sbw1
+
+#define DISTRHO_PLUGIN_HAS_UI          0
+#define DISTRHO_PLUGIN_IS_RT_SAFE      1
+#define DISTRHO_PLUGIN_IS_SYNTH        1
+#define DISTRHO_PLUGIN_NUM_INPUTS      0
+#define DISTRHO_PLUGIN_NUM_OUTPUTS     SB_CHANNELS
+#define DISTRHO_PLUGIN_WANT_MIDI_INPUT 1
+#define DISTRHO_PLUGIN_WANT_LATENCY    0
+#define DISTRHO_PLUGIN_WANT_PROGRAMS   0
+#define DISTRHO_PLUGIN_WANT_STATE      0
+#define DISTRHO_PLUGIN_WANT_TIMEPOS    0
+
+#define DISTRHO_PLUGIN_LV2_CATEGORY    "lv2:InstrumentPlugin"
+#define DISTRHO_PLUGIN_VST3_CATEGORIES "Instrument|Synth|Stereo"
+#define DISTRHO_PLUGIN_CLAP_FEATURES   "instrument", "synthesizer", "stereo"
+
+#endif

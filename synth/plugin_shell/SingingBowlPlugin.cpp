@@ -1,0 +1,215 @@
+/*
+ * The singing-bowl instrument as a plugin: a thin shell round the compiled block.
+ *
+ * The DSP is not here: it is the instrument's own compiled Python (the audio block, the voices
+ * side by side, the kernel, the MIDI map), emitted at build time as a native object
+ * (singingbowl_dsp.o, entry points declared in the generated singingbowl_dsp.h). This shell
+ *  - owns the arrays (their sizes and order come from the generated header, never typed here),
+ *    filled at instantiation and on a sample-rate change from the baked bank (singingbowl_data.cpp);
+ *  - hands the host's MIDI events to the compiled map at their exact frame (the block is rendered
+ *    up to each event's frame first) and parameter changes at the start of the next block;
+ *  - copies the interleaved output into the host's channel buffers.
+ * Nothing on the audio thread allocates, locks or calls Python. Allocation happens in the
+ * constructor and in sampleRateChanged / bufferSizeChanged (the host reconfiguring).
+ */
+#include "DistrhoPlugin.hpp"
+
+#include <cmath>
+#include <cstring>
+
+START_NAMESPACE_DISTRHO
+
+class SingingBowlPlugin : public Plugin
+{
+public:
+    SingingBowlPlugin()
+        : Plugin(SB_N_PARAMS, 0, 0)
+    {
+        for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
+            fBlock[k] = new uint64_t[SB_BLOCK_ARRAYS[k].count > 0 ? SB_BLOCK_ARRAYS[k].count : 1];
+        for (int k = 0; k < SB_N_MAP_ARRAYS; ++k)
+            fMap[k] = new uint64_t[SB_MAP_ARRAYS[k].count > 0 ? SB_MAP_ARRAYS[k].count : 1];
+        fOut = new float[SB_MAX_BLOCK * SB_CHANNELS];
+        for (uint32_t i = 0; i < SB_N_PARAMS; ++i)
+        {
+            fParams[i] = SB_PARAMS[i].def;
+            fSent[i] = SB_PARAMS[i].def;
+        }
+        fillTables();
+        loadRate(getSampleRate());
+    }
+
+    ~SingingBowlPlugin() override
+    {
+        for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
+            delete[] fBlock[k];
+        for (int k = 0; k < SB_N_MAP_ARRAYS; ++k)
+            delete[] fMap[k];
+        delete[] fOut;
+    }
+
+protected:
+    const char* getLabel() const override { return "singingbowl"; }
+    const char* getDescription() const override
+    {
+        return "A physically modelled Tibetan singing bowl: rubbed outside it sings, inside it does not; "
+               "loud notes strike, soft notes rub.";
+    }
+    const char* getMaker() const override { return "singingbowl"; }
+    const char* getHomePage() const override { return "https://pypi.org/project/singingbowl/"; }
+    const char* getLicense() const override { return "MIT"; }
+    uint32_t getVersion() const override { return d_version(0, 1, 0); }
+    int64_t getUniqueId() const override { return d_cconst('S', 'b', 'w', '1'); }
+
+    void initAudioPort(bool input, uint32_t index, AudioPort& port) override
+    {
+        port.groupId = kPortGroupStereo;
+        Plugin::initAudioPort(input, index, port);
+    }
+
+    void initParameter(uint32_t index, Parameter& p) override
+    {
+        const SbParam& d = SB_PARAMS[index];
+        p.hints = kParameterIsAutomatable | (d.is_toggle ? (kParameterIsBoolean | kParameterIsInteger) : 0);
+        p.name = d.name;
+        p.symbol = d.symbol;
+        p.unit = d.unit;
+        p.ranges.def = d.def;
+        p.ranges.min = d.min;
+        p.ranges.max = d.max;
+    }
+
+    float getParameterValue(uint32_t index) const override { return fParams[index]; }
+
+    void setParameterValue(uint32_t index, float value) override
+    {
+        // taken at the start of the next block, on the audio thread (hosts may call this from another)
+        fParams[index] = value;
+    }
+
+    void sampleRateChanged(double rate) override { loadRate(rate); }
+
+    void activate() override { loadRate(getSampleRate()); }
+
+    void run(const float**, float** outputs, uint32_t frames, const MidiEvent* events, uint32_t count) override
+    {
+        if (fRate < 0)
+        {
+            for (uint32_t c = 0; c < SB_CHANNELS; ++c)
+                std::memset(outputs[c], 0, sizeof(float) * frames);
+            return;
+        }
+        for (uint32_t i = 0; i < SB_N_PARAMS; ++i)
+        {
+            const float value = fParams[i];
+            if (value != fSent[i])
+            {
+                fSent[i] = value;
+                sb_param(fTable, fMapTable, (int64_t)i, (double)value);
+            }
+        }
+        uint32_t pos = 0;
+        for (uint32_t e = 0; e < count; ++e)
+        {
+            const MidiEvent& ev = events[e];
+            const uint32_t at = ev.frame < frames ? ev.frame : frames;
+            if (at > pos)
+            {
+                render(outputs, pos, at);
+                pos = at;
+            }
+            if (ev.size >= 1 && ev.size <= 3)
+                sb_midi(fTable, fMapTable, ev.data[0], ev.size > 1 ? ev.data[1] : 0, ev.size > 2 ? ev.data[2] : 0);
+        }
+        render(outputs, pos, frames);
+    }
+
+private:
+    void render(float** outputs, uint32_t start, uint32_t stop)
+    {
+        while (start < stop)
+        {
+            const uint32_t n = stop - start < SB_MAX_BLOCK ? stop - start : SB_MAX_BLOCK;
+            sb_render(fTable, fOut, n);
+            for (uint32_t j = 0; j < n; ++j)
+                for (uint32_t c = 0; c < SB_CHANNELS; ++c)
+                    outputs[c][start + j] = fOut[j * SB_CHANNELS + c];
+            start += n;
+        }
+    }
+
+    void fillTables()
+    {
+        std::memset(fTable, 0, sizeof(fTable));
+        std::memset(fMapTable, 0, sizeof(fMapTable));
+        for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
+        {
+            fTable[k * SB_SLOTS] = (int64_t)(intptr_t)fBlock[k];
+            for (int d = 0; d < SB_BLOCK_ARRAYS[k].ndim; ++d)
+                fTable[k * SB_SLOTS + 1 + d] = SB_BLOCK_ARRAYS[k].dims[d];
+        }
+        fTable[SB_N_BLOCK_ARRAYS * SB_SLOTS] = SB_CHANNELS;
+        fTable[SB_N_BLOCK_ARRAYS * SB_SLOTS + 1] = SB_MAX_BLOCK;
+        for (int k = 0; k < SB_N_MAP_ARRAYS; ++k)
+        {
+            fMapTable[k * SB_SLOTS] = (int64_t)(intptr_t)fMap[k];
+            for (int d = 0; d < SB_MAP_ARRAYS[k].ndim; ++d)
+                fMapTable[k * SB_SLOTS + 1 + d] = SB_MAP_ARRAYS[k].dims[d];
+        }
+    }
+
+    /* The instrument at rest as prepared at this rate (the baked arrays), the host's parameters applied. */
+    void loadRate(double rate)
+    {
+        fRate = -1;
+        for (int r = 0; r < SB_N_RATES; ++r)
+            if (std::fabs(rate - SB_RATES[r]) < 0.5)
+                fRate = r;
+        if (fRate < 0)
+        {
+            d_stderr2("singingbowl: sample rate %g Hz is not one the plugin was built for (44100, 48000, 88200, "
+                      "96000): silent", rate);
+            return;
+        }
+        for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
+        {
+            const void* init = SB_BLOCK_INIT[fRate][k];
+            const size_t bytes = 8 * (size_t)SB_BLOCK_ARRAYS[k].count;
+            if (init != nullptr)
+                std::memcpy(fBlock[k], init, bytes);
+            else if (bytes > 0)
+                std::memset(fBlock[k], 0, bytes);
+        }
+        for (int k = 0; k < SB_N_MAP_ARRAYS; ++k)
+        {
+            const void* init = SB_MAP_INIT[fRate][k];
+            const size_t bytes = 8 * (size_t)SB_MAP_ARRAYS[k].count;
+            if (init != nullptr)
+                std::memcpy(fMap[k], init, bytes);
+            else if (bytes > 0)
+                std::memset(fMap[k], 0, bytes);
+        }
+        for (uint32_t i = 0; i < SB_N_PARAMS; ++i)
+        {
+            fSent[i] = SB_PARAMS[i].def;  // the baked instrument holds the defaults; the next block sends the rest
+        }
+    }
+
+    uint64_t* fBlock[SB_N_BLOCK_ARRAYS];
+    uint64_t* fMap[SB_N_MAP_ARRAYS];
+    int64_t fTable[SB_TABLE_LEN];
+    int64_t fMapTable[SB_MAP_TABLE_LEN];
+    float* fOut;
+    float fParams[SB_N_PARAMS];
+    float fSent[SB_N_PARAMS];
+    int fRate = -1;
+
+    DISTRHO_DECLARE_NON_COPYABLE_WITH_LEAK_DETECTOR(SingingBowlPlugin)
+};
+
+Plugin* createPlugin()
+{
+    return new SingingBowlPlugin();
+}
+
+END_NAMESPACE_DISTRHO

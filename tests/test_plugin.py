@@ -1,0 +1,238 @@
+"""The plugin: the compiled block as LV2 / VST3 / CLAP, played in real hosts.
+
+Built once per session with Debian's DPF (``dpf-source``) and g++ (skipped with the
+reason when they are missing; ``.ci/run`` installs them). The VST3 runs in
+pedalboard (JUCE's VST3 hosting) and must sound as ``singingbowl render --midi``
+of the same clip, sample for sample.
+
+A host quirk the clips work around: JUCE's VST3 host (pedalboard) turns MIDI
+controllers into VST3 parameter changes at the first sample of its block (VST3
+carries no MIDI CC events; DPF itself honours a change's sample offset), so the
+clips move controllers only on samples that start a host block (multiples of
+12800 samples: 50 ticks of the file at 48 kHz and every block size used here), and
+never on the sample of a note, and the two bytes of a 14-bit controller in different host
+blocks (two changes in one block reach the plugin in the host's order of parameters, not
+the file's: LSB before MSB gives another force). Notes arrive at their exact frame. (The quirk
+reported with pedalboard 0.9.26, a clip's first note-on put at frame 0, is not
+seen with this plugin: a lone note at 0.5 s starts at sample 24000.)
+"""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import mido
+import numpy as np
+import pytest
+import soundfile as sf
+
+from singingbowl.synth.cli import main
+
+FS = 48000
+TICKS_PER_S = 960  # 480 ticks a beat at 120 bpm
+CC_STEP = 256  # ticks between the samples where a controller may move (12800 samples)
+VOICES = 16
+
+
+def _dpf_missing():
+    from singingbowl.synth.plugin import PluginBuildError, check_tools
+
+    try:
+        check_tools()
+    except PluginBuildError as exc:
+        return str(exc)
+    return None
+
+
+@pytest.fixture(scope="session")
+def plugins(tmp_path_factory):
+    """The plugins, built once (about 30 s)."""
+    reason = _dpf_missing()
+    if reason:
+        pytest.skip(reason)
+    from singingbowl.synth.plugin import build
+
+    out = tmp_path_factory.mktemp("plugins")
+    return build(out, voices=VOICES, log=lambda text: None)
+
+
+@pytest.fixture(scope="session")
+def pedalboard():
+    return pytest.importorskip("pedalboard", reason="pip install pedalboard (a VST3 host) to test the VST3")
+
+
+@pytest.fixture(scope="session")
+def vst3(plugins, pedalboard):
+    """One instance of the VST3, loaded once: pedalboard (JUCE) takes about 25 s to list the 2080
+    hidden parameters through which DPF's VST3 receives MIDI controllers (16 channels x 130)."""
+    return pedalboard.load_plugin(str(plugins["vst3"]))
+
+
+def clip_events():
+    """A 20 s performance: (tick, bytes). Strikes, rubs, CC 1 and CC 2 moves, sustain, a side switch."""
+    cc = lambda k: k * CC_STEP  # a controller's tick
+    ev = [
+        (0, [0x90, 62, 100]),  # strike
+        (120, [0x90, 55, 30]),  # rub
+        (cc(2), [0xB0, 1, 100]), (cc(3), [0xB0, 33, 40]),  # 14-bit force: MSB, then LSB
+        (700, [0x90, 69, 40]),  # rub
+        (cc(4), [0xB0, 2, 90]),  # speed
+        (cc(5), [0xB0, 64, 127]),  # sustain down
+        (1500, [0x80, 55, 0]),  # note off while sustained: keeps rubbing
+        (2000, [0x90, 74, 110]),  # strike
+        (cc(9), [0xB0, 4, 100]),  # rub inside: the rubbing voices go round to the inside
+        (cc(12), [0xB0, 64, 0]),  # sustain up: 55 lifts
+        (cc(15), [0xB0, 4, 0]),  # back outside
+        (4200, [0x90, 50, 120]),  # strike
+        (cc(18), [0xB0, 1, 20]),  # lighter
+        (cc(22), [0xD0, 90]),  # channel pressure: force
+        (6500, [0x80, 69, 0]),  # lift
+        (7000, [0x90, 45, 35]),  # rub a large bowl
+        (cc(31), [0xB0, 2, 127]),  # faster
+        (9000, [0x90, 66, 90]),  # strike
+        (11000, [0x80, 45, 0]),
+        (12500, [0x90, 58, 100]),
+        (14000, [0x90, 60, 25]),
+        (17500, [0x80, 60, 0]),
+    ]
+    return sorted(ev, key=lambda e: e[0])
+
+
+def write_clip(path, events):
+    mid = mido.MidiFile(ticks_per_beat=480)
+    track = mido.MidiTrack()
+    mid.tracks.append(track)
+    track.append(mido.MetaMessage("set_tempo", tempo=500000, time=0))
+    last = 0
+    for tick, data in events:
+        msg = mido.Message.from_bytes(data)
+        track.append(msg.copy(time=tick - last))
+        last = tick
+    mid.save(path)
+    return path
+
+
+def rendered(tmp_path, events, seconds, rate=FS, name="ref"):
+    """``singingbowl render --midi`` of the clip, channels x samples."""
+    clip = write_clip(tmp_path / f"{name}.mid", events)
+    wav = tmp_path / f"{name}.wav"
+    assert main(["render", str(wav), "--midi", str(clip), "--voices", str(VOICES), "--seconds", str(seconds),
+                 "--sample-rate", str(rate), "--no-progress"]) == 0
+    audio, fs = sf.read(wav, dtype="float32", always_2d=True)
+    return audio.T
+
+
+def hosted(plugin, events, seconds, rate=FS, block=512):
+    # the sample render --midi puts it on (rounded), a quarter sample late: pedalboard truncates a time
+    midi = [(bytes(data), (round(tick * rate / TICKS_PER_S) + 0.25) / rate) for tick, data in events]
+    return plugin(midi, duration=seconds, sample_rate=rate, num_channels=2, buffer_size=block, reset=True)
+
+
+def db_re_peak(a, ref):
+    n = min(a.shape[1], ref.shape[1])
+    diff = np.abs(a[:, :n].astype(np.float64) - ref[:, :n]).max()
+    return 20 * np.log10(max(diff, 1e-30) / np.abs(ref).max())
+
+
+def test_the_dsp_object_needs_only_libm(tmp_path):
+    """The compiled block, voices, kernel and MIDI map as one object: it calls libm and
+    libc's memory copies, and nothing else (no allocator, no lock, no Python, no Numba runtime)."""
+    reason = _dpf_missing()
+    if reason and "nm" in reason:
+        pytest.skip(reason)
+    from singingbowl.synth.plugin import ALLOWED_SYMBOLS, dsp_object, undefined_symbols
+
+    obj = tmp_path / "dsp.o"
+    needed = dsp_object(obj)
+    assert needed == undefined_symbols(obj)
+    assert set(needed) <= ALLOWED_SYMBOLS, needed
+    for bad in ("malloc", "free", "calloc", "realloc", "pthread_mutex_lock", "NRT_Allocate", "PyGILState_Ensure",
+                "numba_gil_ensure", "PyErr_WriteUnraisable"):
+        assert bad not in needed
+    defined = subprocess.run(["nm", "--defined-only", str(obj)], capture_output=True, text=True).stdout
+    exported = sorted(line.split()[-1] for line in defined.splitlines() if " T " in line)
+    assert exported == ["sb_midi_numba", "sb_param_numba", "sb_render_numba"], exported
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("block", [512, 256])
+def test_vst3_in_pedalboard_sounds_as_render_midi(tmp_path, vst3, block):
+    """20 s of strikes, rubs, controllers, sustain and a side switch: the VST3 in a host equals
+    ``render --midi`` of the same file to -100 dB re peak (here: bit for bit), at two block sizes."""
+    events = clip_events()
+    ref = rendered(tmp_path, events, 20.0)
+    out = hosted(vst3, events, 20.0, block=block)
+    assert out.shape == ref.shape
+    assert np.abs(ref).max() > 0.05, "the clip sounds"
+    assert db_re_peak(out, ref) < -100.0, f"{db_re_peak(out, ref):.1f} dB"
+
+
+@pytest.mark.slow
+def test_blocks_of_any_size_and_one_frame(tmp_path, vst3):
+    """Host blocks of 1, 7 and 1500 frames (beyond the block's own 1024) give the same samples."""
+    events = [(0, [0x90, 62, 100]), (100, [0x90, 55, 30]), (300, [0x80, 55, 0])]
+    ref = rendered(tmp_path, events, 0.6)
+    for block in (1, 7, 1500):
+        assert db_re_peak(hosted(vst3, events, 0.6, block=block), ref) < -100.0, block
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rate", [44100, 88200, 96000])
+def test_other_sample_rates_sound_as_render_midi(tmp_path, vst3, rate):
+    events = [(0, [0x90, 62, 100]), (210, [0x90, 57, 30]), (1500, [0x80, 57, 0])]  # no sample half-way
+    ref = rendered(tmp_path, events, 2.0, rate=rate)
+    out = hosted(vst3, events, 2.0, rate=rate)
+    assert np.abs(ref).max() > 0.05 and db_re_peak(out, ref) < -100.0
+
+
+@pytest.mark.slow
+def test_two_instances_in_one_process_are_independent(tmp_path, plugins, pedalboard, vst3):
+    a_events = [(0, [0x90, 62, 100]), (480, [0x90, 50, 110])]
+    b_events = [(0, [0x90, 45, 30]), (700, [0x90, 69, 90])]
+    ref_a = rendered(tmp_path, a_events, 1.5, name="a")
+    ref_b = rendered(tmp_path, b_events, 1.5, name="b")
+    one = vst3
+    two = pedalboard.load_plugin(str(plugins["vst3"]))
+    first = hosted(one, a_events, 1.5)
+    second = hosted(two, b_events, 1.5)
+    again = hosted(one, a_events, 1.5)
+    assert db_re_peak(first, ref_a) < -100.0 and db_re_peak(second, ref_b) < -100.0
+    assert np.array_equal(first, again)
+
+
+def test_lv2_bundle_lists_its_ports_and_parameters_with_units(plugins, tmp_path):
+    if shutil.which("lv2info") is None:
+        pytest.skip("lv2info is missing: apt-get install lilv-utils")
+    import os
+
+    folder = tmp_path / "lv2"
+    shutil.copytree(plugins["lv2"], folder / "singingbowl.lv2")
+    env = dict(os.environ, LV2_PATH=str(folder))
+    listed = subprocess.run(["lv2ls"], env=env, capture_output=True, text=True).stdout
+    assert "urn:singingbowl:instrument" in listed
+    info = subprocess.run(["lv2info", "urn:singingbowl:instrument"], env=env, capture_output=True, text=True).stdout
+    assert "lv2:InstrumentPlugin" in (plugins["lv2"] / "singingbowl_dsp.ttl").read_text()
+    for symbol in ("force", "speed", "side", "contact_angle", "gain", "listener_left", "listener_right"):
+        assert f"Symbol:      {symbol}" in info, symbol
+    ttl = (plugins["lv2"] / "singingbowl_dsp.ttl").read_text()
+    for unit in ('unit:symbol "N"', 'unit:symbol "m/s"', "unit:unit unit:db", 'unit:symbol "deg"'):
+        assert unit in ttl, unit
+    assert "Has latency:       no" in info
+
+
+def test_the_plugin_binaries_need_no_python(plugins):
+    from singingbowl.synth.plugin import undefined_symbols
+
+    for path in (plugins["lv2"] / "singingbowl_dsp.so", plugins["clap"],
+                 next((plugins["vst3"] / "Contents").glob("*/singingbowl.so"))):
+        needed = undefined_symbols(path)
+        assert not [s for s in needed if s.startswith(("Py", "_Py", "NRT_", "numba_"))], path
+
+
+def test_build_says_what_to_install_when_dpf_is_missing(tmp_path, capsys, monkeypatch):
+    import singingbowl.synth.plugin as plugin
+
+    monkeypatch.setattr(plugin, "DPF_PATH", tmp_path / "no-dpf")
+    assert main(["plugin", "build", "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "apt-get install dpf-source" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
