@@ -181,6 +181,9 @@ def _load_slot(a, v):
     # (an allocation), which the plugin's code must not contain
     copy_rows(a.slot_coefs[s], a.slot_orders[s], a.slot_params[s], a.slot_works[s], a.slot_weights[s],
               a.coefs[v], a.orders[v], a.params[v], a.works[v], a.weights[v])
+    # the voice keeps the side it is asked to rub on (a side change posted before the load
+    # would otherwise be undone by the side the producer saw when it filled the slot)
+    a.params[v, P_SIDE] = a.ctrl[v, K_SIDE_T]
     listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
     _release_slot(a, s)
 

@@ -33,8 +33,6 @@ import math
 import numpy as np
 from numba import njit
 
-from singingbowl.layout import P_SIDE
-
 from . import commands as C
 from .block import apply_commands, copy_rows
 from .sync import claim_slot, publish_command
@@ -348,7 +346,7 @@ def free_slots(slot_busy) -> int:
 @njit(cache=True, error_model="numpy")
 def post_mapped(a, p_coefs, p_orders, p_params, p_works, p_weights, out, count, drain) -> int:
     """Post ``out[:count]`` (from :func:`map_event`) to the block's ring; a load fills
-    a free preset slot with the bank preset's rows first (at the voice's side).
+    a free preset slot with the bank preset's rows first (the block gives it the voice's side).
 
     ``drain``: the caller is the audio thread itself (offline, the plugin), which may
     apply the ring's commands to free a slot. Otherwise (a live producer, holding the
@@ -371,7 +369,6 @@ def post_mapped(a, p_coefs, p_orders, p_params, p_works, p_weights, out, count, 
                 continue
             copy_rows(p_coefs[p], p_orders[p], p_params[p], p_works[p], p_weights[p], a.slot_coefs[slot],
                       a.slot_orders[slot], a.slot_params[slot], a.slot_works[slot], a.slot_weights[slot])
-            a.slot_params[slot, P_SIDE] = 1.0 if a.params[v, P_SIDE] > 0 else -1.0
             value = float(slot)
         if publish_command(a.cmds, a.ring, float(code), float(v), value):
             posted += 1

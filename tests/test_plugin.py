@@ -236,3 +236,95 @@ def test_build_says_what_to_install_when_dpf_is_missing(tmp_path, capsys, monkey
     assert main(["plugin", "build", "-o", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "apt-get install dpf-source" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_jalv_plays_the_lv2_on_a_jack_server_in_tune(plugins, jack_server, tmp_path):
+    """jalv (an LV2 host) runs the plugin on a private JACK dummy server; a JACK client sends a
+    soft note 69 (a rub) on jalv's MIDI input and records its output: it sings A4 within 3 cents."""
+    import os
+    import time
+
+    import jack
+
+    from singingbowl.analysis import heard_pitch
+
+    if shutil.which("jalv") is None:
+        pytest.skip("jalv is missing: apt-get install jalv")
+    folder = tmp_path / "lv2"
+    shutil.copytree(plugins["lv2"], folder / "singingbowl.lv2")
+    env = dict(os.environ, LV2_PATH=str(folder), JACK_DEFAULT_SERVER=jack_server.name)
+    host = subprocess.Popen(["jalv", "-x", "-n", "sbjalv", "urn:singingbowl:instrument"], stdin=subprocess.PIPE,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)  # stdin kept open
+    seconds = 7.0
+    recorded = np.zeros((2, int(seconds * FS) + 4096), dtype=np.float32)
+    state = {"pos": 0, "send": None, "recording": False}
+    client = jack.Client("sb-keys", servername=jack_server.name, no_start_server=True)
+    keys = client.midi_outports.register("keys")
+    ears = [client.inports.register(f"ear{c}") for c in (0, 1)]
+
+    @client.set_process_callback
+    def process(frames):
+        keys.clear_buffer()
+        if state["send"] is not None:
+            keys.write_midi_event(0, state["send"])
+            state["send"] = None
+            state["recording"] = True
+        if state["recording"]:
+            pos = state["pos"]
+            n = min(frames, recorded.shape[1] - pos)
+            for c, port in enumerate(ears):
+                recorded[c, pos:pos + n] = port.get_array()[:n]
+            state["pos"] = pos + n
+
+    try:
+        deadline = time.monotonic() + 10
+        while not client.get_ports("sbjalv:", is_audio=True, is_output=True) and time.monotonic() < deadline:
+            assert host.poll() is None, "jalv exited"
+            time.sleep(0.1)
+        client.activate()
+        outs = client.get_ports("sbjalv:", is_audio=True, is_output=True)
+        midi_in = client.get_ports("sbjalv:", is_midi=True, is_input=True)
+        assert len(outs) == 2 and midi_in, (outs, midi_in)
+        client.connect(keys, midi_in[0])
+        for port, ear in zip(outs, ears):
+            client.connect(port, ear)
+        time.sleep(0.3)
+        state["send"] = bytes([0x90, 69, 40])
+        deadline = time.monotonic() + seconds + 10
+        while state["pos"] < int(seconds * FS) and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        client.deactivate()
+        client.close()
+        host.stdin.close()
+        host.terminate()
+        host.wait(timeout=10)
+    audio = recorded[:, :state["pos"]].astype(np.float64)
+    assert audio.shape[1] >= int(seconds * FS) * 0.9 and np.abs(audio).max() > 1e-3, "the note sounds"
+    heard = heard_pitch(audio[:, int(4 * FS):], FS, 440 * 2 ** (-3 / 12), 440 * 2 ** (3 / 12))
+    assert abs(1200 * np.log2(heard / 440.0)) < 3.0, heard
+
+
+@pytest.mark.slow
+def test_host_parameters_gain_and_side(vst3):
+    """Automation reaches the instrument: the gain parameter scales the output (smoothed, then
+    exact), and the side parameter moves the rub inside, where the bowl does not sing."""
+    strike = [(bytes([0x90, 62, 100]), 0.0)]
+    rub = [(bytes([0x90, 62, 30]), 0.0)]
+    try:
+        loud = vst3(strike, duration=1.0, sample_rate=FS, num_channels=2, reset=True)
+        vst3.gain_db = -18.0
+        soft = vst3(strike, duration=1.0, sample_rate=FS, num_channels=2, reset=True)
+        tail = slice(int(0.1 * FS), None)
+        assert np.allclose(soft[:, tail], loud[:, tail] * 10 ** (-6 / 20), rtol=1e-4, atol=1e-7)
+        vst3.gain_db = -12.0
+        outside = vst3(rub, duration=6.0, sample_rate=FS, num_channels=2, reset=True)
+        vst3.side = True
+        inside = vst3(rub, duration=6.0, sample_rate=FS, num_channels=2, reset=True)
+        late = slice(int(4 * FS), None)
+        level = lambda a: np.sqrt(np.mean(a[:, late].astype(np.float64) ** 2))
+        assert level(outside) > 0.01 and level(inside) < 0.05 * level(outside), (level(outside), level(inside))
+    finally:
+        vst3.gain_db = -12.0
+        vst3.side = False
