@@ -112,6 +112,15 @@ class BowlEngine:
                  convective=True, listener=None, max_energy=DEFAULT_MAX_ENERGY):
         if scheme not in SCHEMES:
             raise ValueError(f"scheme: must be one of {sorted(SCHEMES)}, got {scheme!r}")
+        lowest = float(min(bowl.frequency_a_hz[0], bowl.frequency_b_hz[0]))
+        if lowest >= 0.5 * float(sample_rate):
+            from .presets import PresetError
+
+            # the (2,0) pair cannot sound: the bowl would sing a higher order, aliased, with no word
+            raise PresetError(f"bowl {bowl.name!r}: its lowest mode pair (2,0) at {lowest:.0f} Hz is above the "
+                              f"Nyquist frequency ({0.5 * float(sample_rate):.0f} Hz at a sample rate of "
+                              f"{float(sample_rate):.0f} Hz): it cannot sound; raise the sample rate or choose "
+                              "a lower bowl")
         self.bowl = bowl
         self.puja = puja
         self.sample_rate = float(sample_rate)

@@ -164,8 +164,8 @@ class Table:
         out = []
         for i, item in enumerate(items):
             if isinstance(item, bool) or not isinstance(item, (int, float)):
-                raise self.error(key, value, f"item {i} must be a number")
-            self._check(f"{key}[{i}]", value, float(item), lo, hi, lo_open, hi_open, unit)
+                raise self.error(f"{key}[{i}]", item, "must be a number")
+            self._check(f"{key}[{i}]", item, float(item), lo, hi, lo_open, hi_open, unit)
             out.append(float(item))
         return np.array(out)
 

@@ -104,8 +104,8 @@ def build_parser() -> argparse.ArgumentParser:
                        dest="contact_angle", help="the same, named for strikes")
     r.add_argument("--listener", type=_param("--listener", "listener_left"), nargs="+", metavar="DEG",
                    help="listener azimuths, degrees in the bowl's frame (default -27 70: stereo)")
-    r.add_argument("--format", choices=["float", "pcm24", "pcm16"], default="float",
-                   help="sample format (default %(default)s)")
+    r.add_argument("--format", choices=["float", "pcm24", "pcm16"], default=None,
+                   help="sample format (default: float for .wav, pcm24 for .flac, which holds integers only)")
     r.add_argument("--gain-db", type=_ranged("--gain-db", -120.0, 120.0), default=0.0,
                    help="file full scale per m/s of rim velocity, dB (default 0: 1.0 = 1 m/s)")
     r.add_argument("--normalize", action="store_true", help="scale the peak to -1 dBFS instead of --gain-db")
@@ -235,6 +235,7 @@ class ProgressBar:
 def _render_instrument(args, parser) -> int:
     """--score / --midi: the polyphonic instrument, offline, streamed to the file."""
     from singingbowl import PresetError
+    from singingbowl.synth import commands as C
     from singingbowl.synth.processor import Processor
     from singingbowl.synth.render import write_stream
 
@@ -268,8 +269,8 @@ def _render_instrument(args, parser) -> int:
                 print(f"singingbowl: error: {exc}", file=sys.stderr)
                 return 2
         blocks = (block.T for _, block in proc.iter_messages(messages, total, ProgressBar() if show else None))
-        gain, _, written = write_stream(args.out, blocks, rate, proc.n_channels, fmt=args.format,
-                                        gain_db=args.gain_db, normalize=args.normalize)
+        done = write_stream(args.out, blocks, rate, proc.n_channels, fmt=args.format, gain_db=args.gain_db,
+                            normalize=args.normalize)
     except PresetError as exc:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
@@ -277,9 +278,9 @@ def _render_instrument(args, parser) -> int:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
     stats = proc.pool.stats
-    print(f"wrote {args.out}: {written / rate:.2f} s, {proc.n_channels} channels, "
-          f"{proc.n_voices} voices, gain {20 * math.log10(gain):+.1f} dB; clipped samples {int(stats[4])}, "
-          f"voices reset {int(stats[3])}")
+    print(f"wrote {args.out}: {done.format_text}, {done.frames / rate:.2f} s, {proc.n_channels} channels, "
+          f"{proc.n_voices} voices, gain {20 * math.log10(done.gain):+.1f} dB, peak {_dbfs(done.peak)} dBFS; "
+          f"limited in the instrument {int(stats[C.S_CLIPPED])} samples, voices reset {int(stats[C.S_RESETS])}")
     return 0
 
 
@@ -329,10 +330,11 @@ def _render(args, parser) -> int:
         parser.error(f"OUT must end in .wav or .flac, got {args.out!r}")
     if args.diagnostics and not args.diagnostics.lower().endswith(".npz"):
         parser.error(f"--diagnostics must end in .npz, got {args.diagnostics!r}")
-    from singingbowl.synth.render import check_output_path
+    from singingbowl.synth.render import check_output_path, file_format
 
     try:
         check_output_path(args.out)
+        file_format(args.out, args.format)  # FLAC with --format float: said before any work
         if args.diagnostics:
             check_output_path(args.diagnostics, "--diagnostics")
     except RenderError as exc:
@@ -385,8 +387,8 @@ def _render(args, parser) -> int:
             run = Run(args.bowl, args.puja, **setup)
             channels = run.engine.n_channels
             blocks = (o for _, _, o, _ in run.blocks(RENDER_BLOCK, False, bar))
-        gain, peak, written = write_stream(args.out, blocks, float(args.sample_rate), channels, fmt=args.format,
-                                           gain_db=args.gain_db, normalize=args.normalize)
+        done = write_stream(args.out, blocks, float(args.sample_rate), channels, fmt=args.format,
+                            gain_db=args.gain_db, normalize=args.normalize)
         if args.diagnostics:
             write_diagnostics(args.diagnostics, result)
         else:
@@ -401,9 +403,9 @@ def _render(args, parser) -> int:
         print("singingbowl: warning: the simulation went unstable and was muted; try more --substeps",
               file=sys.stderr)
     rate = float(args.sample_rate)
-    print(f"wrote {args.out}: {written / rate:.2f} s, {channels} channels, "
-          f"{rate:.0f} Hz, gain {20 * math.log10(gain):+.1f} dB (full scale per m/s), "
-          f"peak {20 * math.log10(peak) if peak > 0 else -math.inf:.1f} dBFS")
+    print(f"wrote {args.out}: {done.format_text}, {done.frames / rate:.2f} s, {channels} channels, "
+          f"{rate:.0f} Hz, gain {20 * math.log10(done.gain):+.1f} dB (full scale per m/s), "
+          f"peak {_dbfs(done.peak)} dBFS")
     return 0
 
 
@@ -645,6 +647,14 @@ def _presets(args, parser) -> int:
                 parser.error("presets new: give --diameter and/or --fundamental")
             f2 = args.fundamental or 0.5 * (src.frequency_a_hz[0] + src.frequency_b_hz[0])
             # the name it is found by is the file's stem: they agree unless --name says otherwise
+            if args.name is not None:
+                from singingbowl.synth.control import MAX_NAME, is_preset_name
+
+                if not is_preset_name(args.name):
+                    print(f"singingbowl: error: --name {args.name!r}: a preset name is letters, digits, '-', '_', "
+                          f"'+' and '.' (at most {MAX_NAME}, starting with a letter or digit), not a path",
+                          file=sys.stderr)
+                    return 2
             name = args.name or (Path(args.output).stem if args.output else f"{src.name}-{f2:.0f}hz")
             bowl = scale_bowl(src, diameter_m=args.diameter, fundamental_hz=args.fundamental, name=name,
                               thickness_m=src.thickness_m if np.isfinite(src.thickness_m) else None)
@@ -669,8 +679,12 @@ def _presets(args, parser) -> int:
                     print(f"singingbowl: error: the scaled bowl is not a valid preset, nothing written: "
                           f"{str(exc).split(': ', 1)[-1]}", file=sys.stderr)
                     return 2
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text)
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(text)
+            except OSError as exc:
+                print(f"singingbowl: error: {path}: cannot write the preset: {exc.strerror}", file=sys.stderr)
+                return 2
             print(f"wrote {path}: {2000 * bowl.radius_m:.0f} mm, f(2,0) {f2:.1f} Hz, {bowl.mass_kg:.3f} kg, "
                   f"wall {1000 * bowl.thickness_m:.2f} mm")
             return 0
@@ -685,6 +699,10 @@ def threading_main() -> bool:
     import threading
 
     return threading.current_thread() is threading.main_thread()
+
+
+def _dbfs(peak) -> str:
+    return f"{20 * math.log10(peak):+.1f}" if peak > 0 else "-inf"
 
 
 def _plugin(args, parser) -> int:

@@ -97,9 +97,15 @@ _PRESET_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_+\-]*(\.[A-Za-z0-9_+\-]+)*\Z")
 MAX_NAME = 64
 
 
+def is_preset_name(value) -> bool:
+    """Whether ``value`` is a preset name (never a path or a file name)."""
+    return (isinstance(value, str) and len(value) <= MAX_NAME and bool(_PRESET_NAME.match(value))
+            and not value.lower().endswith(".toml"))
+
+
 def _preset_name(address, args, index, name):
     value = _text(address, args, index, name)
-    if len(value) > MAX_NAME or not _PRESET_NAME.match(value) or value.lower().endswith(".toml"):
+    if not is_preset_name(value):
         raise ControlError(f"{address}: {name} must be a preset name (letters, digits, '-', '_', '+', '.'; "
                            f"at most {MAX_NAME}), not a path or file: {value[:80]!r}")
     return value

@@ -11,11 +11,44 @@ from __future__ import annotations
 
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 FORMATS = {"float": "FLOAT", "pcm24": "PCM_24", "pcm16": "PCM_16"}
+_SUBTYPE_TEXT = {"FLOAT": "32-bit float", "PCM_24": "24-bit integer", "PCM_16": "16-bit integer"}
+
+
+@dataclass(frozen=True)
+class Written:
+    """What :func:`write_stream` wrote."""
+
+    gain: float  # linear gain applied, full scale per m/s
+    peak: float  # largest sample before any clipping (linear, 1.0 = full scale)
+    frames: int  # samples per channel
+    container: str  # "WAV" or "FLAC"
+    subtype: str  # libsndfile's sample format: "FLOAT", "PCM_24", "PCM_16"
+    clipped: int  # samples above full scale (clipped in an integer format, kept in float)
+
+    @property
+    def format_text(self) -> str:
+        """The file's real format, e.g. ``"WAV 32-bit float"``."""
+        return f"{self.container} {_SUBTYPE_TEXT[self.subtype]}"
+
+
+def file_format(path, fmt=None):
+    """``(container, subtype)`` for ``path`` and ``--format`` (None: float for WAV, 24-bit for FLAC).
+    FLAC holds integer samples only: float is an error that says what to choose."""
+    container = "FLAC" if str(path).lower().endswith(".flac") else "WAV"
+    if fmt is None:
+        fmt = "pcm24" if container == "FLAC" else "float"
+    if fmt not in FORMATS:
+        raise RenderError(f"format: must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    if container == "FLAC" and fmt == "float":
+        raise RenderError(f"{path}: FLAC holds integer samples only: use --format pcm24 or pcm16, or a .wav file "
+                          "for 32-bit float")
+    return container, FORMATS[fmt]
 
 
 class RenderError(RuntimeError):
@@ -68,41 +101,42 @@ def write_diagnostics(path, result) -> None:
             tmp.unlink()
 
 
-def write_stream(path, blocks, sample_rate, channels, *, fmt="float", gain_db=0.0, normalize=False, log=sys.stderr):
+def write_stream(path, blocks, sample_rate, channels, *, fmt=None, gain_db=0.0, normalize=False,
+                 log=None) -> Written:
     """Write listener blocks (each channels x samples, m/s) to ``path`` as they come, in constant memory.
 
     The file is written to a temporary file beside ``path`` and renamed when complete. With
     ``normalize`` the blocks go to a temporary float file first and are scaled in a second
-    pass (the peak is known only at the end).
+    pass (the peak is known only at the end). Samples above full scale are reported on
+    ``log``, in any format: an integer file clips them, a float file keeps them (and a
+    player or a DAW reading it as integer samples clips them).
+
+    Parameters
+    ----------
+    fmt : {"float", "pcm24", "pcm16"}, optional
+        Sample format; default: 32-bit float for WAV, 24-bit for FLAC (:func:`file_format`).
 
     Returns
     -------
-    (float, float, int)
-        The linear gain applied (full scale per m/s), the peak of the file (linear), and
-        the number of samples written per channel.
+    Written
     """
     import soundfile as sf
 
-    if fmt not in FORMATS:
-        raise RenderError(f"format: must be one of {', '.join(FORMATS)}, got {fmt!r}")
     path = str(path)
-    container = "FLAC" if path.lower().endswith(".flac") else "WAV"
-    subtype = FORMATS[fmt]
-    if container == "FLAC" and subtype == "FLOAT":
-        subtype = "PCM_24"
+    container, subtype = file_format(path, fmt)
     rate = int(round(sample_rate))
     tmp = temporary_beside(path)
     raw = tmp.with_name(tmp.name + ".raw.wav")
     try:
         if normalize:
-            peak, written = _write_blocks(sf, raw, blocks, rate, channels, "FLOAT", "WAV", 1.0)
+            peak, written, _ = _write_blocks(sf, raw, blocks, rate, channels, "FLOAT", "WAV", 1.0)
             gain = 10 ** (-1 / 20) / peak if peak > 0 else 1.0
             with sf.SoundFile(str(raw)) as src:
                 scaled = (block.T for block in src.blocks(blocksize=48000, always_2d=True))
-                peak, _ = _write_blocks(sf, tmp, scaled, rate, channels, subtype, container, gain)
+                peak, _, clipped = _write_blocks(sf, tmp, scaled, rate, channels, subtype, container, gain)
         else:
             gain = 10 ** (gain_db / 20)
-            peak, written = _write_blocks(sf, tmp, blocks, rate, channels, subtype, container, gain)
+            peak, written, clipped = _write_blocks(sf, tmp, blocks, rate, channels, subtype, container, gain)
         replace_atomically(tmp, path)
     except (RuntimeError, OSError, sf.LibsndfileError) as exc:
         raise RenderError(f"{path}: cannot write audio: {exc}") from None
@@ -110,10 +144,13 @@ def write_stream(path, blocks, sample_rate, channels, *, fmt="float", gain_db=0.
         for f in (tmp, raw):
             if f.exists():
                 f.unlink()  # an error or an interrupt leaves no partial file
-    if subtype != "FLOAT" and peak > 1.0:
-        print(f"warning: peak {20 * np.log10(peak):.1f} dBFS clipped in {fmt}; lower --gain-db or use --normalize",
-              file=log)
-    return gain, peak, written
+    result = Written(gain, peak, written, container, subtype, clipped)
+    if clipped:
+        kept = ("kept in the float file, but a player or a DAW reading integer samples clips them"
+                if subtype == "FLOAT" else f"clipped in {result.format_text}")
+        print(f"warning: peak {20 * np.log10(peak):+.1f} dBFS: {clipped} samples above full scale, {kept}; "
+              "lower --gain-db or use --normalize", file=log or sys.stderr)
+    return result
 
 
 def _write_blocks(sf, path, blocks, rate, channels, subtype, container, gain):
@@ -128,6 +165,7 @@ def _write_blocks(sf, path, blocks, rate, channels, subtype, container, gain):
     spare = queue.SimpleQueue()  # copies the writer is done with, to be filled again (no allocation per block)
     failure = []
     peaks = [0.0]
+    over = [0]  # samples above full scale
 
     def writer(out):
         while True:
@@ -141,7 +179,10 @@ def _write_blocks(sf, path, blocks, rate, channels, subtype, container, gain):
                 if not np.isfinite(x).all():
                     np.nan_to_num(x, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
                 if x.size:
-                    peaks[0] = max(peaks[0], float(x.max()), -float(x.min()))
+                    peak = max(float(x.max()), -float(x.min()))
+                    peaks[0] = max(peaks[0], peak)
+                    if peak > 1.0:
+                        over[0] += int(np.count_nonzero(np.abs(x) > 1.0))
                 if pcm:
                     np.clip(x, -1.0, 1.0, out=x)
                 out.write(x)
@@ -174,7 +215,7 @@ def _write_blocks(sf, path, blocks, rate, channels, subtype, container, gain):
             thread.join()
     if failure:
         raise failure[0]
-    return peaks[0], written
+    return peaks[0], written, over[0]
 
 
 SFC_SET_ADD_PEAK_CHUNK = 0x1050  # libsndfile's sf_command code (sndfile.h)

@@ -225,7 +225,10 @@ class RealtimeStream:
         self.pool = pool
         self.blocksize = int(blocksize)
         self.device = self._find_device(device)
-        info = self.sd.query_devices(self.device)
+        try:
+            info = self.sd.query_devices(self.device)
+        except (self.sd.PortAudioError, ValueError):
+            raise AudioUnavailable(f"no output device {device!r} (see 'singingbowl devices' for the list)") from None
         if info["max_output_channels"] < pool.n_channels:
             raise AudioUnavailable(f"device {info['name']!r} has {info['max_output_channels']} output channels, "
                                    f"the instrument needs {pool.n_channels}")

@@ -6,6 +6,7 @@ of cases, messages and exit statuses to docs/bad-inputs.md.
 
 import importlib.util
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -50,8 +51,15 @@ def cases(tmp):
     (tmp / "text.mid").write_text("not midi")
     (tmp / "existing.toml").write_text("x")
     sf.write(tmp / "silent.wav", np.zeros(48000 * 6), 48000)
+    (tmp / "zero-mode.toml").write_bytes(GOOD_BOWL.replace(b"frequency_a_hz = [310.2,", b"frequency_a_hz = [0,"))
+    high = re.sub(rb"frequency_a_hz = \[.*\]", b"frequency_a_hz = [5000, 9000, 13000, 17000, 21000, 25000, 29000]",
+                  GOOD_BOWL)
+    high = re.sub(rb"frequency_b_hz = \[.*\]", b"frequency_b_hz = [5002, 9002, 13002, 17002, 21002, 25002, 29002]",
+                  high)
+    (tmp / "high.toml").write_bytes(high)  # the modes 16 times higher: (2,0) at 5 kHz
     out = str(tmp / "out.wav")
     fit = fit_tool()
+    new = ["presets", "new", "--from", "inacio-bowl2", "--diameter", "0.2"]
     return [
         ("a binary file as the bowl preset", lambda: main(["render", out, "--bowl", str(tmp / "binary.toml")])),
         ("a binary file as the puja preset", lambda: main(["render", out, "--puja", str(tmp / "binary.toml")])),
@@ -92,6 +100,21 @@ def cases(tmp):
         ("map resumed from another sweep's partial file",
          lambda: main(["map", str(tmp / "m.png"), "--force", "1:2:2", "--speed", "0.2:0.3:2", "--partial",
                        str(tmp / "existing.toml")])),
+        ("a float WAV above full scale (accepted, reported)",
+         lambda: main(["render", out, "--strike", "1", "--puja", "rigid", "--seconds", "0.2", "--gain-db", "12"])),
+        ("a FLAC above full scale (accepted, reported)",
+         lambda: main(["render", str(tmp / "g.flac"), "--strike", "1", "--puja", "rigid", "--seconds", "0.2",
+                       "--gain-db", "12"])),
+        ("a FLAC with --format float", lambda: main(["render", str(tmp / "x.flac"), "--format", "float"])),
+        ("a bowl preset with a mode at 0 Hz", lambda: main(["render", out, "--bowl", str(tmp / "zero-mode.toml")])),
+        ("a bowl whose (2,0) is above the Nyquist frequency",
+         lambda: main(["render", out, "--bowl", str(tmp / "high.toml"), "--sample-rate", "8000"])),
+        ("presets new into a folder that cannot be made",
+         lambda: main(new + ["-o", str(tmp / "existing.toml" / "sub" / "x")])),
+        ("presets new --name ' '", lambda: main(new + ["--name", " ", "-o", str(tmp / "n1")])),
+        ("presets new --name '../evil'", lambda: main(new + ["--name", "../evil"])),
+        ("presets new --name ''", lambda: main(new + ["--name", "", "-o", str(tmp / "n2")])),
+        ("play --device 99", lambda: main(["play", "--device", "99", "--seconds", "0.5"])),
         ("fit_bowl on a silent recording",
          lambda: fit.main([str(tmp / "silent.wav"), "--diameter", "0.18", "--mass", "0.9", "-o", str(tmp / "b")])),
         ("fit_bowl with -o into a missing folder",

@@ -39,6 +39,28 @@ def test_strike_pcm24_and_gain(tmp_path):
     assert info.subtype == "PCM_24" and info.channels == 1
 
 
+def test_every_output_says_its_real_format_and_any_sample_above_full_scale(tmp_path, capsys):
+    """A float WAV above 0 dBFS is reported (it was silent); a FLAC is 24-bit unless told 16, and
+    float FLAC is an error before any work; the closing line names the real format."""
+    loud = tmp_path / "loud.wav"
+    assert main(["render", str(loud), "--strike", "1.0", "--puja", "rigid", "--seconds", "0.3",
+                 "--gain-db", "12"]) == 0
+    captured = capsys.readouterr()
+    assert sf.info(loud).subtype == "FLOAT" and np.abs(sf.read(loud)[0]).max() > 1.0
+    assert "WAV 32-bit float" in captured.out
+    assert "above full scale, kept in the float file" in captured.err
+    flac = tmp_path / "g.flac"
+    assert main(["render", str(flac), "--strike", "1.0", "--puja", "rigid", "--seconds", "0.3",
+                 "--gain-db", "12"]) == 0
+    captured = capsys.readouterr()
+    assert sf.info(flac).subtype == "PCM_24" and "FLAC 24-bit integer" in captured.out
+    assert "clipped in FLAC 24-bit integer" in captured.err and "float" not in captured.err
+    assert main(["render", str(tmp_path / "x.flac"), "--format", "float", "--seconds", "0.3"]) == 2
+    err = capsys.readouterr().err
+    assert "FLAC holds integer samples only" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.flac").exists()
+
+
 @pytest.mark.parametrize("args,fragment", [
     (["--force", "-1"], "--force (N) must be >= 0.0"),
     (["--speed", "fast"], "--speed (m/s) must be a number"),
