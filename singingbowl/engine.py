@@ -54,6 +54,12 @@ DEFAULT_SUBSTEPS = 1
 DEFAULT_MAX_ENERGY = 50.0
 
 
+#: a player's lift: the force eases off over this time before the puja leaves the rim, s
+LIFT_S = 0.050
+#: a lifted puja is held this far off the rim, m
+GAP_M = 0.002
+
+
 def side_sign(side: str) -> float:
     """+1 for ``"external"`` (puja outside, pushing in), -1 for ``"internal"``."""
     try:
@@ -202,6 +208,13 @@ class BowlEngine:
         if delta > 0:
             e += 0.5 * self.puja.contact_stiffness_n_per_m * delta**2
         return float(e)
+
+    def hold_off_rim(self, gap_m: float) -> None:
+        """Put the puja at rest ``gap_m`` metres off the rim on its side (a lifted stick); the bowl
+        keeps moving."""
+        if not (np.isfinite(gap_m) and gap_m >= 0):
+            raise ValueError(f"gap: must be >= 0 m, got {gap_m!r}")
+        place_puja(self.state, self.bowl.n_modes, self.params[P_SIDE] * gap_m, 0.0)
 
     def set_hand_gap(self, metres: float) -> None:
         """Keep the puja within ``metres`` of the rim, as a hand holding it would (0: a free puja,

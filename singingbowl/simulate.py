@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .engine import BowlEngine
+from .engine import GAP_M, LIFT_S, BowlEngine
 from .layout import DIAG_NAMES, N_DIAG, STATUS_OK
 from .model import Bowl, Listener, Puja
 from .params import BY_ID
@@ -220,6 +220,32 @@ class Run:
             if progress is not None:
                 progress(stop, n)
             yield start, stop, o, d
+
+    def ring_blocks(self, block_size=4800, lift_s=LIFT_S, gap_m=GAP_M):
+        """After :meth:`blocks`: the puja lifts (force and speed ease to 0 over ``lift_s``, then
+        it is held ``gap_m`` off the rim, at rest) and the bowl rings freely. Yields listener
+        blocks (channels x samples, m/s; reused arrays) for as long as they are asked for."""
+        engine, block = self.engine, int(block_size)
+        out = np.empty((engine.n_channels, block))
+        no_diag = np.empty((N_DIAG, 0))
+        f_end = float(self.force if isinstance(self.force, float) else self.force[-1])
+        s_end = float(self.speed if isinstance(self.speed, float) else self.speed[-1])
+        n_lift = max(1, int(round(lift_s * self.sample_rate)))
+        ease = 1.0 - np.arange(1, n_lift + 1) / n_lift
+        force, speed = f_end * ease, s_end * ease
+        pos = 0
+        while pos < n_lift:
+            m = min(block, n_lift - pos)
+            engine.run(force[pos:pos + m], speed[pos:pos + m], out[:, :m], no_diag)
+            self.unstable |= engine.status != STATUS_OK
+            pos += m
+            yield out[:, :m]
+        engine.hold_off_rim(gap_m)
+        zeros = np.zeros(block)
+        while True:
+            engine.run(zeros, zeros, out, no_diag)
+            self.unstable |= engine.status != STATUS_OK
+            yield out
 
     def parameters(self) -> dict:
         """Everything the run used (the ``parameters`` of a SimulationResult)."""

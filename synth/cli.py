@@ -48,6 +48,15 @@ def _grid(name, unit, top):
     return parse
 
 
+def _tail(text):
+    from singingbowl.synth.endings import parse_tail
+
+    try:
+        return parse_tail(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--tail must be 'auto' or seconds from 0 to 600, got {text!r}") from None
+
+
 def _ranged(name, lo, hi, kind=float, lo_open=False):
     def parse(text):
         try:
@@ -81,11 +90,17 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--side", choices=["external", "internal"], default=None,
                    help="rub outside (sings) or inside the rim (default external)")
     r.add_argument("--force", type=_param("--force", "force"), default=None,
-                   help="normal force F_N, N (default 3; 0 with --strike alone)")
+                   help="normal force F_N, N (default: the bowl's playing force, its [play] table: 8 N for "
+                        "inacio-bowl2; 0 with --strike alone)")
     r.add_argument("--speed", type=_param("--speed", "speed"), default=None,
-                   help="puja speed along the rim, m/s, signed (default 0.3; 0 with --strike alone)")
+                   help="puja speed along the rim, m/s, signed (default: the bowl's playing speed, its [play] "
+                        "table: 0.4 m/s for inacio-bowl2; 0 with --strike alone)")
     r.add_argument("--seconds", type=_ranged("--seconds", 0.0, 3600.0, lo_open=True),
-                   default=None, help="duration, s (default 12)")
+                   default=None, help="how long the bowl is played, s (default 12; with --midi: the file's length); "
+                                      "then the stick lifts and the bowl rings out (--tail)")
+    r.add_argument("--tail", type=_tail, default=None, metavar="auto|S",
+                   help="after the playing: 'auto' (default) rings until 60 dB below the peak (at most 60 s, then a 1 s fade), "
+                        "S rings for S seconds (0: the exact length); the last 10 ms fade to zero")
     r.add_argument("--sample-rate", type=_ranged("--sample-rate (Hz)", 8000, 384000, int),
                    default=48000, help="output rate, Hz (default %(default)s)")
     step = r.add_mutually_exclusive_group()
@@ -236,6 +251,7 @@ def _render_instrument(args, parser) -> int:
     """--score / --midi: the polyphonic instrument, offline, streamed to the file."""
     from singingbowl import PresetError
     from singingbowl.synth import commands as C
+    from singingbowl.synth.endings import natural_end, tail_text
     from singingbowl.synth.processor import Processor
     from singingbowl.synth.render import write_stream
 
@@ -263,12 +279,13 @@ def _render_instrument(args, parser) -> int:
                              substeps=args.substeps)
             proc.prepare(rate, 4800)
             try:
-                messages, total = midi_file_messages(proc, args.midi, mapping=load_midi_map(args.midi_map),
+                messages, total = midi_file_messages(proc, args.midi, 0.0, load_midi_map(args.midi_map),
                                                      total_s=args.seconds)
             except (MidiFileError, MidiMapError) as exc:
                 print(f"singingbowl: error: {exc}", file=sys.stderr)
                 return 2
-        blocks = (block.T for _, block in proc.iter_messages(messages, total, ProgressBar() if show else None))
+        play = (block.T for _, block in proc.iter_messages(messages, total, ProgressBar() if show else None))
+        blocks = natural_end(play, lambda: (block.T for block in proc.ring_blocks()), rate, total, args.tail)
         done = write_stream(args.out, blocks, rate, proc.n_channels, fmt=args.format, gain_db=args.gain_db,
                             normalize=args.normalize)
     except PresetError as exc:
@@ -278,8 +295,8 @@ def _render_instrument(args, parser) -> int:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
     stats = proc.pool.stats
-    print(f"wrote {args.out}: {done.format_text}, {done.frames / rate:.2f} s, {proc.n_channels} channels, "
-          f"{proc.n_voices} voices, gain {20 * math.log10(done.gain):+.1f} dB, peak {_dbfs(done.peak)} dBFS; "
+    print(f"wrote {args.out}: {done.format_text}, {done.frames / rate:.2f} s ({total / rate:.2f} s played, "
+          f"{tail_text(args.tail)}), {proc.n_channels} channels, {proc.n_voices} voices, gain {20 * math.log10(done.gain):+.1f} dB, peak {_dbfs(done.peak)} dBFS; "
           f"limited in the instrument {int(stats[C.S_CLIPPED])} samples, voices reset {int(stats[C.S_RESETS])}")
     return 0
 
@@ -321,6 +338,7 @@ def _apply_playing_preset(args) -> None:
 
 def _render(args, parser) -> int:
     from singingbowl import PresetError, simulate
+    from singingbowl.synth.endings import natural_end, tail_text
     from singingbowl.synth.render import write_diagnostics, write_stream
 
     if args.normalize and args.gain_db:
@@ -380,13 +398,18 @@ def _render(args, parser) -> int:
                              f"(got --seconds {args.seconds:g}); render the audio alone for longer runs")
             result = simulate(args.bowl, args.puja, block_size=4800, diagnostics=True, progress=bar, **setup)
             unstable, channels = result.unstable, result.listener.shape[0]
-            blocks = iter([result.listener])
+            # the diagnostics are the run as simulated; the audio file gets the fade at its end only
+            played = result.listener.shape[1]
+            blocks = natural_end(iter([result.listener.copy()]), lambda: iter(()), float(args.sample_rate),
+                                 played, 0.0)
         else:
             from singingbowl.simulate import Run
 
             run = Run(args.bowl, args.puja, **setup)
             channels = run.engine.n_channels
-            blocks = (o for _, _, o, _ in run.blocks(RENDER_BLOCK, False, bar))
+            played = run.n
+            blocks = natural_end((o for _, _, o, _ in run.blocks(RENDER_BLOCK, False, bar)),
+                                 lambda: run.ring_blocks(4800), float(args.sample_rate), played, args.tail)
         done = write_stream(args.out, blocks, float(args.sample_rate), channels, fmt=args.format,
                             gain_db=args.gain_db, normalize=args.normalize)
         if args.diagnostics:
@@ -403,8 +426,8 @@ def _render(args, parser) -> int:
         print("singingbowl: warning: the simulation went unstable and was muted; try more --substeps",
               file=sys.stderr)
     rate = float(args.sample_rate)
-    print(f"wrote {args.out}: {done.format_text}, {done.frames / rate:.2f} s, {channels} channels, "
-          f"{rate:.0f} Hz, gain {20 * math.log10(done.gain):+.1f} dB (full scale per m/s), "
+    print(f"wrote {args.out}: {done.format_text}, {done.frames / rate:.2f} s ({played / rate:.2f} s played, "
+          f"{tail_text(0.0 if args.diagnostics else args.tail)}), {channels} channels, {rate:.0f} Hz, gain {20 * math.log10(done.gain):+.1f} dB (full scale per m/s), "
           f"peak {_dbfs(done.peak)} dBFS")
     return 0
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from singingbowl import BowlEngine, Listener, load_bowl, load_puja
 from singingbowl.contracts import check_array
-from singingbowl.engine import DEFAULT_SUBSTEPS, side_sign
+from singingbowl.engine import DEFAULT_SUBSTEPS, GAP_M, LIFT_S, side_sign
 from singingbowl.layout import N_COEF_ROWS, P_SIDE, W_INV_N, W_N
 from singingbowl.model import Bowl, Puja
 from singingbowl.rim import place_puja, reset_state, set_contact_angle
@@ -27,9 +27,7 @@ from .arrays import allocate, check_block_arrays, dimensions
 from .block import listener_weights, render_block
 from .sync import claim_slot, publish_command
 
-LIFT_S = 0.050  # a lift eases the force off over this time before the puja leaves the rim
 FADE_S = 0.020  # a voice fades out over this time before a preset load or a panic reset
-GAP_M = 0.002  # a lifted puja is held this far off the rim
 HAND_GAP_M = 0.005  # a bouncing puja is held within this gap of the rim (the player's hand)
 SLOT_WAIT_S = 1.0  # longest a producer waits for a free preset slot
 

@@ -174,6 +174,16 @@ class Processor:
                 progress(stop, total)
             yield start, block
 
+    def ring_blocks(self, frames=4800):
+        """Every puja lifts; then blocks (frames x channels, float32, reused) of the instrument
+        ringing on, for as long as they are asked for (an ending: :mod:`singingbowl.synth.endings`)."""
+        self._require()
+        self.send("/bowl/*/lift")
+        buf = np.zeros((min(frames, self.max_block), self.n_channels), dtype=np.float32)
+        while True:
+            self.process(buf)
+            yield buf
+
     def _render(self, out, start, stop):
         while start < stop:
             n = min(self.max_block, stop - start)

@@ -12,11 +12,36 @@ from singingbowl.synth.cli import main
 
 def test_render_with_defaults_writes_a_stereo_wav(tmp_path, capsys):
     out = tmp_path / "bowl.wav"
-    assert main(["render", str(out), "--seconds", "0.5"]) == 0
+    assert main(["render", str(out), "--seconds", "0.5", "--tail", "0"]) == 0
     data, rate = sf.read(out)
     assert rate == 48000 and data.shape == (24000, 2)
     assert np.all(np.isfinite(data)) and np.abs(data).max() > 0
     assert "wrote" in capsys.readouterr().out
+    assert np.all(data[-1] == 0.0), "--tail 0: the exact length, faded to zero"
+
+
+def test_a_render_ends_naturally_the_stick_lifts_and_the_bowl_rings_out(tmp_path, capsys):
+    """At --seconds the stick lifts and the bowl rings on until 60 dB below the peak (at most
+    60 s), then the last 10 ms fade to exact zero: no click at the end (it ended at full level)."""
+    from singingbowl.synth.endings import FADE_S, TAIL_CAP_S, fade_window
+
+    out = tmp_path / "ring.wav"
+    assert main(["render", str(out), "--strike", "1.0", "--puja", "rigid", "--seconds", "0.5"]) == 0
+    data, rate = sf.read(out)
+    peak = np.abs(data).max()
+    assert 0.5 * rate + 0.05 * rate < data.shape[0] < (0.5 + TAIL_CAP_S) * rate
+    fade = int(FADE_S * rate)
+    before = np.abs(data[-fade - 4800:-fade]).max()
+    assert before <= peak * 10 ** (-60 / 20) * 1.5, "rang out to about -60 dB"
+    assert np.all(data[-1] == 0.0) and np.abs(data[-fade:]).max() <= before
+    assert "rings to -60 dB re peak" in capsys.readouterr().out
+    # a fixed tail: exactly that long, faded over its last 10 ms
+    fixed = tmp_path / "fixed.wav"
+    assert main(["render", str(fixed), "--seconds", "1.0", "--tail", "1.5"]) == 0
+    rub, _ = sf.read(fixed)
+    assert rub.shape[0] == int(2.5 * rate) and np.all(rub[-1] == 0.0)
+    assert np.abs(rub[int(1.4 * rate):int(1.5 * rate)]).max() > 0.01, "the bowl rings on after the lift"
+    assert len(fade_window(480)) == 480 and fade_window(480)[-1] == 0.0
 
 
 def test_diagnostics_archive_holds_the_documented_arrays(tmp_path):
@@ -131,7 +156,7 @@ def test_python_dash_m_runs_the_cli(tmp_path):
 def test_long_renders_stream_in_constant_memory(tmp_path):
     """The peak memory of a render hardly grows with its length (it grew by 4 MB per second)."""
     code = ("import resource, sys; from singingbowl.synth.cli import main; "
-            "assert main(['render', sys.argv[1], '--seconds', sys.argv[2], '--no-progress']) == 0; "
+            "assert main(['render', sys.argv[1], '--seconds', sys.argv[2], '--tail', '0', '--no-progress']) == 0; "
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
     peaks = []
     for seconds in ("5", "120"):

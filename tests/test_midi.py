@@ -151,8 +151,8 @@ def test_cli_renders_a_midi_file(tmp_path, capsys):
 
 @pytest.mark.parametrize("held_s", [1.0, 15.0, 40.0])
 def test_cli_midi_render_lasts_the_file_plus_its_ring(tmp_path, capsys, held_s):
-    """Without --seconds a MIDI render is the file's length plus 4 s of ringing (a
-    15 s file was cut to the 12 s default of a single-bowl render)."""
+    """Without --seconds a MIDI render plays the whole file, then its ring (--tail 4: exactly 4 s);
+    a 15 s file was cut to the 12 s default of a single-bowl render."""
     import soundfile as sf
 
     mid = mido.MidiFile(ticks_per_beat=480)  # 120 bpm: 960 ticks a second
@@ -163,10 +163,14 @@ def test_cli_midi_render_lasts_the_file_plus_its_ring(tmp_path, capsys, held_s):
     path = tmp_path / "held.mid"
     mid.save(path)
     out = tmp_path / "held.wav"
-    assert main(["render", str(out), "--midi", str(path), "--voices", "1", "--no-progress"]) == 0
+    assert main(["render", str(out), "--midi", str(path), "--voices", "1", "--tail", "4", "--no-progress"]) == 0
     info = sf.info(out)
     assert info.frames == int(round((held_s + 4.0) * info.samplerate)), info.frames / info.samplerate
-    assert f"{held_s + 4.0:.2f} s" in capsys.readouterr().out
+    assert f"{held_s + 4.0:.2f} s ({held_s:.2f} s played" in capsys.readouterr().out
+    if held_s == 1.0:  # by default the held note is lifted at the file's end and rings out
+        assert main(["render", str(out), "--midi", str(path), "--voices", "1", "--no-progress"]) == 0
+        audio, fs = sf.read(out)
+        assert audio.shape[0] > (held_s + 0.5) * fs and np.all(audio[-1] == 0.0)
 
 
 def test_bad_midi_file_is_one_line(tmp_path, capsys):

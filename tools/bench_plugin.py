@@ -125,8 +125,9 @@ def main(argv=None) -> int:
         f"| VST3 in pedalboard, 512-frame blocks | {best_p:.2f} | {', '.join(f'{x:.2f}' for x in t_plugin)} "
         f"| {seconds / best_p:.0f}x |",
         "",
-        f"Plugin / render: **{best_p / best_r:.3f}** (target: within 5 %). The two outputs differ by "
-        f"{same_db:.0f} dB re peak ({'bit for bit the same' if diff == 0 else 'not identical'}).",
+        f"Plugin / render: **{best_p / best_r:.3f}** (target: within 5 %). "
+        + ("The two outputs are bit for bit the same." if diff == 0 else
+           f"The two outputs differ by {same_db:.0f} dB re peak."),
         "",
         "## 64 voices singing, host blocks of 128 frames (budget 2.67 ms)",
         "",
