@@ -128,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     src = r.add_mutually_exclusive_group()
     src.add_argument("--score", metavar="FILE.toml", help="render a score of timed control events (see README)")
     src.add_argument("--midi", metavar="FILE.mid", help="render a MIDI file through the instrument's MIDI map "
-                     "(--seconds: the whole length; default: the file plus 4 s of ringing)")
+                     "(--seconds: how long it is played, default the whole file; then it rings out, --tail)")
     r.add_argument("--midi-map", metavar="FILE.toml", help="MIDI mapping file for --midi (default: the built-in map)")
     r.add_argument("--voices", type=_ranged("--voices", 1, 64, int), default=None,
                    help="voices for --score/--midi (default: the score's, or 8 for MIDI)")

@@ -84,6 +84,38 @@ def rub_figure(name, out):
     plt.close(fig)
 
 
+def ending_figure(wav, out):
+    """The default ``singingbowl render`` (Bowl 2 rubbed 12 s) as it comes out: envelope of both
+    channels over the whole file, the lift and the end seen closer."""
+    import matplotlib.pyplot as plt
+    import soundfile as sf
+
+    x, fs = sf.read(wav, always_2d=True)
+    t = np.arange(x.shape[0]) / fs
+    fig, axes = plt.subplots(3, 1, figsize=(10, 9))
+    for ch, (label, color) in enumerate((("left", "tab:blue"), ("right", "tab:orange"))):
+        te, env = rms_envelope(x[:, ch], fs, 0.05)
+        axes[0].plot(te, 20 * np.log10(env + 1e-12), color=color, lw=0.8, label=label)
+    peak = 20 * np.log10(np.abs(x).max())
+    axes[0].axhline(peak - 60, color="0.5", lw=0.6, ls="--", label="60 dB below the peak")
+    axes[0].axvline(12.0, color="k", lw=0.6, ls=":", label="the stick lifts (--seconds 12)")
+    axes[0].set_ylim(peak - 100, peak + 5)
+    axes[0].set_title(f"singingbowl render (defaults): 12 s played, then it rings out ({t[-1]:.1f} s in all)")
+    axes[0].set_ylabel("RMS, 50 ms (dBFS)")
+    axes[0].legend(loc="upper right", fontsize=8)
+    lift = (t > 11.9) & (t < 12.25)
+    axes[1].plot(t[lift], x[lift, 0], lw=0.5, color="tab:blue")
+    axes[1].set_title("the lift: the force eases off over 50 ms, the bowl rings on")
+    axes[1].set_ylabel("left (full scale = 1 m/s)")
+    end = t > t[-1] - 0.05
+    axes[2].plot(t[end], x[end, 0], lw=0.8, color="tab:blue")
+    axes[2].set_title(f"the last 50 ms: the final 10 ms fade to exact zero (last sample {x[-1, 0]:g})")
+    axes[2].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
 def main(argv=None):
     import matplotlib
 
@@ -95,6 +127,14 @@ def main(argv=None):
     for name in BOWLS:
         strike_figure(name, os.path.join(args.out, f"strike-{name}.png"))
         rub_figure(name, os.path.join(args.out, f"rub-{name}.png"))
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        wav = os.path.join(tmp, "default.wav")
+        subprocess.run([sys.executable, "-m", "singingbowl", "render", wav, "--no-progress"], check=True,
+                       capture_output=True)
+        ending_figure(wav, os.path.join(args.out, "ending.png"))
     print(f"wrote {args.out}")
 
 
