@@ -291,3 +291,80 @@ def test_midi_over_jack_beside_the_audio_stream_uses_one_libjack_or_says_how(jac
     else:
         assert len(copies) == 1, copies
         assert "libjack" not in err
+
+
+def test_a_burst_of_1000_midi_events_in_one_jack_period_arrives_whole_and_in_order(jack_server):
+    """1000 note-ons written by a JACK client in one period reach the map intact and in order
+    (python-rtmidi's Python callback on the JACK thread repeated and lost events: 395 distinct
+    of 950); no Python runs on rtmidi's JACK thread now: its own queue is polled."""
+    import time
+
+    import jack
+    import rtmidi
+
+    from singingbowl.synth.midi import MidiInput
+
+    if rtmidi.API_UNIX_JACK not in rtmidi.get_compiled_api():
+        pytest.skip("python-rtmidi was built without JACK support")
+    import threading
+
+    proc = Processor(voices=4)
+    proc.prepare(FS, 256, live=True)
+    stop = threading.Event()
+
+    def audio():  # the block, as a stream would run it
+        out = np.zeros((256, 2), dtype=np.float32)
+        while not stop.is_set():
+            proc.pool.render(256, out)
+            time.sleep(0.002)
+
+    renderer = threading.Thread(target=audio, daemon=True)
+    renderer.start()
+    received = []
+
+    class Recording(MidiInput):
+        def handle_bytes(self, raw):
+            received.append(tuple(raw))
+            super().handle_bytes(raw)
+
+    midi = Recording(proc, virtual="sb-burst", api="jack").start()
+    burst = [(0x90 | (i % 16), 30 + i % 60, 1 + i % 127) for i in range(1000)]
+    state = {"send": False, "sent": 0, "xruns": 0}
+    client = jack.Client("sb-burster", servername=jack_server.name, no_start_server=True)
+    out = client.midi_outports.register("out")
+
+    @client.set_process_callback
+    def process(frames):
+        out.clear_buffer()
+        if state["send"]:
+            state["send"] = False
+            for k, event in enumerate(burst):
+                out.write_midi_event(k * frames // len(burst), bytes(event))
+                state["sent"] += 1
+
+    @client.set_xrun_callback
+    def xrun(delay):
+        state["xruns"] += 1
+
+    try:
+        client.activate()
+        target = [p for p in client.get_ports(is_midi=True, is_input=True) if "sb-burst" in p.name]
+        assert target, client.get_ports(is_midi=True)
+        client.connect(out, target[0])
+        time.sleep(0.5)
+        floor = state["xruns"]
+        state["send"] = True
+        deadline = time.monotonic() + 10
+        while len(received) < len(burst) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.3)
+    finally:
+        client.deactivate()
+        client.close()
+        midi.stop()
+        stop.set()
+        renderer.join(timeout=2)
+    assert state["sent"] == len(burst)
+    assert received == burst, f"{len(received)} received, {len(set(received))} distinct"
+    assert midi.dropped == 0 and midi.malformed == 0
+    assert state["xruns"] - floor <= 2, state["xruns"] - floor
