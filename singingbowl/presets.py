@@ -67,12 +67,41 @@ def user_dir() -> Path:
 _TABLE_OF_KIND = {"bowls": "bowl", "pujas": "puja", "playing": "playing"}
 
 
+def _stamp(folder: Path, kind: str):
+    """What changes when a preset is added to, removed from or renamed in the folder."""
+    stamps = []
+    for f in (folder, folder / kind):
+        try:
+            stamps.append(f.stat().st_mtime_ns)
+        except OSError:
+            stamps.append(None)
+    return tuple(stamps)
+
+
+_INDEX = {}  # (folder, kind) -> (stamp, {name: path}): the user folder's index, rebuilt when it changes
+
+
 def _user_files(kind: str) -> dict:
     """``{name: path}`` of the user's presets of ``kind``: in the kind's subfolder
     (``bowls/``, ``pujas/``, ``playing/``) and, flat, in the folder itself, where the
     file's table (``[bowl]``, ``[puja]`` or ``[playing]``) says which kind it is. The
-    subfolder wins when a name is in both."""
+    subfolder wins when a name is in both.
+
+    Indexed: the folder is read again only when it changes (a preset added, removed or
+    renamed changes the folder's time stamp), so that a lookup costs a ``stat`` of two
+    folders, not a read of every file (300 user presets: 14 ms a lookup before)."""
     folder = user_dir()
+    key = (str(folder), kind)
+    stamp = _stamp(folder, kind)
+    cached = _INDEX.get(key)
+    if cached is not None and cached[0] == stamp:
+        return cached[1]
+    found = _scan_user_files(folder, kind)
+    _INDEX[key] = (stamp, found)
+    return found
+
+
+def _scan_user_files(folder: Path, kind: str) -> dict:
     found = {}
     table = f"[{_TABLE_OF_KIND[kind]}]"
     for path in sorted(folder.glob("*.toml")) if folder.is_dir() else ():
@@ -88,11 +117,24 @@ def _user_files(kind: str) -> dict:
     return found
 
 
+_FACTORY = {}  # kind -> the factory bank's names (installed with the package: they do not change)
+
+
+def _factory_names(kind: str) -> frozenset:
+    if kind not in _FACTORY:
+        _FACTORY[kind] = frozenset(p.stem for p in (factory_dir() / kind).glob("*.toml"))
+    return _FACTORY[kind]
+
+
 def available(kind: str) -> list[str]:
     """Names of the presets of ``kind`` ("bowls", "pujas" or "playing"), user and factory."""
-    names = {p.stem for p in (factory_dir() / kind).glob("*.toml")}
-    names |= set(_user_files(kind))
-    return sorted(names)
+    return sorted(_factory_names(kind) | set(_user_files(kind)))
+
+
+def is_known(name: str, kind: str) -> bool:
+    """Whether preset ``name`` of ``kind`` exists (user folder or factory bank), from the
+    indexes: microseconds, so that the live path refuses unknown names at once."""
+    return name in _user_files(kind) or name in _factory_names(kind)
 
 
 def origin(name: str, kind: str) -> str:
@@ -110,9 +152,8 @@ def _resolve(name_or_path, kind: str) -> Path:
     user = _user_files(kind)
     if text in user:
         return user[text]
-    candidate = factory_dir() / kind / f"{text}.toml"
-    if candidate.is_file():
-        return candidate
+    if text in _factory_names(kind):
+        return factory_dir() / kind / f"{text}.toml"
     names = available(kind)
     close = difflib.get_close_matches(text, names, n=3)
     hint = f"; did you mean {', '.join(close)}?" if close else ""

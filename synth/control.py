@@ -269,6 +269,13 @@ def apply(pool, actions) -> list:
     """
     from singingbowl import Listener
 
+    from singingbowl.presets import PresetError, is_known
+
+    for action in actions:  # unknown names refused from the indexes, before any load (microseconds)
+        if isinstance(action, LoadPreset):
+            for name, kind in ((action.bowl, "bowls"), (action.puja, "pujas")):
+                if name is not None and not is_known(name, kind):
+                    raise PresetError(f"unknown {kind[:-1]} preset {name!r} (see 'singingbowl presets list')")
     posted = []
     for action in actions:
         if isinstance(action, Command):

@@ -55,6 +55,7 @@ class OscControl:
         self.processor = processor
         self.received = 0  # messages parsed from datagrams
         self.applied = 0
+        self.superseded = 0  # preset loads skipped: a later load of the same voice came before they ran
         self.rejected = Counter()  # reason -> datagrams or messages refused
         self._log = RateLimitedLog(log, "OSC")
         try:
@@ -132,10 +133,15 @@ class OscControl:
 
     def _work(self):
         while True:
-            item = self._queue.get()
-            if item is None:
-                return
-            self.handle(*item)
+            batch = [self._queue.get()]
+            while len(batch) < WORK_BATCH and not self._queue.empty():
+                batch.append(self._queue.get_nowait())  # what waits now: loads superseded in it are skipped
+            todo = coalesce_loads(batch)
+            self.superseded += len(batch) - len(todo)
+            for item in todo:
+                if item is None:
+                    return
+                self.handle(*item)
 
     def start(self):
         self._threads = [threading.Thread(target=self._receive, name="singingbowl-osc", daemon=True),
@@ -164,6 +170,35 @@ class OscControl:
 
     def __exit__(self, *exc):
         self.stop()
+
+
+WORK_BATCH = 4096  # messages the control worker takes from its queue at a time
+
+
+def coalesce_loads(batch):
+    """``batch`` without the preset loads that a later load of the same voice supersedes with
+    nothing for that voice between them (the newest wins): a flood of preset changes costs one
+    load per voice, and the presses, strikes and force changes behind it do not wait for the rest."""
+    keep = [True] * len(batch)
+    last_load = {}  # voice token -> index of its latest load not yet followed by another message
+    for i, item in enumerate(batch):
+        if item is None:
+            continue
+        parts = item[0].split("/")
+        if len(parts) != 4 or parts[1] != "bowl":
+            if item[0] == "/panic":
+                last_load.clear()
+            continue
+        voice = parts[2]
+        if parts[3] in ("preset", "puja"):
+            if voice in last_load and voice != "*" and parts[3] == "preset":
+                keep[last_load[voice]] = False
+            last_load[voice] = i
+        else:
+            last_load.pop(voice, None)
+            if voice == "*":
+                last_load.clear()
+    return [item for item, k in zip(batch, keep) if k]
 
 
 #: reasons that concern a parsed message (the others concern a whole datagram)

@@ -179,3 +179,51 @@ def test_the_log_says_each_reason_at_most_once_a_second(server, caplog):
     lines = [r for r in caplog.records if r.name == "singingbowl.osc"]
     assert osc.rejected["malformed"] == 2000 and osc.rejected["bad_message"] == 2000
     assert len(lines) <= 4, [r.getMessage() for r in lines]
+
+
+def test_a_flood_of_names_does_not_stall_control(tmp_path, monkeypatch):
+    """6000 unknown preset names (four 60 kB datagrams) and 2000 valid loads of one voice, with 300
+    presets in the user folder: a strike sent after them lands within 0.5 s (it waited 2.9 s behind
+    the unknown names, 90 s with the 300 user presets). Unknown names are refused from the index;
+    the loads of one voice coalesce (the newest wins)."""
+    import socket
+
+    from singingbowl.synth.osc import coalesce_loads
+
+    folder = tmp_path / "user"
+    folder.mkdir()
+    text = open(__import__("singingbowl.presets", fromlist=["factory_dir"]).factory_dir() / "bowls" /
+                "inacio-bowl2.toml").read()
+    for i in range(300):
+        (folder / f"mine{i}.toml").write_text(text.replace('name = "inacio-bowl2"', f'name = "mine{i}"'))
+    monkeypatch.setenv("SINGINGBOWL_PRESET_DIR", str(folder))
+    p = Processor(voices=2)
+    p.prepare(48000.0, 256)
+    osc = OscControl(p, port=0).start()
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        port = osc.sock.getsockname()[1]
+        names = [message("/bowl/1/preset", f"unknown-{i}") for i in range(6000)]
+        per = len(names) // 4
+        for k in range(4):
+            sock.sendto(bundle(*names[k * per:(k + 1) * per]), ("127.0.0.1", port))
+        loads = [message("/bowl/1/preset", f"mine{i % 300}", "rigid") for i in range(2000)]
+        for k in range(0, len(loads), 500):
+            sock.sendto(bundle(*loads[k:k + 500]), ("127.0.0.1", port))
+        t0 = time.monotonic()
+        sock.sendto(message("/bowl/0/strike", 1.0), ("127.0.0.1", port))
+        out = np.zeros((256, 2), dtype=np.float32)
+        struck = False
+        while time.monotonic() - t0 < 5.0 and not struck:
+            p.pool.render(256, out)
+            struck = np.abs(out).max() > 1e-3
+        waited = time.monotonic() - t0
+    finally:
+        sock.close()
+        osc.stop()
+    assert struck and waited < 0.5, waited
+    assert osc.rejected["bad_preset"] + osc.superseded >= 6000 + 1900, (osc.rejected, osc.superseded)
+    # the rule: loads of one voice with nothing for it between them: the newest only
+    batch = [("/bowl/0/preset", ("a",)), ("/bowl/1/force", (1.0,)), ("/bowl/0/preset", ("b",)),
+             ("/bowl/0/strike", (1.0,)), ("/bowl/0/preset", ("c",))]
+    assert coalesce_loads(batch) == batch[1:]
