@@ -158,6 +158,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--midi-map", metavar="FILE.toml", help="MIDI mapping file (default: the built-in map)")
     p.add_argument("--seconds", type=_ranged("--seconds", 0.0, 1e7, lo_open=True), default=None,
                    help="stop after this many seconds (default: run until Ctrl-C)")
+    p.add_argument("--tail", type=_tail, default=None, metavar="auto|S",
+                   help="with --seconds: after it the sticks lift and the bowls ring S seconds (auto: 3), then "
+                        "fade out")
     p.add_argument("--quiet", action="store_true", help="do not print xruns and CPU load every second")
 
     mp = sub.add_parser("map", help="where a bowl sings: a map over force and speed",
@@ -579,29 +582,56 @@ def _play(args, parser) -> int:
         if osc:
             osc.stop()
         return 2
-    print(f"playing: {args.voices} voices, {args.sample_rate} Hz, {args.blocksize} frames, "
-          f"latency {stream.output_latency() * 1e3:.1f} ms; Ctrl-C to stop")
+    block_ms = 1e3 * args.blocksize / args.sample_rate
+    print(f"playing: {args.voices} voices, {args.sample_rate} Hz, blocks of {args.blocksize} frames "
+          f"({block_ms:.1f} ms), output latency {stream.output_latency() * 1e3:.1f} ms (the device's, as PortAudio "
+          "reports it); Ctrl-C to stop")
     stopping = []
-    signal.signal(signal.SIGINT, lambda *a: stopping.append(1))
+    for sig in (signal.SIGINT, signal.SIGTERM):  # either ends the performance with its summary
+        signal.signal(sig, lambda *a: stopping.append(1))
     t0 = time.monotonic()
+    clipped_seen = 0
     try:
         while not stopping and (args.seconds is None or time.monotonic() - t0 < args.seconds):
-            time.sleep(min(1.0, args.seconds or 1.0))
+            time.sleep(min(0.25, args.seconds or 0.25) if args.quiet else min(1.0, args.seconds or 1.0))
+            clipped = int(pool.stats[C.S_CLIPPED])
+            if clipped > clipped_seen:  # said as it happens, also with --quiet
+                print(f"singingbowl: clipping: {clipped - clipped_seen} samples limited to full scale; lower the "
+                      "gain (--gain-db, /gain)", file=sys.stderr, flush=True)
+                clipped_seen = clipped
             if not args.quiet:
-                extra = f"  osc {osc.applied} ok / {osc.ignored} ignored" if osc else ""
+                extra = f"  {osc.summary()}" if osc else ""
                 if midi:
-                    extra += f"  midi {midi.handled} / ignored {midi.ignored}"
+                    extra += f"  {midi.summary()}"
                 print(f"t={time.monotonic() - t0:6.1f} s  xruns {stream.xruns}  cpu {100 * stream.cpu_load():5.1f} %"
-                      f"  resets {int(pool.stats[C.S_RESETS])}{extra}", flush=True)
+                      f"  resets {int(pool.stats[C.S_RESETS])}  clipped {clipped}{extra}", flush=True)
+        if args.seconds is not None and not stopping:
+            _ring_out(proc, args.tail)
     finally:
         stream.stop()
         if osc:
             osc.stop()
         if midi:
             midi.stop()
-    print(f"stopped: xruns {stream.xruns}, voices reset {int(pool.stats[C.S_RESETS])}, "
-          f"clipped samples {int(pool.stats[C.S_CLIPPED])}")
+    summary = [f"xruns {stream.xruns}", f"voices reset {int(pool.stats[C.S_RESETS])}",
+               f"clipped samples {int(pool.stats[C.S_CLIPPED])}"]
+    if osc:
+        summary.append(osc.summary())
+    if midi:
+        summary.append(midi.summary())
+    print(f"stopped after {time.monotonic() - t0:.1f} s: {', '.join(summary)}")
     return 0
+
+
+def _ring_out(proc, tail_s) -> None:
+    """``play --seconds``: every stick lifts and the bowls ring for ``tail_s`` (auto: 3 s), then the
+    gain fades out (10 ms), so that the performance does not end on a cut."""
+    from singingbowl.synth import commands as C
+
+    proc.send("/bowl/*/lift")
+    time.sleep(3.0 if tail_s is None else tail_s)
+    proc.pool.post(C.CMD_GAIN, -1, 0.0)  # smoothed: 10 ms to silence
+    time.sleep(0.05)
 
 
 def _presets(args, parser) -> int:

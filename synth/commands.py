@@ -71,5 +71,6 @@ N_GLOB = 10
     S_DROPPED,  # commands dropped because the ring was full
     S_BAD_COMMANDS,  # commands with an unknown code or voice
     S_CALLBACK_TID,  # thread id of the real-time callback (set on its first call)
-) = range(9)
-N_STATS = 9
+    S_XRUN_FLAGGED,  # 1: the last callback was flagged by the device (one xrun flags every callback of its period)
+) = range(10)
+N_STATS = 10

@@ -536,6 +536,14 @@ class MidiInput:
             self.dropped += 1
         self.mapper._log.warning("input", f"rtmidi: {text}")
 
+    def summary(self) -> str:
+        """The counts a performer reads: mapped, ignored by kind, malformed, dropped."""
+        kinds = ", ".join(f"{n} {k}" for k, n in self.mapper.ignored_kinds.items())
+        text = f"midi {self.handled} ok / {self.ignored} ignored" + (f" ({kinds})" if kinds else "")
+        if self.malformed:
+            text += f", {self.malformed} malformed"
+        return text + (f", {self.dropped} dropped" if self.dropped else "")
+
     @property
     def handled(self) -> int:
         """Messages mapped (not ignored)."""

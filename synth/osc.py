@@ -23,6 +23,7 @@ from __future__ import annotations
 import logging
 import queue
 import socket
+import sys
 import threading
 import time
 from collections import Counter
@@ -56,11 +57,13 @@ class OscControl:
         self.received = 0  # messages parsed from datagrams
         self.applied = 0
         self.superseded = 0  # preset loads skipped: a later load of the same voice came before they ran
+        self.socket_drops = 0  # datagrams the kernel dropped (the socket's buffer was full), where it says
         self.rejected = Counter()  # reason -> datagrams or messages refused
         self._log = RateLimitedLog(log, "OSC")
         try:
             self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * MAX_DATAGRAM)
+            self._overflow_counted = _count_socket_drops(self.sock)
             self.sock.bind((host, port))
         except OSError as exc:
             raise OSError(f"OSC: cannot listen on {host}:{port}: {exc.strerror}") from None
@@ -119,10 +122,27 @@ class OscControl:
         self.applied += 1
         return True
 
+    def summary(self) -> str:
+        """The counts a performer reads: applied, refused (messages and whole datagrams), superseded, dropped."""
+        text = f"osc {self.applied} ok / {self.ignored} refused, {self.malformed} datagrams refused"
+        if self.superseded:
+            text += f", {self.superseded} loads superseded"
+        dropped = self.socket_drops + self.rejected.get("queue_full", 0)
+        return text + (f", {dropped} dropped" if dropped else "")
+
+    def _recv(self):
+        if not self._overflow_counted:
+            return self.sock.recvfrom(MAX_DATAGRAM + 1)
+        data, ancillary, _, sender = self.sock.recvmsg(MAX_DATAGRAM + 1, socket.CMSG_SPACE(4))
+        for level, kind, payload in ancillary:
+            if level == socket.SOL_SOCKET and kind == _SO_RXQ_OVFL and len(payload) >= 4:
+                self.socket_drops = int.from_bytes(payload[:4], sys.byteorder)  # the kernel's running count
+        return data, sender
+
     def _receive(self):
         while not self._stop.is_set():
             try:
-                data, sender = self.sock.recvfrom(MAX_DATAGRAM + 1)
+                data, sender = self._recv()
             except socket.timeout:
                 continue
             except OSError:
@@ -173,6 +193,16 @@ class OscControl:
 
 
 WORK_BATCH = 4096  # messages the control worker takes from its queue at a time
+_SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40)  # Linux: the count of datagrams the socket dropped
+
+
+def _count_socket_drops(sock) -> bool:
+    """Ask the kernel to report, with each datagram, how many it dropped (Linux); False elsewhere."""
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, _SO_RXQ_OVFL, 1)
+        return hasattr(sock, "recvmsg")
+    except OSError:
+        return False
 
 
 def coalesce_loads(batch):

@@ -32,7 +32,7 @@ ensure_fresh_cache(_HERE, ("stream",), BLOCK_SOURCES + (_HERE / "stream.py",), "
 
 from .arrays import BLOCK_ARRAYS, FIELD, BlockArrays, check_block_arrays  # noqa: E402
 from .block import render_block  # noqa: E402
-from .commands import S_BLOCKS, S_CALLBACK_TID, S_XRUNS  # noqa: E402
+from .commands import S_BLOCKS, S_CALLBACK_TID, S_XRUN_FLAGGED, S_XRUNS  # noqa: E402
 
 log = logging.getLogger("singingbowl.stream")
 
@@ -53,10 +53,34 @@ class AudioUnavailable(RuntimeError):
     """No way to play sound here; the message says what to install or start."""
 
 
+class _quiet_stderr:
+    """File descriptor 2 to /dev/null for a moment: ALSA's library prints its complaints there when
+    PortAudio probes a machine without ALSA devices ("ALSA lib confmisc.c ..."), noise for a user."""
+
+    def __enter__(self):
+        import sys
+
+        try:
+            sys.stderr.flush()
+            self.saved = os.dup(2)
+            null = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(null, 2)
+            os.close(null)
+        except OSError:
+            self.saved = None
+        return self
+
+    def __exit__(self, *exc):
+        if self.saved is not None:
+            os.dup2(self.saved, 2)
+            os.close(self.saved)
+
+
 def load_portaudio():
     """sounddevice's PortAudio binding ``(ffi, lib)``, or :class:`AudioUnavailable`."""
     try:
-        import sounddevice as sd
+        with _quiet_stderr():
+            import sounddevice as sd
     except OSError:
         raise AudioUnavailable("PortAudio is not installed: install it (Debian/Ubuntu: "
                                "apt-get install libportaudio2; macOS: brew install portaudio)") from None
@@ -155,8 +179,12 @@ def _callback(inp, outp, frames, time_info, status_flags, user):
         stats[S_CALLBACK_TID] = _gettid()  # so that the host can raise this thread's priority
     # the first callbacks of a stream may report an underflow while PortAudio
     # primes its buffers: not a dropout of the running stream
-    if status_flags & (PA_OUTPUT_UNDERFLOW | PA_OUTPUT_OVERFLOW) and stats[S_BLOCKS] >= PRIMING_BLOCKS:
+    # an xrun of the device's period flags every callback in it (four at --blocksize 32 on a JACK period
+    # of 128): counted once, on the first flagged callback
+    flagged = (status_flags & (PA_OUTPUT_UNDERFLOW | PA_OUTPUT_OVERFLOW)) != 0
+    if flagged and stats[S_XRUN_FLAGGED] == 0 and stats[S_BLOCKS] >= PRIMING_BLOCKS:
         stats[S_XRUNS] += 1
+    stats[S_XRUN_FLAGGED] = 1 if flagged else 0
     out = carray(outp, (frames, n_ch), np.float32)
     pos = 0
     while pos < frames:
@@ -194,9 +222,11 @@ def check_unpacked(unpacked, arrays) -> None:
 def output_devices():
     """``[(index, name, host API, max output channels, default rate)]`` of the output devices."""
     sd, _, _ = load_portaudio()
-    apis = sd.query_hostapis()
+    with _quiet_stderr():
+        apis = sd.query_hostapis()
+        devices = sd.query_devices()
     rows = []
-    for d in sd.query_devices():
+    for d in devices:
         if d["max_output_channels"] > 0:
             rows.append((d["index"], d["name"], apis[d["hostapi"]]["name"], d["max_output_channels"],
                          d["default_samplerate"]))

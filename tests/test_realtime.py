@@ -163,9 +163,37 @@ def test_play_without_a_device_says_what_to_do(capsys, monkeypatch):
 def test_play_command_runs_on_jack(jack_server, capsys):
     from singingbowl.synth import cli
 
-    assert cli.main(["play", "--seconds", "1.5", "--voices", "2", "--osc-port", "0"]) == 0
+    assert cli.main(["play", "--seconds", "1.5", "--tail", "0.3", "--voices", "2", "--osc-port", "0"]) == 0
     out = capsys.readouterr().out
-    assert "xruns" in out and "stopped: xruns" in out and "playing: 2 voices" in out
+    assert "xruns" in out and "stopped after" in out and "playing: 2 voices" in out
+    assert "blocks of 128 frames (2.7 ms)" in out
+    assert "osc 0 ok / 0 refused, 0 datagrams refused" in out and "clipped 0" in out
+
+
+def test_sigterm_ends_play_with_its_summary(jack_server):
+    """SIGTERM (a session manager, systemd, kill) ends play as Ctrl-C does: the summary, exit 0
+    (it said render's "interrupted; nothing was written")."""
+    import os
+    import signal
+    import sys
+
+    env = dict(os.environ, JACK_DEFAULT_SERVER=jack_server.name)
+    proc = subprocess.Popen([sys.executable, "-m", "singingbowl", "play", "--voices", "1", "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        deadline = time.monotonic() + 60
+        line = ""
+        while "playing" not in line and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+        assert "playing" in line, proc.stderr.read() if proc.poll() is not None else "no start"
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert "stopped after" in out and "interrupted" not in err
 
 
 def test_osc_bad_and_malformed_messages_never_stop_the_server():
