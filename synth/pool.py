@@ -153,7 +153,9 @@ class VoicePool:
                 self.arrays.stats[C.S_DROPPED] += 1
         return ok
 
-    def _claim_slot(self) -> int:
+    def claim_slot(self) -> int:
+        """A free preset slot, marked busy (a producer's; the block's once its load is posted). Offline
+        the posted loads are applied to free one; live it waits for the block, at most SLOT_WAIT_S."""
         deadline = time.monotonic() + SLOT_WAIT_S
         while True:
             slot = claim_slot(self.arrays.slot_busy)
@@ -179,7 +181,7 @@ class VoicePool:
         side = side or ("external" if a.params[voice, P_SIDE] > 0 else "internal")
         rows = self.engine_rows(bowl, puja, side)
         with self.lock:
-            slot = self._claim_slot()
+            slot = self.claim_slot()
             a.slot_coefs[slot], a.slot_orders[slot], a.slot_params[slot], a.slot_works[slot], \
                 a.slot_weights[slot] = rows
             self.presets[voice] = (bowl, puja)

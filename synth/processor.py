@@ -21,9 +21,27 @@ from singingbowl import Listener
 from . import commands as C
 from .control import Command, ControlError, LoadPreset, SetListener, apply, parse
 from singingbowl.params import BY_ID, PARAMETERS
+from .block import listener_weights
 from .pool import VoicePool
 
 STATE_VERSION = 2
+_SLOT_ROWS = ("coefs", "orders", "params", "works", "weights")  # a preset slot's rows, as saved
+
+
+def _finite(where, value, shape) -> np.ndarray:
+    """``value`` as a float64 array of ``shape`` with finite values, or ValueError saying which element."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where}: expected numbers of shape {shape}, got {type(value).__name__}") from None
+    if arr.shape != tuple(shape):
+        raise ValueError(f"{where}: expected shape {tuple(shape)}, got {arr.shape}")
+    bad = np.argwhere(~np.isfinite(arr))
+    if bad.size:
+        index = "".join(f"[{i}]" for i in bad[0])
+        raise ValueError(f"{where}{index} is {float(arr[tuple(bad[0])])!r}: expected finite values "
+                         f"({len(bad)} not finite)")
+    return arr
 
 # the per-voice parameter a command sets, and how its value is kept
 _COMMAND_PARAMETER = {C.CMD_FORCE: "force", C.CMD_SPEED: "speed", C.CMD_SIDE: "side", C.CMD_STRIKE: "strike"}
@@ -274,34 +292,32 @@ class Processor:
             state = {"state_version": STATE_VERSION, "voices": voices, **glob}
             if vibration:
                 a = self.pool.arrays
+                # the per-voice parameters too (a side change under way holds the old side there), and
+                # the preset each voice is waiting to load at the end of its fade, with its rows
+                pending = {}
+                for v in range(self.n_voices):
+                    slot = int(a.pending[v])
+                    if slot >= 0:
+                        pending[str(v)] = {k: getattr(a, f"slot_{k}")[slot].tolist() for k in _SLOT_ROWS}
                 state["engine"] = {"sample_rate_hz": self.sample_rate, "max_modes": self.max_modes,
-                                   "states": a.states.tolist(), "ctrl": a.ctrl.tolist(), "glob": a.glob.tolist()}
+                                   "states": a.states.tolist(), "ctrl": a.ctrl.tolist(), "glob": a.glob.tolist(),
+                                   "pending": pending,
+                                   # what the voices sound now (a voice fading still sounds its old preset)
+                                   **{k: getattr(a, k).tolist() for k in _SLOT_ROWS}}
         return state
 
     def set_state(self, state: dict, apply_now: bool = False) -> None:
         """Restore :meth:`get_state`'s dict. Without its ``"engine"`` part, presets load with a
         short fade and the bowls start at rest; with it, the instrument continues bit for bit
-        where the saved one was (same sample rate and ``max_modes``)."""
+        where the saved one was (same sample rate and ``max_modes``). All or nothing: every
+        value is checked first, and a refused state (:class:`ValueError` naming the key, the
+        element and what was wrong) changes nothing."""
         self._require()
-        if state.get("state_version") != STATE_VERSION:
-            raise ValueError(f"state_version: expected {STATE_VERSION}, got {state.get('state_version')!r}")
-        voices = state.get("voices", [])
-        if len(voices) != self.n_voices:
-            raise ValueError(f"voices: the state has {len(voices)}, this processor {self.n_voices}")
-        self.send("/gain", float(state["gain"]))
-        self.send("/listener", float(state["listener_left"]), float(state["listener_right"]))
+        messages, voices, engine = self._checked_state(state)
+        for address, args in messages:
+            self.send(address, *args)
         for v, vs in enumerate(voices):
-            shift = float(vs.get("transpose", 0.0))
-            current = (self._values[("bowl", v)], self._values[("puja", v)], self._values[("transpose", v)])
-            if (vs["bowl"], vs["puja"], shift) != current:
-                self.send(f"/bowl/{v}/preset", vs["bowl"], vs["puja"], shift)
-            self.send(f"/bowl/{v}/force", float(vs["force"]))
-            self.send(f"/bowl/{v}/speed", float(vs["speed"]))
-            self.send(f"/bowl/{v}/side", vs["side"])
-            self.send(f"/bowl/{v}/angle", float(vs.get("contact_angle", BY_ID["contact_angle"].default)))
-            self.send(f"/bowl/{v}/{'press' if vs['contact'] else 'lift'}")
             self._values[("strike", v)] = float(vs["strike"]) if "strike" in vs else None
-        engine = state.get("engine")
         if engine is not None:
             self._restore_engine(engine)
         elif apply_now:
@@ -311,20 +327,83 @@ class Processor:
             p.glob[C.G_GAIN] = p.glob[C.G_GAIN_T]
             p.ctrl[:, C.K_SPEED] = p.ctrl[:, C.K_SPEED_T]
 
-    def _restore_engine(self, engine: dict) -> None:
-        """Put back the motion and the control state saved by get_state (the presets are loaded)."""
+    def _checked_state(self, state: dict):
+        """Every value of a saved state checked before anything is applied: ``(messages, voices,
+        engine arrays or None)``. Raises ValueError naming what is wrong."""
+        from singingbowl.presets import is_known
+
+        if not isinstance(state, dict) or state.get("state_version") != STATE_VERSION:
+            got = state.get("state_version") if isinstance(state, dict) else type(state).__name__
+            raise ValueError(f"state_version: expected {STATE_VERSION}, got {got!r}")
+        voices = state.get("voices", [])
+        if not isinstance(voices, list) or len(voices) != self.n_voices:
+            raise ValueError(f"voices: the state has {len(voices) if isinstance(voices, list) else voices!r}, "
+                             f"this processor {self.n_voices}")
+        messages = []
+        try:
+            messages.append(("/gain", (float(state["gain"]),)))
+            messages.append(("/listener", (float(state["listener_left"]), float(state["listener_right"]))))
+            for v, vs in enumerate(voices):
+                shift = float(vs.get("transpose", 0.0))
+                current = (self._values[("bowl", v)], self._values[("puja", v)], self._values[("transpose", v)])
+                for key, kind in (("bowl", "bowls"), ("puja", "pujas")):
+                    if not is_known(vs[key], kind):
+                        raise ValueError(f"voices[{v}].{key}: unknown {kind[:-1]} preset {vs[key]!r}")
+                if (vs["bowl"], vs["puja"], shift) != current:
+                    messages.append((f"/bowl/{v}/preset", (vs["bowl"], vs["puja"], shift)))
+                messages += [(f"/bowl/{v}/force", (float(vs["force"]),)), (f"/bowl/{v}/speed", (float(vs["speed"]),)),
+                             (f"/bowl/{v}/side", (vs["side"],)),
+                             (f"/bowl/{v}/angle", (float(vs.get("contact_angle", BY_ID["contact_angle"].default)),)),
+                             (f"/bowl/{v}/{'press' if vs['contact'] else 'lift'}", ())]
+        except KeyError as exc:
+            raise ValueError(f"state: missing key {exc.args[0]!r}") from None
+        except (TypeError, AttributeError) as exc:
+            raise ValueError(f"state: a value of the wrong type ({exc})") from None
+        for address, args in messages:
+            try:
+                parse(address, args, self.n_voices)  # ranges and types, as a control message
+            except ControlError as exc:
+                raise ValueError(f"state: {exc}") from None
+        engine = state.get("engine")
+        return messages, voices, None if engine is None else self._checked_engine(engine)
+
+    def _checked_engine(self, engine: dict) -> dict:
         a = self.pool.arrays
         if engine.get("sample_rate_hz") != self.sample_rate or engine.get("max_modes") != self.max_modes:
             raise ValueError(f"engine: saved at {engine.get('sample_rate_hz')} Hz with max_modes "
                              f"{engine.get('max_modes')}; this processor runs at {self.sample_rate} Hz with "
                              f"{self.max_modes}")
-        arrays = {k: np.asarray(engine[k], dtype=np.float64) for k in ("states", "ctrl", "glob")}
-        for key, arr in arrays.items():
-            if arr.shape != getattr(a, key).shape or not np.all(np.isfinite(arr)):
-                raise ValueError(f"engine.{key}: expected {getattr(a, key).shape} finite values, got {arr.shape}")
+        checked = {}
+        for key in ("states", "ctrl", "glob") + _SLOT_ROWS:
+            if key not in engine:
+                if key in _SLOT_ROWS:
+                    continue  # a state saved before the rows were: the presets' own
+                raise ValueError(f"engine.{key}: missing")
+            checked[key] = _finite(f"engine.{key}", engine[key], getattr(a, key).shape)
+        checked["pending"] = {}
+        for v, rows in (engine.get("pending") or {}).items():
+            if not (str(v).isdigit() and 0 <= int(v) < self.n_voices):
+                raise ValueError(f"engine.pending: voice {v!r} is not 0 to {self.n_voices - 1}")
+            checked["pending"][int(v)] = {k: _finite(f"engine.pending.{v}.{k}", rows.get(k),
+                                                     getattr(a, f"slot_{k}").shape[1:]) for k in _SLOT_ROWS}
+        return checked
+
+    def _restore_engine(self, arrays: dict) -> None:
+        """Put back the motion and the control state saved by get_state (the presets are loaded)."""
+        a = self.pool.arrays
         # let the block take the preset loads just sent (a silent voice loads at once), then the saved
-        # motion and controls replace what the loads and commands set
+        # motion, controls, parameters and waiting loads replace what the loads and commands set
         self.pool.render(1, np.zeros((1, self.n_channels), dtype=np.float32))
         a.states[:] = arrays["states"]
         a.ctrl[:] = arrays["ctrl"]
         a.glob[:] = arrays["glob"]
+        for k in _SLOT_ROWS:
+            if k in arrays:
+                getattr(a, k)[:] = arrays[k].astype(getattr(a, k).dtype)
+        for v in range(self.n_voices):
+            listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
+        for v, rows in arrays["pending"].items():
+            slot = self.pool.claim_slot()
+            for k in _SLOT_ROWS:
+                getattr(a, f"slot_{k}")[slot] = rows[k].astype(getattr(a, f"slot_{k}").dtype)
+            a.pending[v] = slot

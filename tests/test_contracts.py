@@ -154,7 +154,7 @@ def test_preset_loads_from_two_threads_during_fades_are_never_mixed():
         except Exception as exc:  # noqa: BLE001 - reported below
             errors.append(exc)
 
-    claim = pool._claim_slot
+    claim = pool.claim_slot
     reused = []
 
     def watched_claim():
@@ -164,7 +164,7 @@ def test_preset_loads_from_two_threads_during_fades_are_never_mixed():
             reused.append(slot)
         return slot
 
-    pool._claim_slot = watched_claim
+    pool.claim_slot = watched_claim
     threads = [threading.Thread(target=producer, args=(k,)) for k in (0, 1)]
     for t in threads:
         t.start()
@@ -329,3 +329,51 @@ def test_a_restored_state_continues_bit_for_bit_in_a_fresh_instance():
     b.set_state(state)
     got = np.concatenate([b.pool.render(256).copy() for _ in range(40)])
     assert np.abs(want).max() > 1e-3 and np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("moment", ["fade with a strike waiting", "side change"])
+def test_a_state_saved_mid_fade_or_mid_side_change_continues_bit_for_bit(moment):
+    """The preset a voice waits to load (with its rows), a strike waiting for it and a side
+    change under way are saved too (they were lost: 0.046 and 0.022 off from the first sample)."""
+    import json
+
+    a = Processor(voices=2, puja="rigid")
+    a.prepare(FS, 64)
+    a.send("/bowl/0/strike", 1.0)
+    a.send("/bowl/1/press")
+    for _ in range(200):
+        a.pool.render(64)
+    if moment == "side change":
+        a.send("/bowl/1/side", "internal")
+    else:
+        a.send("/bowl/0/preset", "inacio-bowl1", "rigid")
+        a.send("/bowl/0/strike", 1.0)
+    a.pool.render(64)  # inside the fade / the lift
+    state = json.loads(json.dumps(a.get_state()))
+    want = np.concatenate([a.pool.render(64).copy() for _ in range(60)])
+    b = Processor(voices=2, puja="rigid")
+    b.prepare(FS, 64)
+    b.set_state(state)
+    got = np.concatenate([b.pool.render(64).copy() for _ in range(60)])
+    assert np.abs(want).max() > 1e-3 and np.array_equal(got, want)
+
+
+def test_a_refused_state_changes_nothing_and_says_which_value():
+    a = Processor(voices=2)
+    a.prepare(FS, 256)
+    a.send("/bowl/0/preset", "terwagne-tibet4", "rigid", 0.5)
+    a.pool.render(256)
+    state = a.get_state()
+    state["engine"]["states"][1][17] = float("nan")
+    state["voices"][0]["bowl"] = "inacio-bowl3"
+    b = Processor(voices=2)
+    b.prepare(FS, 256)
+    before = b.get_state()
+    with pytest.raises(ValueError, match=r"engine\.states\[1\]\[17\] is nan: expected finite values"):
+        b.set_state(state)
+    assert b.get_state() == before, "nothing was applied"
+    state = a.get_state()
+    state["voices"][1]["force"] = 99.0
+    with pytest.raises(ValueError, match="99 is out of range"):
+        b.set_state(state)
+    assert b.get_state() == before

@@ -227,3 +227,14 @@ def test_a_flood_of_names_does_not_stall_control(tmp_path, monkeypatch):
     batch = [("/bowl/0/preset", ("a",)), ("/bowl/1/force", (1.0,)), ("/bowl/0/preset", ("b",)),
              ("/bowl/0/strike", (1.0,)), ("/bowl/0/preset", ("c",))]
     assert coalesce_loads(batch) == batch[1:]
+
+
+def test_log_lines_are_cut_to_a_length(server, caplog):
+    """A datagram of 60 000 type tags is refused with one short line (it wrote one 360 kB line)."""
+    p, osc = server
+    data = osc_string(b"/bowl/0/force") + osc_string(b"," + b"f" * 60000) + b"\x00" * 4 * 100
+    with caplog.at_level(logging.WARNING, logger="singingbowl.osc"):
+        osc.handle_datagram(data[:65000])
+        drain(p, osc)
+    lines = [r.getMessage() for r in caplog.records if r.name == "singingbowl.osc"]
+    assert lines and all(len(line) < 500 for line in lines), [len(line) for line in lines]
