@@ -240,9 +240,11 @@ def plot_map(m: PlayabilityMap, path, default=None, paper=(3.0, 0.3)) -> None:
     import matplotlib.pyplot as plt
 
     if m.time_domain is None:
-        fig, ax = plt.subplots(figsize=(8, 6))
+        fig, ax = plt.subplots(figsize=(9, 7))
         _linear_panel(fig, ax, m)
-        title = f"{m.bowl}, {m.puja} puja, rubbed {m.side}: linear check"
+        title = (f"{m.bowl}, {m.puja} puja, rubbed {m.side}: the linear check only\n"
+                 "red: a mode can grow out of steady sliding. Whether the bowl then sings, chatters\n"
+                 "or stays irregular is not shown: `singingbowl map --time-domain` rubs it at every point")
     else:
         fig = plt.figure(figsize=(10, 11))
         grid = fig.add_gridspec(2, 2, height_ratios=(1.6, 1.0))
@@ -270,15 +272,17 @@ def _linear_panel(fig, ax, m):
     from matplotlib.colors import TwoSlopeNorm
 
     g = m.growth_rate
-    lim = max(1e-3, float(np.nanmax(np.abs(g))))
-    mesh = ax.pcolormesh(m.speeds_m_per_s, m.forces_n, g, shading="nearest", cmap="RdBu_r",
+    # the colours span most of the map (a few fast-growing points would leave the rest white)
+    finite = np.abs(g[np.isfinite(g)])
+    lim = max(1e-3, float(np.percentile(finite, 80)) if finite.size else 1.0)
+    mesh = ax.pcolormesh(m.speeds_m_per_s, m.forces_n, np.clip(g, -lim, lim), shading="nearest", cmap="RdBu_r",
                          norm=TwoSlopeNorm(vmin=-lim, vcenter=0.0, vmax=lim))
-    fig.colorbar(mesh, ax=ax, label="growth rate of the least stable mode (1/s): > 0 sings")
+    fig.colorbar(mesh, ax=ax, label="growth rate of the least stable mode (1/s, clipped)")
     _zero_contour(ax, m)
     for i, j in _label_points(m):
         if g[i, j] > 0:
-            ax.text(m.speeds_m_per_s[j], m.forces_n[i], f"({m.order[i, j]},0)", ha="center", va="center",
-                    fontsize=7)
+            ax.text(m.speeds_m_per_s[j], m.forces_n[i], f"({m.order[i, j]},0)\ncan grow", ha="center",
+                    va="center", fontsize=6)
 
 
 def _regime_panel(ax, m):

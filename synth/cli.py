@@ -20,6 +20,8 @@ from singingbowl.synth.render import RenderError
 from singingbowl.params import BY_ID
 
 MAX_DIAGNOSTICS_S = 600.0  # --diagnostics keeps every row in memory (18 rows x 8 bytes x rate per second)
+#: a map of at most this many points is rubbed in the time domain unless --linear is given
+TIME_DOMAIN_AUTO_POINTS = 36
 RENDER_BLOCK = 24000  # samples a render computes per kernel call: the arrays of a block stay below malloc's
 # mmap threshold (a larger block costs a page fault per 4 kB of every fresh array)
 DEFAULTS = {
@@ -177,8 +179,13 @@ def build_parser() -> argparse.ArgumentParser:
                     metavar="MIN:MAX:N", help="normal forces, N (default %(default)s)")
     mp.add_argument("--speed", type=_grid("--speed", "m/s", BY_ID["speed"].maximum), default="0.05:1:16",
                     metavar="MIN:MAX:N", help="puja speeds, m/s (default %(default)s)")
-    mp.add_argument("--time-domain", action="store_true",
-                    help="also rub the bowl at every point (regime, mode, level, time to speak)")
+    td = mp.add_mutually_exclusive_group()
+    td.add_argument("--time-domain", action="store_true", default=None,
+                    help="also rub the bowl at every point: regime, mode, level, time to speak (the default for "
+                         f"grids of at most {TIME_DOMAIN_AUTO_POINTS} points)")
+    td.add_argument("--linear", dest="time_domain", action="store_false",
+                    help="the linear check only (where a mode can grow; fast, but it does not say whether the "
+                         "bowl sings)")
     mp.add_argument("--seconds", type=_ranged("--seconds", 4.0, 600.0), default=6.0,
                     help="length of each time-domain run, s (default %(default)s)")
     mp.add_argument("--sample-rate", type=_ranged("--sample-rate (Hz)", 8000.0, 192000.0), default=None,
@@ -448,6 +455,8 @@ def _map(args, parser) -> int:
         parser.error(f"OUT must end in .png, got {args.out!r}")
     if args.dask and args.workers:
         parser.error("--dask and --workers: give one (the cluster has its own workers)")
+    if args.time_domain is None:  # a small grid is rubbed: the linear map alone reads "it sings everywhere"
+        args.time_domain = len(args.force) * len(args.speed) <= TIME_DOMAIN_AUTO_POINTS
     partial = args.partial or (args.out + ".partial.jsonl" if args.time_domain else None)
     try:
         for path, option in ((args.out, "OUT"), (args.json, "--json"), (args.csv, "--csv"),

@@ -24,7 +24,7 @@ def test_the_linear_map_says_outside_sings_and_inside_does_not_whatever_the_work
 def test_the_map_command_draws_and_writes_the_numbers(tmp_path, capsys):
     png, data = tmp_path / "m.png", tmp_path / "m.json"
     assert main(["map", str(png), "--side", "internal", "--force", "1:8:3", "--speed", "0.3:0.6:3",
-                 "--json", str(data), "--workers", "1"]) == 0
+                 "--json", str(data), "--workers", "1", "--linear"]) == 0
     assert png.stat().st_size > 10000
     numbers = json.loads(data.read_text())
     assert len(numbers["growth_rate_per_s"]) == 3 and max(max(r) for r in numbers["growth_rate_per_s"]) < 0
@@ -135,7 +135,8 @@ def test_a_sweep_runs_on_a_dask_cluster_with_the_same_numbers(outside):
 
 def test_the_map_command_draws_the_time_domain_and_names_a_missing_cluster(tmp_path, capsys):
     png, csv = tmp_path / "td.png", tmp_path / "td.csv"
-    assert main(["map", str(png), "--time-domain", "--force", "4:8:2", "--speed", "0.15:0.3:2", "--csv", str(csv),
+    # a grid this small is rubbed at every point by default: the linear map alone reads "it sings everywhere"
+    assert main(["map", str(png), "--force", "4:8:2", "--speed", "0.15:0.3:2", "--csv", str(csv),
                  "--workers", "1", "--no-progress"]) == 0
     assert png.stat().st_size > 20000 and not (tmp_path / "td.png.partial.jsonl").exists()
     lines = csv.read_text().splitlines()
