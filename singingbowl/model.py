@@ -216,28 +216,54 @@ class Puja:
 
 @dataclass(frozen=True)
 class Listener:
-    """Fixed listeners round the bowl.
+    """What the output channels hear: a microphone pair in front of the bowl (the default), or
+    listeners at azimuths on the rim.
 
-    Azimuths are in the bowl's frame (the A family's radial shape is
-    cos n theta). The default pair, -27 and +70 degrees, with the default
-    contact angle of 9 degrees: each channel hears every pair n = 2..8 within
-    11 dB of its level at its best azimuth (split pairs and pairs without a
-    split alike), and the weaker member of a split pair within 15 dB of the
-    stronger, so that every split pair beats in both channels.
+    Azimuths are in the bowl's frame (the A family's radial shape is cos n theta). Each
+    channel hears the radial rim velocity at its azimuth, weighted per mode by the bowl's
+    ``radiation_weight`` (and, for a pair away from the reference position, by the pressure
+    it hears of each order there: :mod:`singingbowl.microphones`); see ``docs/physics.md``.
+    Modes above ``max_fraction_of_nyquist`` of the output Nyquist frequency are left out to
+    avoid aliasing.
 
-    Each channel hears the radial rim velocity at azimuth ``alpha`` weighted
-    per mode by the bowl's ``radiation_weight``; see ``docs/physics.md`` for
-    why velocity. Modes above ``max_fraction_of_nyquist`` of the output
-    Nyquist frequency are left out of the listener to avoid aliasing.
+    The default: an ORTF pair 1 m from the bowl's axis, 0.5 m above the rim, at 14.5 deg
+    (5.5 deg from the default contact angle of 9 deg), which hears the bowl from 9.6 and
+    19.4 deg: for the default strike and rub of every factory bowl, each (n,0) partial up to
+    n = 8 keeps its level in the mono sum (within 3 dB of the channels' mean), is heard in
+    both channels within 20 dB of its best azimuth, and the channels differ (correlation
+    0.76-0.98), ``docs/sound/stereo.md``. ``Listener(azimuths_deg=(-27, 70))``: the old rim
+    listeners (97 deg apart: the (2,0) in opposite phase, 18 dB lost in mono).
+
+    Parameters
+    ----------
+    azimuths_deg : tuple of float, optional
+        Rim listeners, one per channel (deg); default: those of ``mic``.
+    mic : MicPair, optional
+        The microphone pair (default :class:`singingbowl.microphones.MicPair`); ignored when
+        ``azimuths_deg`` is given.
     """
 
-    azimuths_deg: tuple = (-27.0, 70.0)
+    azimuths_deg: tuple = None
     max_fraction_of_nyquist: float = 0.95
+    mic: object = None
+
+    def __post_init__(self):
+        from .microphones import MicPair
+
+        if self.azimuths_deg is None:
+            mic = self.mic if self.mic is not None else MicPair()
+            object.__setattr__(self, "mic", mic)
+            object.__setattr__(self, "azimuths_deg", tuple(round(a, 6) for a in mic.azimuths_deg()))
+        else:
+            object.__setattr__(self, "azimuths_deg", tuple(float(a) for a in self.azimuths_deg))
+            object.__setattr__(self, "mic", None)
 
     def mode_weights(self, bowl: Bowl, sample_rate: float) -> np.ndarray:
         """The bowl's radiation weight per mode, 0 for modes above
         ``max_fraction_of_nyquist`` of the Nyquist frequency."""
         w = bowl.radiation_weight.copy()
+        if self.mic is not None:
+            w = w * self.mic.mode_gains(bowl)
         fmax = np.maximum(bowl.frequency_a_hz, bowl.frequency_b_hz)
         w[fmax > self.max_fraction_of_nyquist * 0.5 * sample_rate] = 0.0
         return w

@@ -86,6 +86,14 @@ class ParamInfo:
         return f"{self.minimum:g} to {self.maximum:g}{u}"
 
 
+def _default_pair():
+    from .microphones import MicPair
+
+    return tuple(round(a, 6) for a in MicPair().azimuths_deg())
+
+
+_DEFAULT_PAIR = _default_pair()
+
 PARAMETERS = (
     ParamInfo("force", "Normal force", "N", 0.0, 20.0, 3.0, "linear", 0.010),
     ParamInfo("speed", "Puja speed (signed: direction)", "m/s", -2.0, 2.0, 0.3, "linear", 0.030),
@@ -98,12 +106,12 @@ PARAMETERS = (
               "linear", 0.0),
     ParamInfo("bowl", "Bowl preset", "", taper="choice"),
     ParamInfo("puja", "Puja preset", "", taper="choice"),
-    # -27 and +70 deg: for a strike at 9 deg, each channel hears every pair n = 2..8,
-    # split or not, within 11 dB of its level at its best azimuth, and the weaker
-    # member of a split pair within 15 dB of the stronger: every pair beats in
-    # both channels; see docs/physics.md
-    ParamInfo("listener_left", "Left listener azimuth", "deg", -180.0, 180.0, -27.0, "linear", 0.0, False),
-    ParamInfo("listener_right", "Right listener azimuth", "deg", -180.0, 180.0, 70.0, "linear", 0.0, False),
+    # the azimuths from which the default microphone pair (ORTF, 1 m, 14.5 deg: singingbowl.microphones)
+    # hears the bowl: every partial survives the mono sum and is heard in both channels
+    ParamInfo("listener_left", "Left listener azimuth", "deg", -180.0, 180.0, _DEFAULT_PAIR[0], "linear", 0.0,
+              False),
+    ParamInfo("listener_right", "Right listener azimuth", "deg", -180.0, 180.0, _DEFAULT_PAIR[1], "linear", 0.0,
+              False),
     ParamInfo("gain", "Output gain (full scale per m/s of rim velocity)", "dB", -80.0, 24.0, -12.0,
               "linear", 0.010, False),
     ParamInfo("transpose", "Bowl transposition", "semitones", -12.0, 12.0, 0.0, "linear", 0.0),

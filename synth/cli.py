@@ -50,6 +50,31 @@ def _grid(name, unit, top):
     return parse
 
 
+def _listener(args):
+    """The render's listener: rim listeners (--listener), a microphone pair (--mic...), or the default pair."""
+    from singingbowl import Listener
+    from singingbowl.microphones import MicPair
+
+    mic = {k: v for k, v in (("kind", args.mic), ("distance_m", args.mic_distance), ("height_m", args.mic_height),
+                             ("azimuth_deg", args.mic_azimuth)) if v is not None}
+    if args.listener is not None:
+        if mic:
+            raise RenderError("--listener puts listeners on the rim; --mic, --mic-distance, --mic-height and "
+                              "--mic-azimuth place a microphone pair: give one or the other")
+        return Listener(azimuths_deg=tuple(args.listener))
+    return Listener(mic=MicPair(**mic)) if mic else None
+
+
+def _room(args, sample_rate, channels):
+    """The room to add to each block (channels x samples), or the blocks as they are."""
+    if args.room == "none":
+        return lambda block: block
+    from singingbowl.synth.room import Room
+
+    room = Room(args.room, sample_rate, channels)
+    return lambda block: room.process(np.array(block, dtype=np.float64))
+
+
 def _tail(text):
     from singingbowl.synth.endings import parse_tail
 
@@ -120,7 +145,20 @@ def build_parser() -> argparse.ArgumentParser:
     angle.add_argument("--strike-angle", type=_param("--strike-angle", "contact_angle"), metavar="DEG",
                        dest="contact_angle", help="the same, named for strikes")
     r.add_argument("--listener", type=_param("--listener", "listener_left"), nargs="+", metavar="DEG",
-                   help="listener azimuths, degrees in the bowl's frame (default -27 70: stereo)")
+                   help="listeners on the rim instead of microphones: azimuths, degrees in the bowl's frame, one "
+                        "per channel (--listener 0: mono; the old stereo was -27 70)")
+    r.add_argument("--room", choices=["none", "small", "hall"], default="none",
+                   help="add a room: early reflections and a reverberant tail (small: RT60 0.6 s, hall: 2.2 s; "
+                        "default none, the dry bowl)")
+    r.add_argument("--mic", choices=["ortf", "nos", "xy", "ab"], default=None,
+                   help="the stereo microphone pair (default ortf: 17 cm apart, 1.2 m from the bowl, 0.5 m above "
+                        "its rim, at 15 deg: every partial survives the mono sum)")
+    r.add_argument("--mic-distance", type=_ranged("--mic-distance (m)", 0.05, 100.0), default=None, metavar="M",
+                   help="horizontal distance of the pair from the bowl's axis, m (default 1.2)")
+    r.add_argument("--mic-height", type=_ranged("--mic-height (m)", -5.0, 50.0), default=None, metavar="M",
+                   help="height of the pair above the rim, m (default 0.5)")
+    r.add_argument("--mic-azimuth", type=_param("--mic-azimuth", "contact_angle"), default=None, metavar="DEG",
+                   help="azimuth of the pair in the bowl's frame, deg (default 15)")
     r.add_argument("--format", choices=["float", "pcm24", "pcm16"], default=None,
                    help="sample format (default: float for .wav, pcm24 for .flac, which holds integers only)")
     r.add_argument("--gain-db", type=_ranged("--gain-db", -120.0, 120.0), default=0.0,
@@ -279,13 +317,13 @@ def _render_instrument(args, parser) -> int:
                 print(f"singingbowl: error: {exc}", file=sys.stderr)
                 return 2
             proc = Processor(voices=args.voices or score.voices, bowl=score.bowl or args.bowl,
-                             puja=score.puja or args.puja, listener=args.listener, substeps=args.substeps)
+                             puja=score.puja or args.puja, listener=_listener(args), substeps=args.substeps)
             proc.prepare(rate, 4800)
             messages, total = expand(score, rate), int(round(score.duration_s * rate))
         else:
             from singingbowl.synth.midi import MidiFileError, MidiMapError, load_midi_map, midi_file_messages
 
-            proc = Processor(voices=args.voices or 8, bowl=args.bowl, puja=args.puja, listener=args.listener,
+            proc = Processor(voices=args.voices or 8, bowl=args.bowl, puja=args.puja, listener=_listener(args),
                              substeps=args.substeps)
             proc.prepare(rate, 4800)
             try:
@@ -294,8 +332,9 @@ def _render_instrument(args, parser) -> int:
             except (MidiFileError, MidiMapError) as exc:
                 print(f"singingbowl: error: {exc}", file=sys.stderr)
                 return 2
-        play = (block.T for _, block in proc.iter_messages(messages, total, ProgressBar() if show else None))
-        blocks = natural_end(play, lambda: (block.T for block in proc.ring_blocks()), rate, total, args.tail)
+        room = _room(args, rate, proc.n_channels)
+        play = (room(block.T) for _, block in proc.iter_messages(messages, total, ProgressBar() if show else None))
+        blocks = natural_end(play, lambda: (room(block.T) for block in proc.ring_blocks()), rate, total, args.tail)
         done = write_stream(args.out, blocks, rate, proc.n_channels, fmt=args.format, gain_db=args.gain_db,
                             normalize=args.normalize)
     except PresetError as exc:
@@ -363,6 +402,7 @@ def _render(args, parser) -> int:
     try:
         check_output_path(args.out)
         file_format(args.out, args.format)  # FLAC with --format float: said before any work
+        _listener(args)  # --listener with --mic...: said before any work
         if args.diagnostics:
             check_output_path(args.diagnostics, "--diagnostics")
     except RenderError as exc:
@@ -399,7 +439,7 @@ def _render(args, parser) -> int:
     try:
         setup = dict(side=args.side, force=force, speed=speed, duration=args.seconds,
                      sample_rate=float(args.sample_rate), dt=args.dt, substeps=args.substeps, scheme=args.scheme,
-                     convective=not args.no_convective, listener=args.listener, strike=args.strike,
+                     convective=not args.no_convective, listener=_listener(args), strike=args.strike,
                      contact_angle=args.contact_angle)
         bar = ProgressBar() if show else None
         if args.diagnostics:
@@ -418,8 +458,10 @@ def _render(args, parser) -> int:
             run = Run(args.bowl, args.puja, **setup)
             channels = run.engine.n_channels
             played = run.n
-            blocks = natural_end((o for _, _, o, _ in run.blocks(RENDER_BLOCK, False, bar)),
-                                 lambda: run.ring_blocks(4800), float(args.sample_rate), played, args.tail)
+            room = _room(args, float(args.sample_rate), channels)
+            blocks = natural_end((room(o) for _, _, o, _ in run.blocks(RENDER_BLOCK, False, bar)),
+                                 lambda: (room(o) for o in run.ring_blocks(4800)), float(args.sample_rate), played,
+                                 args.tail)
         done = write_stream(args.out, blocks, float(args.sample_rate), channels, fmt=args.format,
                             gain_db=args.gain_db, normalize=args.normalize)
         if args.diagnostics:

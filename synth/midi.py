@@ -51,6 +51,11 @@ RESET_ALL_CONTROLLERS = 121  # controllers back to their defaults, sustain relea
 ALL_NOTES_OFF = 123  # every held note released (sustained ones ring on until the pedal is up)
 
 
+#: the listener azimuths (deg) at which the presets' ``play.strike_hz`` was measured (the default pair's;
+#: ``tools/choose_playing.py --pitches`` measures them again after a change of the default)
+STRIKE_MEASURED_AT = (BY_ID["listener_left"].default, BY_ID["listener_right"].default)
+
+
 class MidiFileError(ValueError):
     """A MIDI file that cannot be read; the message names it."""
 
@@ -213,8 +218,10 @@ class MidiBank:
         if listener_deg is None:
             listener_deg = (BY_ID["listener_left"].default, BY_ID["listener_right"].default)
         self.bank = []  # BankBowl per bowl of the map's bank
+        # the presets' play.strike_hz was measured (tools/choose_playing.py) at the default contact angle
+        # with rim listeners at STRIKE_MEASURED_AT; elsewhere the pitch heard is estimated
         measured = (self.map.contact_angle_deg == BY_ID["contact_angle"].default
-                    and tuple(listener_deg) == (BY_ID["listener_left"].default, BY_ID["listener_right"].default))
+                    and tuple(listener_deg) == STRIKE_MEASURED_AT)
         for name in self.map.bank:
             bowl = load_bowl(name)
             struck = bowl.play_strike_hz if measured and math.isfinite(bowl.play_strike_hz) else \

@@ -26,10 +26,12 @@ import math
 import numpy as np
 from numba import carray, cfunc, njit, types
 
+from singingbowl.params import BY_ID
+
 from . import commands as C
 from . import midimap as M
 from .block import render_block
-from .stream import N_ARRAYS, SLOTS, TABLE_LEN, _address_as_pointer, unpack_table
+from .stream import N_ARRAYS, SLOTS, TABLE_LEN, _f1, _f2, _f3, _f4, _i2, unpack_table
 
 #: the host parameters: id, name, unit, minimum, maximum, default, what it does. Ranges and units of
 #: force, speed, angle, gain and listeners are those of :data:`singingbowl.params.PARAMETERS`; force and
@@ -39,9 +41,11 @@ PLUGIN_PARAMETERS = (
     ("speed", "Speed", "m/s", 0.0, 2.0, 0.0, "rubbing speed round the rim (0: each bowl's own)"),
     ("side", "Side", "", 0.0, 1.0, 0.0, "0: rub outside (it sings), 1: inside (it does not)"),
     ("contact_angle", "Contact angle", "deg", -180.0, 180.0, 9.0, "where the next notes strike and start to rub"),
-    ("gain", "Gain", "dB", -80.0, 24.0, -12.0, "output gain (full scale per m/s of rim velocity)"),
-    ("listener_left", "Left listener", "deg", -180.0, 180.0, -27.0, "azimuth of the left channel's listener"),
-    ("listener_right", "Right listener", "deg", -180.0, 180.0, 70.0, "azimuth of the right channel's listener"),
+    ("gain", "Gain", "dB", -80.0, 24.0, BY_ID["gain"].default, "output gain (full scale per m/s of rim velocity)"),
+    ("listener_left", "Left listener", "deg", -180.0, 180.0, BY_ID["listener_left"].default,
+     "azimuth the left channel hears the bowl from"),
+    ("listener_right", "Right listener", "deg", -180.0, 180.0, BY_ID["listener_right"].default,
+     "azimuth the right channel hears the bowl from"),
 )
 PARAM_FORCE, PARAM_SPEED, PARAM_SIDE, PARAM_ANGLE, PARAM_GAIN, PARAM_LISTENER_L, PARAM_LISTENER_R = range(7)
 
@@ -53,36 +57,6 @@ MAP_ARRAYS = (
     ("p_weights", np.float64, 2), ("out", np.float64, 2),
 )
 MAP_TABLE_LEN = len(MAP_ARRAYS) * SLOTS
-
-
-@njit(inline="always")
-def _mf1(t, k):
-    b = k * SLOTS
-    return carray(_address_as_pointer(t[b]), (t[b + 1],), np.float64)
-
-
-@njit(inline="always")
-def _mf2(t, k):
-    b = k * SLOTS
-    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2]), np.float64)
-
-
-@njit(inline="always")
-def _mf3(t, k):
-    b = k * SLOTS
-    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2], t[b + 3]), np.float64)
-
-
-@njit(inline="always")
-def _mf4(t, k):
-    b = k * SLOTS
-    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2], t[b + 3], t[b + 4]), np.float64)
-
-
-@njit(inline="always")
-def _mi2(t, k):
-    b = k * SLOTS
-    return carray(_address_as_pointer(t[b]), (t[b + 1], t[b + 2]), np.int64)
 
 
 @njit(error_model="numpy")
@@ -123,8 +97,9 @@ def param_event(cfg, st, vs, preset_play, index, value, out):
 
 @njit(inline="always")
 def _map_arrays(m):
-    return (_mf1(m, 0), _mf1(m, 1), _mf2(m, 2), _mf2(m, 3), _mi2(m, 4), _mf2(m, 5), _mf4(m, 6), _mi2(m, 7),
-            _mf2(m, 8), _mf3(m, 9), _mf2(m, 10), _mf2(m, 11))
+    # the views of the real-time callback's table, one per (dtype, ndim) of MAP_ARRAYS
+    return (_f1(m, 0), _f1(m, 1), _f2(m, 2), _f2(m, 3), _i2(m, 4), _f2(m, 5), _f4(m, 6), _i2(m, 7),
+            _f2(m, 8), _f3(m, 9), _f2(m, 10), _f2(m, 11))
 
 
 @cfunc(types.int32(types.voidptr, types.voidptr, types.int64), error_model="numpy")

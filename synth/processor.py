@@ -56,8 +56,9 @@ class Processor:
         Number of bowls that can sound at once.
     bowl, puja : str
         Preset of every voice at start.
-    listener : sequence of float, optional
-        Listener azimuths, degrees (the output channels; default stereo).
+    listener : Listener or sequence of float, optional
+        What the channels hear: a :class:`singingbowl.Listener` (default: the microphone pair) or
+        rim listener azimuths, degrees, one per channel.
     substeps : int, optional
         Physics sub-steps per sample.
     max_modes : int
@@ -69,7 +70,10 @@ class Processor:
     def __init__(self, voices=8, bowl="inacio-bowl2", puja="soft", listener=None, substeps=None, max_modes=10):
         self.n_voices = int(voices)
         self.bowl, self.puja = bowl, puja
-        self.listener = Listener(azimuths_deg=tuple(listener)) if listener is not None else Listener()
+        if listener is None or isinstance(listener, Listener):
+            self.listener = listener or Listener()
+        else:
+            self.listener = Listener(azimuths_deg=tuple(listener))
         self.substeps = substeps
         self.max_modes = max_modes
         self.pool = None

@@ -115,6 +115,7 @@ def cases(tmp):
         ("presets new --name '../evil'", lambda: main(new + ["--name", "../evil"])),
         ("presets new --name ''", lambda: main(new + ["--name", "", "-o", str(tmp / "n2")])),
         ("play --device 99", lambda: main(["play", "--device", "99", "--seconds", "0.5"])),
+        ("--listener with --mic", lambda: main(["render", out, "--listener", "0", "--mic", "xy"])),
         ("fit_bowl on a silent recording",
          lambda: fit.main([str(tmp / "silent.wav"), "--diameter", "0.18", "--mass", "0.9", "-o", str(tmp / "b")])),
         ("fit_bowl with -o into a missing folder",

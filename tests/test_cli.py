@@ -167,3 +167,18 @@ def test_long_renders_stream_in_constant_memory(tmp_path):
     assert peaks[1] - peaks[0] < 40, f"peak memory {peaks[0]:.0f} MB at 5 s, {peaks[1]:.0f} MB at 120 s"
     x, fs = sf.read(tmp_path / "r120.wav")
     assert x.shape == (120 * 48000, 2) and np.all(np.isfinite(x))
+
+
+def test_microphone_pairs_and_distance_change_what_is_heard(tmp_path):
+    """--mic and its geometry: a spaced pair hears the high orders from farther apart than ORTF (less
+    alike), and a pair farther away hears the bowl quieter (1/r and the polar term)."""
+    levels, corrs = {}, {}
+    for name, extra in (("ortf", []), ("ab", ["--mic", "ab"]), ("far", ["--mic-distance", "3.0"])):
+        out = tmp_path / f"{name}.wav"
+        assert main(["render", str(out), "--strike", "1", "--puja", "rigid", "--seconds", "1", "--tail", "0",
+                     *extra]) == 0
+        x, _ = sf.read(out)
+        levels[name] = np.sqrt(np.mean(x ** 2))
+        corrs[name] = np.corrcoef(x[:, 0], x[:, 1])[0, 1]
+    assert corrs["ab"] < corrs["ortf"]
+    assert levels["far"] < 0.6 * levels["ortf"]

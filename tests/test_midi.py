@@ -48,7 +48,7 @@ def test_loud_note_strikes_the_nearest_bank_bowl_retuned(mapper):
     # the impulse estimate agrees with the measurement to a tenth of a cent for this bowl
     b2 = sb.load_bowl("inacio-bowl2")
     heard = b2.play_strike_hz
-    assert abs(1200 * np.log2(strike_pitch(b2, 9.0, (-27.0, 70.0)) / heard)) < 0.1
+    assert abs(1200 * np.log2(strike_pitch(b2, 9.0, sb.Listener().azimuths_deg) / heard)) < 0.1
     assert abs(1200 * np.log2(0.5 * (b2.frequency_a_hz[0] + b2.frequency_b_hz[0]) / heard)) > 1
     assert bowl == "inacio-bowl2" and puja == "rigid"
     assert shift == pytest.approx(62 - (69 + 12 * np.log2(heard / 440.0)), abs=1e-9)

@@ -117,7 +117,7 @@ def rendered(tmp_path, events, seconds, rate=FS, name="ref"):
     clip = write_clip(tmp_path / f"{name}.mid", events)
     wav = tmp_path / f"{name}.wav"
     assert main(["render", str(wav), "--midi", str(clip), "--voices", str(VOICES), "--seconds", str(seconds),
-                 "--sample-rate", str(rate), "--no-progress"]) == 0
+                 "--tail", "0", "--sample-rate", str(rate), "--no-progress"]) == 0
     audio, fs = sf.read(wav, dtype="float32", always_2d=True)
     return audio.T
 
@@ -129,7 +129,9 @@ def hosted(plugin, events, seconds, rate=FS, block=512):
 
 
 def db_re_peak(a, ref):
-    n = min(a.shape[1], ref.shape[1])
+    """The largest difference re the reference's peak, dB, leaving out the render's last 10 ms (its fade,
+    at the highest rate tested)."""
+    n = min(a.shape[1], ref.shape[1]) - int(0.010 * 96000) - 1
     diff = np.abs(a[:, :n].astype(np.float64) - ref[:, :n]).max()
     return 20 * np.log10(max(diff, 1e-30) / np.abs(ref).max())
 
@@ -328,3 +330,29 @@ def test_host_parameters_gain_and_side(vst3):
     finally:
         vst3.gain_db = -12.0
         vst3.side = False
+
+
+def test_a_users_bank_is_what_the_plugin_bakes(tmp_path, monkeypatch):
+    """--bank DIR: the folder's bowl presets become the MIDI bank baked into the plugin (a bowl fitted
+    from a recording becomes a plugin); a folder without presets is one clear error."""
+    from singingbowl.presets import factory_dir
+    from singingbowl.synth.plugin import PluginBuildError, _bank_map, instrument_at
+
+    folder = tmp_path / "mybank"
+    folder.mkdir()
+    monkeypatch.setenv("SINGINGBOWL_PRESET_DIR", str(folder))  # the build points the presets there; undone after
+    for src, name in (("inacio-bowl2", "my-low"), ("inacio-bowl3", "my-high")):
+        text = (factory_dir() / "bowls" / f"{src}.toml").read_text().replace(f'name = "{src}"', f'name = "{name}"')
+        (folder / f"{name}.toml").write_text(text)
+    mapping = _bank_map(folder)
+    assert mapping.bank == ("my-low", "my-high"), "ordered by pitch"
+    block, maps = instrument_at(48000.0, 2, mapping)
+    from singingbowl.synth.midi import MidiBank
+
+    bank = MidiBank(mapping)
+    assert {name for name, _, _ in bank.presets} == {"my-low", "my-high"}
+    assert np.array_equal(maps[4], bank.note_preset), "the baked note table is the bank's"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(PluginBuildError, match="no .toml bowl presets"):
+        _bank_map(empty)

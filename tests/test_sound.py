@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import singingbowl as sb
+from singingbowl.params import BY_ID
 from singingbowl.analysis import (band_power, beat_frequency, dominant_frequency, heard_pitch, pair_bands,
                                   rms_envelope)
 from singingbowl.synth.midi import MidiMapper
@@ -23,28 +24,68 @@ from singingbowl.synth.processor import Processor
 FS = 48000.0
 
 
-@pytest.mark.parametrize("name", ["inacio-bowl2", "inacio-bowl4"])  # split pairs; no split (a standing wave)
-def test_a_strike_beats_in_stereo_and_loses_no_partial(name):
+@pytest.mark.parametrize("name", ["inacio-bowl2", "inacio-bowl4", "scaled-110"])  # split; no split (standing)
+def test_a_strike_beats_in_stereo_survives_mono_and_loses_no_partial(name):
+    """The default microphone pair: every partial (n,0), n <= 8, keeps its level in the mono sum (within
+    3 dB of the channels' mean), is heard in both channels within 20 dB of its best azimuth, the
+    channels differ, and split pairs beat at |f_A - f_B| in both."""
     bowl = sb.load_bowl(name)
-    azimuths = tuple(float(a) for a in np.arange(0.0, 180.0, 10.0))
+    azimuths = tuple(float(a) for a in np.arange(0.0, 180.0, 5.0))
+    pair = sb.Listener().azimuths_deg
+    assert sb.Listener().mic is not None and pair == (BY_ID["listener_left"].default,
+                                                      BY_ID["listener_right"].default)
     r = sb.simulate(bowl, "rigid", force=0.0, speed=0.0, strike=1.0, duration=3.0, diagnostics=False,
-                    listener=(-27.0, 70.0) + azimuths)
-    assert sb.Listener().azimuths_deg == (-27.0, 70.0), "the default stereo pair"
-    lo, hi = pair_bands(bowl)
+                    listener=pair + azimuths)
+    check_stereo(bowl, r.listener)
     left, right = r.listener[0], r.listener[1]
-    assert abs(np.corrcoef(left, right)[0, 1]) < 0.99, "the channels differ"
+    lo, hi = pair_bands(bowl)
     for i, n in enumerate(bowl.orders):
-        if n > 8:
-            continue
-        levels = [band_power(x, FS, lo[i], hi[i]) for x in r.listener]
-        best = max(levels[2:])
-        for ch in (0, 1):
-            assert 10 * np.log10(levels[ch] / best) > -20, f"(n={n},0) on a node of channel {ch}"
         split = abs(bowl.frequency_b_hz[i] - bowl.frequency_a_hz[i])
         if split > 0.5 and n <= 6:
             for x in (left, right):
                 beat = beat_frequency(x[2400:], FS, bowl.frequency_a_hz[i], f_max=40.0, band=(lo[i], hi[i]))
                 assert beat == pytest.approx(split, rel=0.05, abs=0.1), f"(n={n},0) beats at |f_A - f_B|"
+
+
+@pytest.mark.parametrize("name", ["imbery-285", "terwagne-tibet1"])
+def test_a_rub_survives_mono(name):
+    bowl = sb.load_bowl(name)
+    azimuths = tuple(float(a) for a in np.arange(0.0, 180.0, 5.0))
+    r = sb.simulate(bowl, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s, duration=10.0,
+                    diagnostics=False, listener=sb.Listener().azimuths_deg + azimuths)
+    check_stereo(bowl, r.listener[:, int(5 * FS):])
+
+
+def check_stereo(bowl, channels):
+    """The criteria of a stereo that survives mono (channels 0, 1: the pair; the rest: azimuths round the rim)."""
+    lo, hi = pair_bands(bowl)
+    left, right = channels[0], channels[1]
+    assert abs(np.corrcoef(left, right)[0, 1]) < 0.99, "the channels differ"
+    mono = 0.5 * (left + right)
+    for i, n in enumerate(bowl.orders):
+        if n > 8 or max(bowl.frequency_a_hz[i], bowl.frequency_b_hz[i]) > 0.45 * FS:
+            continue
+        levels = [band_power(x, FS, lo[i], hi[i]) for x in channels]
+        if max(levels[:2]) < 1e-30:
+            continue
+        best = max(levels[2:])
+        for ch in (0, 1):
+            assert 10 * np.log10(levels[ch] / best) > -20, f"(n={n},0) on a node of channel {ch}"
+        mean_db = 0.5 * (10 * np.log10(levels[0]) + 10 * np.log10(levels[1]))
+        mono_db = 10 * np.log10(band_power(mono, FS, lo[i], hi[i]))
+        assert abs(mono_db - mean_db) < 3.0, f"(n={n},0): mono {mono_db - mean_db:+.1f} dB re the channels"
+
+
+def test_the_old_rim_listeners_lose_the_fundamental_in_mono():
+    """Why the default changed: rim listeners at -27 and +70 deg hear the rubbed (2,0) in opposite phase."""
+    bowl = sb.load_bowl("inacio-bowl2")
+    r = sb.simulate(bowl, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s, duration=8.0,
+                    diagnostics=False, listener=(-27.0, 70.0))
+    x = r.listener[:, int(4 * FS):]
+    lo, hi = pair_bands(bowl)
+    mono = band_power(0.5 * (x[0] + x[1]), FS, lo[0], hi[0])
+    each = 0.5 * sum(10 * np.log10(band_power(c, FS, lo[0], hi[0])) for c in x)
+    assert 10 * np.log10(mono) - each < -10
 
 
 @pytest.fixture(scope="module")

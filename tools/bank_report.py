@@ -208,14 +208,96 @@ def write_report(path, bowls, notes):
         fh.write("\n".join(lines) + "\n")
 
 
+STEREO_AZIMUTHS = tuple(float(a) for a in np.arange(0.0, 180.0, 5.0))  # where each partial's best level is sought
+
+
+def stereo_rows(name):
+    """For the default strike and rub of a bowl, heard by the default microphone pair: per partial
+    (n,0), n = 2..8 below Nyquist, the mono sum's level re the channels' mean power, each channel's
+    level re the partial's best azimuth, and the channels' correlation."""
+    bowl = sb.load_bowl(name)
+    pair = sb.Listener().azimuths_deg
+    rows = []
+    for what in ("strike", "rub"):
+        if what == "strike":
+            r = sb.simulate(bowl, "rigid", force=0.0, speed=0.0, strike=1.0, duration=4.0,
+                            listener=pair + STEREO_AZIMUTHS, diagnostics=False)
+            x = r.listener
+        else:
+            r = sb.simulate(bowl, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s,
+                            duration=10.0, listener=pair + STEREO_AZIMUTHS, diagnostics=False)
+            x = r.listener[:, int(5 * FS):]
+        lo, hi = pair_bands(bowl)
+        mono = 0.5 * (x[0] + x[1])
+        partials = []
+        for k, n in enumerate(bowl.orders):
+            if n > 8 or max(bowl.frequency_a_hz[k], bowl.frequency_b_hz[k]) > 0.45 * FS:
+                continue
+            p = np.array([band_power(c, FS, lo[k], hi[k]) for c in x])
+            if p[:2].max() <= 0:
+                continue
+            best = p[2:].max()
+            partials.append((int(n), 10 * np.log10(band_power(mono, FS, lo[k], hi[k]) / (0.5 * (p[0] + p[1]))),
+                             10 * np.log10(p[0] / best), 10 * np.log10(p[1] / best),
+                             float(np.corrcoef(_band(x[0], lo[k], hi[k]), _band(x[1], lo[k], hi[k]))[0, 1])))
+        rows.append({"bowl": name, "what": what, "corr": float(np.corrcoef(x[0], x[1])[0, 1]), "partials": partials})
+    return rows
+
+
+def _band(x, lo, hi):
+    spec = np.fft.rfft(x)
+    f = np.fft.rfftfreq(len(x), 1 / FS)
+    return np.fft.irfft(np.where((f > lo) & (f < hi), spec, 0), len(x))
+
+
+def write_stereo(path, rows):
+    pair = sb.Listener()
+    mic = pair.mic
+    lines = ["# The default stereo: every partial survives the mono sum", "",
+             f"`python tools/bank_report.py --stereo`: each factory bowl struck (rigid puja, 1 m/s at 9 deg, 4 s) and "
+             "rubbed with its playing defaults (5-10 s), heard by the default microphone pair: "
+             f"{mic.kind.upper()} ({100 * mic.spacing:.0f} cm) {mic.distance_m:g} m from the bowl's axis, "
+             f"{mic.height_m:g} m above the rim, at {mic.azimuth_deg:g} deg (the capsules hear the bowl from "
+             f"{pair.azimuths_deg[0]:.2f} and {pair.azimuths_deg[1]:.2f} deg; `docs/physics.md`, section 8).", "",
+             "Per partial (n,0): **mono**, the level of (L+R)/2 re the channels' mean power (target: within 3 dB); "
+             "**L, R**, each channel re the partial's level at its best azimuth round the rim, 5 deg steps "
+             "(target: within 20 dB: no partial lost); **corr**, the two channels' correlation in the partial's band. "
+             "**Channels**: the correlation of the whole signals (target: below 0.99, not identical).", "",
+             "| bowl | played | channels corr | worst mono (dB) | worst L/R re best (dB) | per partial: n mono/L/R/corr |",
+             "|---|---|---|---|---|---|"]
+    worst = [0.0, 0.0, -1.0]
+    for r in rows:
+        ps = r["partials"]
+        w_mono = min(p[1] for p in ps)
+        w_best = min(min(p[2], p[3]) for p in ps)
+        worst = [min(worst[0], w_mono), min(worst[1], w_best), max(worst[2], r["corr"])]
+        cells = "; ".join(f"{n}: {m:+.1f}/{a:.0f}/{b:.0f}/{c:.2f}" for n, m, a, b, c in ps)
+        lines.append(f"| {r['bowl']} | {r['what']} | {r['corr']:.3f} | {w_mono:+.1f} | {w_best:.1f} | {cells} |")
+    lines += ["", f"Over the bank: worst mono {worst[0]:+.1f} dB, worst channel re best azimuth {worst[1]:.1f} dB, "
+              f"highest channel correlation {worst[2]:.3f}."]
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    return worst
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=os.path.join(ROOT, "docs", "bank.md"))
+    parser.add_argument("--stereo", nargs="?", const=os.path.join(ROOT, "docs", "sound", "stereo.md"),
+                        metavar="FILE.md", help="only the stereo table: mono sum and correlation per partial "
+                                                "(default docs/sound/stereo.md)")
     parser.add_argument("--bowls", help="comma-separated bowl names (default: the factory bank)")
     parser.add_argument("--notes", default="31:78", help="MIDI notes FIRST:LAST (default 31:78)")
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     args = parser.parse_args(argv)
     names = args.bowls.split(",") if args.bowls else sb.presets.available("bowls")
+    if args.stereo:
+        with ProcessPoolExecutor(args.workers) as pool:
+            rows = [row for rows in pool.map(stereo_rows, names) for row in rows]
+        worst = write_stereo(args.stereo, rows)
+        print(f"wrote {args.stereo}: worst mono {worst[0]:+.1f} dB, worst re best {worst[1]:.1f} dB, "
+              f"correlation at most {worst[2]:.3f}")
+        return
     first, last = (int(v) for v in args.notes.split(":"))
     with ProcessPoolExecutor(args.workers) as pool:
         bowls = list(pool.map(bowl_rows, names))

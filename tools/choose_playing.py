@@ -215,6 +215,32 @@ def check_on_the_map(names, seconds, workers, path):
         fh.write("\n".join(lines) + "\n")
 
 
+def remeasure_pitches(names, workers, write):
+    """The pitches heard of each bowl's playing default, measured again at the default listeners
+    (after a change of listeners), its [play] table otherwise kept."""
+    import tomllib
+
+    for name in names:
+        path = os.path.join(ROOT, "presets", "bowls", f"{name}.toml")
+        with open(path, "rb") as fh:
+            play = tomllib.load(fh)["play"]
+        sung_hz, strike_hz = measure_pitches(name, play["puja"], play["force_n"], play["speed_m_per_s"])
+        print(f"{name:18s} sung {play.get('sung_hz', float('nan')):.3f} -> {sung_hz:.3f} Hz, struck "
+              f"{play.get('strike_hz', float('nan')):.3f} -> {strike_hz:.3f} Hz", flush=True)
+        if not write:
+            continue
+        row = {"puja": play["puja"], "force_n": play["force_n"], "speed_m_per_s": play["speed_m_per_s"]}
+        kept = f'chosen = "{play.get("chosen", "")}"\n'
+
+        def table(tuning=None):
+            text = play_table({**row, "speak_s": 0.0, "steady_db": 0.0}, (0, 0), 0, 0, sung_hz, strike_hz, tuning)
+            return text[:text.index("chosen = ")] + kept
+
+        write_play(path, table())
+        tuning = rub_tuning_table(name, workers)  # needs the pitches just written
+        write_play(path, table(tuning))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check-map", metavar="FILE.md", nargs="?", const=os.path.join(ROOT, "docs",
@@ -227,10 +253,16 @@ def main(argv=None):
     parser.add_argument("--write", action="store_true", help="write the [play] tables into presets/bowls")
     parser.add_argument("--json", help="save every grid point here")
     parser.add_argument("--from-json", help="choose from a sweep saved with --json instead of running one")
+    parser.add_argument("--pitches", action="store_true",
+                        help="keep each bowl's playing default and measure again only the pitches heard (sung_hz, "
+                             "strike_hz, rub_cents) at the default listeners; with --write, rewrite them")
     args = parser.parse_args(argv)
     names = args.bowls.split(",") if args.bowls else sb.presets.available("bowls")
     if args.check_map:
         check_on_the_map(names, args.seconds, args.workers, args.check_map)
+        return
+    if args.pitches:
+        remeasure_pitches(names, args.workers, args.write)
         return
     if args.from_json:
         with open(args.from_json) as fh:

@@ -28,6 +28,42 @@ FS = 48000.0
 BOWLS = ("inacio-bowl2", "terwagne-tibet3")
 
 
+def _channels():
+    """Labels and colours of the two channels: the default microphone pair's capsules."""
+    left, right = sb.Listener().azimuths_deg
+    return ((f"left (hears the bowl from {left:.1f} deg)", "tab:blue"),
+            (f"right (from {right:.1f} deg)", "tab:orange"))
+
+
+def mono_figure(name, out):
+    """A rub heard by the default pair and by the old rim listeners: each channel's and the mono sum's
+    (2,0) envelope."""
+    import matplotlib.pyplot as plt
+
+    bowl = sb.load_bowl(name)
+    lo, hi = pair_bands(bowl)
+    fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    for ax, (listener, what) in zip(axes, ((sb.Listener(), "the default microphone pair (ORTF, 1.2 m, 15 deg)"),
+                                            (sb.Listener(azimuths_deg=(-27.0, 70.0)),
+                                             "the old rim listeners at -27 and +70 deg"))):
+        r = sb.simulate(bowl, bowl.play_puja, force=bowl.play_force_n, speed=bowl.play_speed_m_per_s, duration=12.0,
+                        listener=listener, diagnostics=False)
+        x = r.listener
+        corr = np.corrcoef(x[0, int(6 * FS):], x[1, int(6 * FS):])[0, 1]
+        for sig, label, color in ((x[0], "left", "tab:blue"), (x[1], "right", "tab:orange"),
+                                  (0.5 * (x[0] + x[1]), "mono (L+R)/2", "k")):
+            env = band_envelope(sig, FS, lo[0], hi[0])
+            ax.plot(r.t, 20 * np.log10(env + 1e-12), color=color, lw=0.8, label=label)
+        ax.set_title(f"{name} rubbed, (2,0) band, {what}: channels correlate at {corr:+.2f}")
+        ax.set_ylabel("envelope (dB re 1 m/s)")
+        ax.set_ylim(-60, 0)
+        ax.legend(loc="lower right")
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
 def spectrogram(ax, x, fmax, title):
     ax.specgram(x, NFFT=8192, Fs=FS, noverlap=6144, cmap="magma", vmin=-160, vmax=-20)
     ax.set_ylim(0, fmax)
@@ -46,7 +82,7 @@ def strike_figure(name, out):
                 f"{name}: strike, left channel (rigid puja, 1 m/s at 9 deg)")
     t = r.t
     for k, ax in enumerate(axes[1:]):
-        for ch, (label, color) in enumerate((("left (-27 deg)", "tab:blue"), ("right (+70 deg)", "tab:orange"))):
+        for ch, (label, color) in enumerate(_channels()):
             env = band_envelope(r.listener[ch], FS, lo[k], hi[k])
             ax.plot(t, 20 * np.log10(env + 1e-12), color=color, lw=0.8, label=label)
         split = abs(bowl.frequency_b_hz[k] - bowl.frequency_a_hz[k])
@@ -70,7 +106,7 @@ def rub_figure(name, out):
     spectrogram(axes[0], r.listener[0], 1.15 * bowl.frequency_b_hz[min(2, bowl.n_modes - 1)],
                 f"{name}: rubbed outside, {bowl.play_puja} puja, {bowl.play_force_n:g} N, "
                 f"{bowl.play_speed_m_per_s:g} m/s (its playing defaults), left channel")
-    for ch, (label, color) in enumerate((("left (-27 deg)", "tab:blue"), ("right (+70 deg)", "tab:orange"))):
+    for ch, (label, color) in enumerate(_channels()):
         t, env = rms_envelope(r.listener[ch], FS, 0.01)
         axes[1].plot(t, 20 * np.log10(env + 1e-12), color=color, lw=0.8, label=label)
     f_rev = bowl.play_speed_m_per_s / (2 * np.pi * bowl.radius_m)
@@ -127,6 +163,7 @@ def main(argv=None):
     for name in BOWLS:
         strike_figure(name, os.path.join(args.out, f"strike-{name}.png"))
         rub_figure(name, os.path.join(args.out, f"rub-{name}.png"))
+    mono_figure("inacio-bowl2", os.path.join(args.out, "mono-inacio-bowl2.png"))
     import subprocess
     import tempfile
 

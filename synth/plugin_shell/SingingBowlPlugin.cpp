@@ -158,6 +158,16 @@ private:
         }
     }
 
+    /* An array from its baked contents (NULL: zeros); ``count`` elements of 8 bytes. */
+    static void fill(uint64_t* array, const void* init, int64_t count)
+    {
+        const size_t bytes = 8 * (size_t)count;
+        if (init != nullptr)
+            std::memcpy(array, init, bytes);
+        else if (bytes > 0)
+            std::memset(array, 0, bytes);
+    }
+
     /* The instrument at rest as prepared at this rate (the baked arrays), the host's parameters applied. */
     void loadRate(double rate)
     {
@@ -172,23 +182,9 @@ private:
             return;
         }
         for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
-        {
-            const void* init = SB_BLOCK_INIT[fRate][k];
-            const size_t bytes = 8 * (size_t)SB_BLOCK_ARRAYS[k].count;
-            if (init != nullptr)
-                std::memcpy(fBlock[k], init, bytes);
-            else if (bytes > 0)
-                std::memset(fBlock[k], 0, bytes);
-        }
+            fill(fBlock[k], SB_BLOCK_INIT[fRate][k], SB_BLOCK_ARRAYS[k].count);
         for (int k = 0; k < SB_N_MAP_ARRAYS; ++k)
-        {
-            const void* init = SB_MAP_INIT[fRate][k];
-            const size_t bytes = 8 * (size_t)SB_MAP_ARRAYS[k].count;
-            if (init != nullptr)
-                std::memcpy(fMap[k], init, bytes);
-            else if (bytes > 0)
-                std::memset(fMap[k], 0, bytes);
-        }
+            fill(fMap[k], SB_MAP_INIT[fRate][k], SB_MAP_ARRAYS[k].count);
         for (uint32_t i = 0; i < SB_N_PARAMS; ++i)
         {
             fSent[i] = SB_PARAMS[i].def;  // the baked instrument holds the defaults; the next block sends the rest
