@@ -18,7 +18,6 @@ small`` (a treated room, RT60 0.6 s) and ``--room hall`` (RT60 2.2 s) add, to th
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from numba import njit

@@ -19,7 +19,6 @@ seen with this plugin: a lone note at 0.5 s starts at sample 24000.)
 
 import shutil
 import subprocess
-from pathlib import Path
 
 import mido
 import numpy as np
