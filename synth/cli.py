@@ -75,6 +75,30 @@ def _room(args, sample_rate, channels):
     return lambda block: room.process(np.array(block, dtype=np.float64))
 
 
+def _tuning_options(parser):
+    parser.add_argument("--tuning", metavar="FILE.scl", help="a Scala scale: every key sounds its pitch in it "
+                                                            "(default: twelve-tone equal temperament)")
+    parser.add_argument("--keyboard-map", metavar="FILE.kbm", help="a Scala keyboard mapping for --tuning "
+                                                                  "(default: degree 0 on key 60)")
+    parser.add_argument("--a4", type=_ranged("--a4 (Hz)", 400.0, 480.0), default=None, metavar="HZ",
+                        help="reference pitch of A4, Hz (default 440; 432 for many healing bowls)")
+    parser.add_argument("--keys", choices=["tuned", "natural"], default=None,
+                        help="tuned (default): each key plays the nearest bank bowl transposed to its pitch; "
+                             "natural: each bank bowl at its own pitch on its nearest key, the others silent")
+
+
+def _midi_map(args):
+    """The MIDI map of --midi-map with --tuning, --keyboard-map, --a4 and --keys applied."""
+    from dataclasses import replace
+
+    from singingbowl.synth.midi import load_midi_map
+
+    mapping = load_midi_map(args.midi_map)
+    changes = {k: v for k, v in (("tuning_scl", args.tuning), ("keyboard_map", args.keyboard_map),
+                                 ("tuning_a4_hz", args.a4), ("keys", args.keys)) if v is not None}
+    return replace(mapping, **changes).validate() if changes else mapping
+
+
 def _tail(text):
     from singingbowl.synth.endings import parse_tail
 
@@ -170,6 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
     src.add_argument("--midi", metavar="FILE.mid", help="render a MIDI file through the instrument's MIDI map "
                      "(--seconds: how long it is played, default the whole file; then it rings out, --tail)")
     r.add_argument("--midi-map", metavar="FILE.toml", help="MIDI mapping file for --midi (default: the built-in map)")
+    _tuning_options(r)
     r.add_argument("--voices", type=_ranged("--voices", 1, 64, int), default=None,
                    help="voices for --score/--midi (default: the score's, or 8 for MIDI)")
     prog = r.add_mutually_exclusive_group()
@@ -196,6 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--midi-api", choices=["auto", "jack", "alsa"], default="auto",
                    help="rtmidi backend (default: auto; 'jack' where there is no ALSA sequencer)")
     p.add_argument("--midi-map", metavar="FILE.toml", help="MIDI mapping file (default: the built-in map)")
+    _tuning_options(p)
     p.add_argument("--seconds", type=_ranged("--seconds", 0.0, 1e7, lo_open=True), default=None,
                    help="stop after this many seconds (default: run until Ctrl-C)")
     p.add_argument("--tail", type=_tail, default=None, metavar="auto|S",
@@ -321,15 +347,15 @@ def _render_instrument(args, parser) -> int:
             proc.prepare(rate, 4800)
             messages, total = expand(score, rate), int(round(score.duration_s * rate))
         else:
-            from singingbowl.synth.midi import MidiFileError, MidiMapError, load_midi_map, midi_file_messages
+            from singingbowl.synth.midi import MidiFileError, MidiMapError, midi_file_messages
+            from singingbowl.synth.tuning import TuningError
 
             proc = Processor(voices=args.voices or 8, bowl=args.bowl, puja=args.puja, listener=_listener(args),
                              substeps=args.substeps)
             proc.prepare(rate, 4800)
             try:
-                messages, total = midi_file_messages(proc, args.midi, 0.0, load_midi_map(args.midi_map),
-                                                     total_s=args.seconds)
-            except (MidiFileError, MidiMapError) as exc:
+                messages, total = midi_file_messages(proc, args.midi, 0.0, _midi_map(args), total_s=args.seconds)
+            except (MidiFileError, MidiMapError, TuningError) as exc:
                 print(f"singingbowl: error: {exc}", file=sys.stderr)
                 return 2
         room = _room(args, rate, proc.n_channels)
@@ -408,6 +434,8 @@ def _render(args, parser) -> int:
     except RenderError as exc:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
+    if not args.midi and any(v is not None for v in (args.tuning, args.keyboard_map, args.a4, args.keys)):
+        parser.error("--tuning, --keyboard-map, --a4 and --keys tune the MIDI map: they go with --midi (or play)")
     if args.score or args.midi:
         given = [opt for opt, value in (("--preset", args.preset), ("--force", args.force), ("--speed", args.speed),
                                         ("--side", args.side), ("--strike", args.strike),
@@ -615,9 +643,9 @@ def _play(args, parser) -> int:
             osc = OscControl(proc, args.osc_host, args.osc_port).start()
             print(f"OSC on {osc.host}:{osc.port}")
         if args.midi_port or args.midi_virtual:
-            from singingbowl.synth.midi import MidiInput, load_midi_map
+            from singingbowl.synth.midi import MidiInput
 
-            mapping = load_midi_map(args.midi_map)
+            mapping = _midi_map(args)
             midi = MidiInput(proc, mapping, port=args.midi_port, virtual=args.midi_virtual, api=args.midi_api).start()
             print(f"MIDI in: {midi.port_name}")
         stream.start()

@@ -86,6 +86,10 @@ class MidiMap:
     contact_angle_deg: float = 9.0  # where strikes land and rubs start, in the bowl's frame
     angle_cc: int = 3  # controller for the contact angle (-180 to 180 deg over 0 to 127)
     tuning_a4_hz: float = 440.0  # a note sounds its equal-tempered pitch at this A4
+    tuning_scl: str = ""  # a Scala scale (.scl): each key sounds its pitch in it; "": 12-TET at tuning_a4_hz
+    keyboard_map: str = ""  # a Scala keyboard mapping (.kbm) for tuning_scl; "": degree 0 on key 60
+    keys: str = "tuned"  # "tuned": every key the bank bowl nearest its pitch, transposed to it;
+    # "natural": each bank bowl at its own pitch, untransposed, on the key nearest it (other keys silent)
     force_cc: int = 1
     speed_cc: int = 2
     side_cc: int = 4
@@ -142,6 +146,9 @@ def _map_from_table(t: Table) -> MidiMap:
                                    unit="deg"),
         angle_cc=t.integer("angle_cc", 0, 127, default=d.angle_cc),
         tuning_a4_hz=t.number("tuning_a4_hz", 400.0, 480.0, default=d.tuning_a4_hz, unit="Hz"),
+        tuning_scl=t.text("tuning_scl", d.tuning_scl),
+        keyboard_map=t.text("keyboard_map", d.keyboard_map),
+        keys=t.text("keys", d.keys, choices=("tuned", "natural")),
         force_cc=t.integer("force_cc", 0, 127, default=d.force_cc),
         speed_cc=t.integer("speed_cc", 0, 127, default=d.speed_cc),
         side_cc=t.integer("side_cc", 0, 127, default=d.side_cc),
@@ -227,6 +234,18 @@ class MidiBank:
             struck = bowl.play_strike_hz if measured and math.isfinite(bowl.play_strike_hz) else \
                 strike_pitch(bowl, self.map.contact_angle_deg, listener_deg)
             self.bank.append(BankBowl(name, bowl, self._note(struck), self._note(rub_pitch(bowl))))
+        # the (fractional) note each key asks for, at the map's A4 (NaN: the key is not mapped)
+        self.key_notes = np.arange(128, dtype=np.float64)
+        if self.map.tuning_scl or self.map.keyboard_map:
+            from .tuning import TuningError, key_frequencies, load_kbm, load_scl
+
+            if not self.map.tuning_scl:
+                raise TuningError(f"keyboard_map {self.map.keyboard_map}: needs a scale (tuning_scl, --tuning)")
+            hz = key_frequencies(load_scl(self.map.tuning_scl),
+                                 load_kbm(self.map.keyboard_map) if self.map.keyboard_map else None,
+                                 self.map.tuning_a4_hz)
+            with np.errstate(invalid="ignore"):
+                self.key_notes = 69 + 12 * np.log2(hz / self.map.tuning_a4_hz)
         self.presets = []  # (bowl name, puja, semitones) of each preset some note plays
         self.note_preset = np.full((2, 128), -1, dtype=np.int64)  # struck (row 0), rubbed (row 1)
         index = {}
@@ -249,13 +268,20 @@ class MidiBank:
         return 69 + 12 * math.log2(hz / self.map.tuning_a4_hz)
 
     def tune(self, note: int, strike: bool = True):
-        """``(bank bowl, semitones)`` for a note struck or rubbed, or None when out of
-        the bank's range. A struck note is tuned by the pitch heard of its (2,0)
+        """``(bank bowl, semitones)`` for a key struck or rubbed, or None when out of the bank's
+        range (or not mapped). The key asks for its pitch in the map's tuning (twelve-tone equal
+        temperament at ``tuning_a4_hz``, or a Scala scale). A struck note is tuned by the pitch heard of its (2,0)
         pair (:func:`strike_pitch`), a rubbed one by the frequency it sings at
         (:func:`rub_pitch`)."""
         key = (lambda b: b.strike_note) if strike else (lambda b: b.rub_note)
-        b = min(self.bank, key=lambda b: abs(note - key(b)))
-        shift = note - key(b)
+        if self.map.keys == "natural":  # each bowl untransposed, on the key nearest its own pitch
+            here = [b for b in self.bank if round(key(b)) == note]
+            return (here[0].name, 0.0) if here else None
+        target = float(self.key_notes[note])
+        if not math.isfinite(target):
+            return None  # not mapped by the keyboard map
+        b = min(self.bank, key=lambda b: abs(target - key(b)))
+        shift = target - key(b)
         if abs(shift) > self.map.max_shift_semitones:
             return None
         if not strike and b.bowl.play_rub_tuning:
