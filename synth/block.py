@@ -34,7 +34,9 @@ import math  # noqa: E402
 
 from singingbowl.kernel import advance_bowl  # noqa: E402
 from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lanes_supported, scatter_lanes  # noqa: E402
-from singingbowl.layout import P_HAND_GAP, P_SIDE, P_SUBSTEPS, STATUS_OK, state_layout_jit  # noqa: E402
+from singingbowl.layout import (  # noqa: E402
+    C_A, C_AP, C_B, C_BP, C_DAMP, C_G, C_GV, C_MASS, C_STIFF, P_H, P_HAND_GAP, P_SIDE, P_SUBSTEPS, STATUS_OK,
+    state_layout_jit)
 from singingbowl.numba_flags import FASTMATH  # noqa: E402
 from singingbowl.rim import (  # noqa: E402
     modal_energy, nearer_unit_phasor, place_puja, reset_state, rim_velocity, set_contact_angle, unit_phasor)
@@ -42,6 +44,7 @@ from singingbowl.rim import (  # noqa: E402
 from .commands import (  # noqa: E402
     CMD_FORCE,
     CMD_ANGLE,
+    CMD_BEND,
     CMD_GAIN,
     CMD_LIFT,
     CMD_LISTENER,
@@ -63,6 +66,7 @@ from .commands import (  # noqa: E402
     G_LIFT_SAMPLES,
     K_FORCE,
     K_ANGLE,
+    K_BEND,
     K_EASE_LEFT,
     K_FORCE_T,
     K_ON_RIM,
@@ -147,6 +151,55 @@ def listener_weights(weights, orders, azimuths, lis_c, lis_s):
 
 
 @njit(cache=True, error_model="numpy")
+def bend_coefficients(coefs, orders, factor, h):
+    """Scale every modal frequency of one voice's rows by ``factor`` (its modal masses and damping
+    ratios kept): the stiffness by factor^2, the damping by factor, and the exact-step coefficients
+    for sub-step ``h`` (s) again, as :func:`singingbowl.integrator.step_coefficients` gives them."""
+    for f in range(coefs.shape[0]):
+        for i in range(orders.shape[0]):
+            m = coefs[f, C_MASS, i]
+            k = coefs[f, C_STIFF, i]
+            if m <= 0.0 or k <= 0.0:
+                continue  # an inert padding mode
+            omega0 = math.sqrt(k / m)
+            zeta = coefs[f, C_DAMP, i] / (2.0 * m * omega0)
+            omega = omega0 * factor
+            root = math.sqrt(1.0 - zeta * zeta)
+            omega_d = omega * root
+            e = math.exp(-zeta * omega * h)
+            sn = math.sin(omega_d * h)
+            co = math.cos(omega_d * h)
+            r = zeta / root
+            k = m * omega * omega
+            coefs[f, C_A, i] = e * (r * sn + co)
+            coefs[f, C_B, i] = e * sn / omega_d
+            coefs[f, C_AP, i] = -e * omega * sn / root
+            coefs[f, C_BP, i] = e * (co - r * sn)
+            coefs[f, C_G, i] = (1.0 - coefs[f, C_A, i]) / k
+            coefs[f, C_GV, i] = -coefs[f, C_AP, i] / k
+            coefs[f, C_DAMP, i] = 2.0 * m * omega * zeta
+            coefs[f, C_STIFF, i] = k
+
+
+@njit(cache=True, error_model="numpy")
+def _bend(a, v, ratio):
+    """Voice ``v`` to ``ratio`` of its preset's pitch. Its vibration carries over with each mode's
+    velocity and energy kept: the displacements scale by old/new (so that 1/2 k q^2 stays while k
+    scales by the factor squared): no jump in what the listener hears (the velocities)."""
+    if not (ratio > 0.0) or ratio == a.ctrl[v, K_BEND]:
+        return
+    factor = ratio / a.ctrl[v, K_BEND]
+    n = a.orders.shape[1]
+    bend_coefficients(a.coefs[v], a.orders[v], factor, a.params[v, P_H])
+    L = state_layout_jit(n)
+    st = a.states[v]
+    for i in range(n):
+        st[L.qa + i] /= factor
+        st[L.qb + i] /= factor
+    a.ctrl[v, K_BEND] = ratio
+
+
+@njit(cache=True, error_model="numpy")
 def _release_slot(a, slot):
     fence()  # the slot's contents are read before a producer may reuse it
     a.slot_busy[slot] = 0
@@ -184,6 +237,8 @@ def _load_slot(a, v):
     # the voice keeps the side it is asked to rub on (a side change posted before the load
     # would otherwise be undone by the side the producer saw when it filled the slot)
     a.params[v, P_SIDE] = a.ctrl[v, K_SIDE_T]
+    if a.ctrl[v, K_BEND] != 1.0:  # the new preset sounds at the voice's bend
+        bend_coefficients(a.coefs[v], a.orders[v], a.ctrl[v, K_BEND], a.params[v, P_H])
     listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
     _release_slot(a, s)
 
@@ -257,6 +312,8 @@ def _apply_command(code, v, value, a):
             ctrl[v, K_ANGLE] = value
         else:
             stats[S_BAD_COMMANDS] += 1
+    elif code == CMD_BEND:
+        _bend(a, v, value)
     elif code == CMD_LOAD:
         slot = int(value)
         if slot < 0 or slot >= a.slot_busy.shape[0]:

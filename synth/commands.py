@@ -18,6 +18,7 @@ CMD_GAIN = 8  # value: master gain, linear
 CMD_PANIC = 9  # every voice: fade out, lift and reset
 CMD_LISTENER = 10  # voice: output channel, value: its listener azimuth, rad
 CMD_ANGLE = 11  # value: contact angle in the bowl's frame, rad (taken while the puja is off the rim)
+CMD_BEND = 12  # value: the voice's pitch as a ratio to its preset's (every modal frequency scaled; 1: unbent)
 
 RING_SIZE = 4096  # commands; a producer that finds it full drops and counts
 
@@ -38,8 +39,9 @@ RING_SIZE = 4096  # commands; a producer that finds it full drops and counts
     K_PEND_STRIKE,  # strike speed waiting for a preset load to finish, m/s
     K_ANGLE,  # contact angle the voice returns to after a load or reset, rad
     K_EASE_LEFT,  # samples left of the slow ease-on of the force after a press on a ringing bowl
-) = range(15)
-N_CTRL = 15
+    K_BEND,  # the ratio the voice's modal frequencies are bent by from its preset's (1: none)
+) = range(16)
+N_CTRL = 16
 
 PHASE_PLAY = 0.0
 PHASE_LIFTING = 1.0  # force easing off before the puja leaves the rim

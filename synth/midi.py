@@ -378,7 +378,7 @@ class MidiMapper:
     def ignored_kinds(self) -> dict:
         """Ignored messages by kind."""
         M = self._M
-        kinds = {"out_of_range": M.ST_OUT_OF_RANGE, "pitchwheel": M.ST_BEND, "program_change": M.ST_PROGRAM,
+        kinds = {"out_of_range": M.ST_OUT_OF_RANGE, "program_change": M.ST_PROGRAM,
                  "other": M.ST_OTHER}
         return {k: int(self.st[i]) for k, i in kinds.items() if self.st[i]}
 

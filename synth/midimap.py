@@ -74,12 +74,15 @@ MODES = {"split": MODE_SPLIT, "strike": MODE_STRIKE, "rub": MODE_RUB}
     ST_EVENTS,  # channel messages read (system messages are not counted)
     ST_IGNORED,  # of those, ignored (the kinds below, and the other channels' messages)
     ST_OUT_OF_RANGE,  # notes outside the bank's range
-    ST_BEND,  # pitch bends (this map does not bend)
     ST_PROGRAM,  # program changes (this map does not change programs)
     ST_OTHER,  # pressure with aftertouch off, malformed or unknown messages
     ST_LAST_OUT_OF_RANGE,  # the last note ignored as out of range (for the log)
-) = range(12)
-N_ST = 12
+    ST_BEND,  # the pitch wheel's bend, semitones
+    ST_BEND_RANGE,  # the pitch wheel's range, semitones (RPN 0; default 2)
+) = range(13)
+N_ST = 13
+RPN_MSB, RPN_LSB, DATA_MSB, DATA_LSB = 101, 100, 6, 38  # controllers of a registered parameter number
+BEND_RANGE_SEMITONES = 2.0  # the pitch wheel's range until RPN 0 changes it (MIDI 1.0's default)
 
 # --- per voice: vs[voice, column] -------------------------------------------
 VS_NOTE, VS_PRESET, VS_RUBBING, VS_AGE, VS_RELEASED = range(5)  # note -1: none; preset -1: not the map's
@@ -99,11 +102,14 @@ def new_state(n_voices: int):
     """``(st, vs, msb)`` of a map that has heard nothing."""
     st = np.zeros(N_ST)
     st[ST_FORCE] = st[ST_SPEED] = st[ST_ANGLE] = np.nan
+    st[ST_BEND_RANGE] = BEND_RANGE_SEMITONES
     vs = np.zeros((n_voices, N_VS))
     vs[:, VS_NOTE] = -1.0
     vs[:, VS_PRESET] = -1.0
     vs[:, VS_RELEASED] = 1.0
-    return st, vs, np.zeros((16, 128))
+    msb = np.zeros((16, 128))
+    msb[:, RPN_MSB] = msb[:, RPN_LSB] = 127.0  # no registered parameter selected
+    return st, vs, msb
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -163,6 +169,7 @@ def _note_on(cfg, st, vs, note_preset, preset_play, note, velocity, out):
         n = _emit(out, n, C.CMD_FORCE, v, preset_play[p, 0])
         n = _emit(out, n, C.CMD_SPEED, v, preset_play[p, 1])
         vs[v, VS_PRESET] = p
+    n = _emit(out, n, C.CMD_BEND, v, 2.0 ** (st[ST_BEND] / 12.0))  # the note sounds at the wheel's bend
     angle = st[ST_ANGLE] if st[ST_ANGLE] == st[ST_ANGLE] else cfg[CF_ANGLE_DEG]
     if strike:
         if vs[v, VS_RUBBING] != 0.0:
@@ -244,12 +251,21 @@ def _control(cfg, st, vs, msb, channel, cc, value, out):
                     n = _note_off(st, vs, note, out, n)
                     break
         return n
-    if cc == RESET_ALL_CONTROLLERS:
+    if cc == RESET_ALL_CONTROLLERS:  # RP-015: controllers, the wheel to its centre, no RPN selected
         st[ST_FORCE] = st[ST_SPEED] = st[ST_ANGLE] = np.nan
         for c in range(msb.shape[0]):
             for k in range(msb.shape[1]):
                 msb[c, k] = 0.0
-        return _sustain(st, vs, 0, out, n)
+            msb[c, RPN_MSB] = msb[c, RPN_LSB] = 127.0
+        n = _sustain(st, vs, 0, out, n)
+        return _bend_all(st, vs, 0.0, out, n)
+    if cc == RPN_MSB or cc == RPN_LSB:
+        msb[channel, cc] = value
+        return n
+    if (cc == DATA_MSB or cc == DATA_LSB) and msb[channel, RPN_MSB] == 0.0 and msb[channel, RPN_LSB] == 0.0:
+        msb[channel, cc] = value  # RPN 0: the pitch wheel's range, semitones (MSB) and cents (LSB)
+        st[ST_BEND_RANGE] = msb[channel, DATA_MSB] + msb[channel, DATA_LSB] / 100.0
+        return n
     if cc == cfg[CF_SUSTAIN_CC]:
         return _sustain(st, vs, value, out, n)
     if cc == cfg[CF_FORCE_CC] or cc == cfg[CF_FORCE_CC] + 32:
@@ -312,16 +328,28 @@ def map_event(cfg, st, vs, msb, note_preset, preset_play, status, d1, d2, out):
             if vs[v, VS_NOTE] == d1 and vs[v, VS_RUBBING] != 0.0:
                 n = _emit(out, n, C.CMD_FORCE, v, force)
         return n
-    # pitch bend and program change do nothing in this map (a note is tuned by the
-    # bank, a bowl chosen by the note): counted as ignored, by kind
+    if kind == 0xE0:  # the pitch wheel: every sounding voice bent (centre 8192, +-ST_BEND_RANGE)
+        wheel = d2 * 128 + d1 - 8192
+        semitones = st[ST_BEND_RANGE] * (wheel / 8191.0 if wheel > 0 else wheel / 8192.0)
+        return _bend_all(st, vs, semitones, out, 0)
+    # program change does nothing in this map (a bowl is chosen by the note): counted as ignored
     st[ST_IGNORED] += 1
-    if kind == 0xE0:
-        st[ST_BEND] += 1
-    elif kind == 0xC0:
+    if kind == 0xC0:
         st[ST_PROGRAM] += 1
     else:
         st[ST_OTHER] += 1
     return 0
+
+
+@njit(cache=True, error_model="numpy")
+def _bend_all(st, vs, semitones, out, n):
+    """The wheel at ``semitones``: every voice that holds or rings a note is bent to it."""
+    st[ST_BEND] = semitones
+    ratio = 2.0 ** (semitones / 12.0)
+    for v in range(vs.shape[0]):
+        if vs[v, VS_NOTE] >= 0:
+            n = _emit(out, n, C.CMD_BEND, v, ratio)
+    return n
 
 
 @njit(cache=True, error_model="numpy")

@@ -90,6 +90,7 @@ class VoicePool:
             self.fill_voice(v, bowl, puja, side)
             self.presets[v] = (bowl, puja)
             a.ctrl[v, C.K_VGAIN] = a.ctrl[v, C.K_VGAIN_T] = 1.0
+            a.ctrl[v, C.K_BEND] = 1.0  # unbent
             a.ctrl[v, C.K_SIDE_T] = side_sign(side)
             # a voice rubs its bowl with the bowl's playing defaults until told otherwise
             a.ctrl[v, C.K_SPEED_T] = bowl.play_speed_m_per_s  # the smoothed speed starts at rest

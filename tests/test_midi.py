@@ -42,7 +42,8 @@ def codes(commands):
 
 def test_loud_note_strikes_the_nearest_bank_bowl_retuned(mapper):
     out = mapper.handle(on(62, 100))
-    assert codes(out) == [(C.CMD_LOAD, 0), (C.CMD_FORCE, 0), (C.CMD_SPEED, 0), (C.CMD_ANGLE, 0), (C.CMD_STRIKE, 0)]
+    assert codes(out) == [(C.CMD_LOAD, 0), (C.CMD_FORCE, 0), (C.CMD_SPEED, 0), (C.CMD_BEND, 0), (C.CMD_ANGLE, 0),
+                          (C.CMD_STRIKE, 0)]
     bowl, puja, shift = mapper.preset(out[0][2])
     # tuned by the pitch heard of the struck (2,0) pair (measured in the preset), not the pair's mean;
     # the impulse estimate agrees with the measurement to a tenth of a cent for this bowl
@@ -53,13 +54,14 @@ def test_loud_note_strikes_the_nearest_bank_bowl_retuned(mapper):
     assert bowl == "inacio-bowl2" and puja == "rigid"
     assert shift == pytest.approx(62 - (69 + 12 * np.log2(heard / 440.0)), abs=1e-9)
     assert out[1][2] == b2.play_force_n and out[2][2] == b2.play_speed_m_per_s, "a load brings the bowl's defaults"
-    assert out[3][2] == pytest.approx(np.radians(9.0)) and out[4][2] == pytest.approx(0.1 + 1.4 * 100 / 127)
+    assert out[3][2] == 1.0, "the wheel at its centre"
+    assert out[4][2] == pytest.approx(np.radians(9.0)) and out[5][2] == pytest.approx(0.1 + 1.4 * 100 / 127)
 
 
 def test_soft_note_rubs_and_note_off_lifts(mapper):
     out = mapper.handle(on(62, 30))
-    assert codes(out) == [(C.CMD_LOAD, 0), (C.CMD_FORCE, 0), (C.CMD_SPEED, 0), (C.CMD_FORCE, 0), (C.CMD_SPEED, 0),
-                          (C.CMD_ANGLE, 0), (C.CMD_PRESS, 0)]
+    assert codes(out) == [(C.CMD_LOAD, 0), (C.CMD_FORCE, 0), (C.CMD_SPEED, 0), (C.CMD_BEND, 0), (C.CMD_FORCE, 0),
+                          (C.CMD_SPEED, 0), (C.CMD_ANGLE, 0), (C.CMD_PRESS, 0)]
     bowl = sb.load_bowl(mapper.preset(out[0][2])[0])
     assert mapper.preset(out[0][2])[1] == bowl.play_puja, "a rub uses the bowl's own puja"
     assert mapper.handle(mido.Message("note_off", note=62)) == [(C.CMD_LIFT, 0, 0.0)]
@@ -85,7 +87,8 @@ def test_fourteen_bit_force_and_aftertouch(mapper):
 def test_same_note_reuses_its_ringing_voice_and_new_notes_get_others(mapper):
     a = mapper.handle(on(62, 100))
     b = mapper.handle(on(62, 100))
-    assert a[0][1] == 0 and codes(b) == [(C.CMD_ANGLE, 0), (C.CMD_STRIKE, 0)], "strike adds, no reload"
+    assert a[0][1] == 0 and codes(b) == [(C.CMD_BEND, 0), (C.CMD_ANGLE, 0), (C.CMD_STRIKE, 0)], \
+        "strike adds, no reload"
     c = mapper.handle(on(58, 100))
     assert c[0][1] == 1
 
@@ -265,10 +268,8 @@ def test_channel_mode_messages_do_what_the_midi_spec_says(mapper):
     assert np.isnan(mapper.st[M.ST_FORCE]), "reset all controllers forgets the force controller"
     assert mapper.handle(cc(120, 0)) == [(C.CMD_PANIC, -1, 0.0)]
     before = mapper.ignored
-    mapper.handle(mido.Message("pitchwheel", pitch=1000))
     mapper.handle(mido.Message("program_change", program=3))
-    assert mapper.ignored == before + 2
-    assert mapper.ignored_kinds["pitchwheel"] == 1 and mapper.ignored_kinds["program_change"] == 1
+    assert mapper.ignored == before + 1 and mapper.ignored_kinds["program_change"] == 1
 
 
 def test_midi_over_jack_beside_the_audio_stream_uses_one_libjack_or_says_how(jack_server, capsys):
@@ -368,3 +369,37 @@ def test_a_burst_of_1000_midi_events_in_one_jack_period_arrives_whole_and_in_ord
     assert received == burst, f"{len(received)} received, {len(set(received))} distinct"
     assert midi.dropped == 0 and midi.malformed == 0
     assert state["xruns"] - floor <= 2, state["xruns"] - floor
+
+
+def test_the_pitch_wheel_bends_sounding_notes_smoothly_and_rpn_0_sets_its_range(tmp_path):
+    """A held rub bent +2 semitones by the wheel (default range) sounds 200 cents up within 3 cents, with no
+    jump in level at the bend (each mode's velocity and energy kept); RPN 0 set to 12 makes a full wheel an
+    octave; a new note starts at the wheel's bend."""
+    from singingbowl.analysis import heard_pitch
+    from singingbowl.synth import midimap as M
+
+    p = Processor(voices=2)
+    p.prepare(FS, 480)
+    mapper = MidiMapper(p)
+    note = 69
+    ring = [(0, mapper.feed, (0x90, note, 100))]  # a strike: its pitch is the bowl's, not the puja's
+    ring.append((int(2.0 * FS), mapper.feed, (0xE0, 0x7F, 0x7F)))  # wheel full up: +2 semitones
+    audio = p.render_messages(ring, int(4.0 * FS)).astype(np.float64)
+    target = 440.0
+    before = heard_pitch(audio[:, int(0.5 * FS):int(1.9 * FS)], FS, target * 2 ** (-1 / 12), target * 2 ** (1 / 12))
+    after = heard_pitch(audio[:, int(2.5 * FS):], FS, target * 2 ** (1 / 12), target * 2 ** (3 / 12))
+    assert abs(1200 * np.log2(after / before) - 200.0) < 3.0, 1200 * np.log2(after / before)
+    at = int(2.0 * FS)
+    jump = np.abs(np.diff(audio[0, at - 2:at + 2])).max()
+    typical = np.abs(np.diff(audio[0, at - 200:at - 2])).max()
+    assert jump < 1.5 * typical, "no click at the bend"
+    # RPN 0 = 12 semitones: the wheel's full range is an octave
+    for cc, value in ((101, 0), (100, 0), (6, 12), (38, 0)):
+        mapper.feed(0xB0, cc, value)
+    assert mapper.st[M.ST_BEND_RANGE] == 12.0
+    out = mapper.feed(0xE0, 0x7F, 0x7F)
+    assert out and all(code == C.CMD_BEND for code, _, _ in out) and out[0][2] == pytest.approx(2.0)
+    later = mapper.feed(0x90, 57, 100)
+    assert (C.CMD_BEND, later[0][1], pytest.approx(2.0)) in [(c, v, x) for c, v, x in later]
+    mapper.feed(0xB0, 121, 0)  # reset all controllers: the wheel back to its centre
+    assert mapper.st[M.ST_BEND] == 0.0
