@@ -859,19 +859,32 @@ def _plugin(args, parser) -> int:
 
 
 def _compile_notice(instrument: bool) -> None:
-    """Say so on stderr when the compiled code a command needs is not cached yet (a first run):
-    the physics kernel, and for the instrument (scores, MIDI files, play) its block too."""
-    import singingbowl
+    """Say on stderr what compiled code a command needs that is not cached yet (a first run), and
+    about how long it takes: the physics kernel, and for the instrument (scores, MIDI files, play)
+    its block and the voices side by side. The cache files are where Numba keeps them (next to the
+    sources, or under ``NUMBA_CACHE_DIR`` when it is set)."""
+    from singingbowl.kernel import advance_bowl
 
-    here = Path(__file__).resolve().parent
-    physics = Path(singingbowl.__file__).resolve().parent / "__pycache__"
-    caches = [(physics, "kernel.advance_bowl-*.nbi")]
+    # measured on a 2-core machine: the kernel 7 s; the instrument's block and its voices side by side 30 s more
+    parts = [("the physics kernel", advance_bowl, 10)]
     if instrument:
-        caches += [(physics, "lanes.advance_lanes-*.nbi"), (here / "__pycache__", "block.render_block-*.nbi")]
-    if not all(any(folder.glob(pattern)) for folder, pattern in caches):
-        # measured on a 2-core machine: the kernel 7 s; the instrument's block and its voices side by side 30 s more
-        seconds = 40 if instrument else 10
-        print(f"singingbowl: compiling the synthesis kernels, once: about {seconds} s", file=sys.stderr, flush=True)
+        from singingbowl.lanes import advance_lanes
+        from singingbowl.synth.block import render_block
+
+        parts += [("the voices side by side", advance_lanes, 6), ("the instrument's block", render_block, 24)]
+    missing = [(name, seconds) for name, dispatcher, seconds in parts if not _cached(dispatcher)]
+    if missing:
+        what = ", ".join(name for name, _ in missing)
+        seconds = sum(s for _, s in missing)
+        print(f"singingbowl: compiling {what}, once: about {seconds} s", file=sys.stderr, flush=True)
+
+
+def _cached(dispatcher) -> bool:
+    """Whether Numba has a cache index for ``dispatcher`` (wherever its cache lives)."""
+    try:
+        return Path(dispatcher._cache._cache_file._index_path).exists()
+    except AttributeError:  # another Numba's internals: say nothing rather than something wrong
+        return True
 
 
 def main(argv=None) -> int:

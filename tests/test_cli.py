@@ -182,3 +182,19 @@ def test_microphone_pairs_and_distance_change_what_is_heard(tmp_path):
         corrs[name] = np.corrcoef(x[:, 0], x[:, 1])[0, 1]
     assert corrs["ab"] < corrs["ortf"]
     assert levels["far"] < 0.6 * levels["ortf"]
+
+
+def test_the_compile_notice_says_what_it_compiles_also_with_numba_cache_dir(tmp_path):
+    """A first run says what it compiles and about how long, wherever Numba keeps its cache (it was
+    silent with NUMBA_CACHE_DIR set: an empty cache folder here)."""
+    import os
+
+    from singingbowl.kernel import advance_bowl
+    from singingbowl.synth.cli import _cached
+
+    assert isinstance(_cached(advance_bowl), bool)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    code = ("import sys; from singingbowl.synth.cli import _compile_notice; _compile_notice(True)")
+    first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    want = "compiling the physics kernel, the voices side by side, the instrument's block, once: about 40 s"
+    assert want in first.stderr, first.stderr
