@@ -17,8 +17,10 @@ reported with pedalboard 0.9.26, a clip's first note-on put at frame 0, is not
 seen with this plugin: a lone note at 0.5 s starts at sample 24000.)
 """
 
+import os
 import shutil
 import subprocess
+from pathlib import Path
 
 import mido
 import numpy as np
@@ -204,8 +206,6 @@ def test_two_instances_in_one_process_are_independent(tmp_path, plugins, pedalbo
 def test_lv2_bundle_lists_its_ports_and_parameters_with_units(plugins, tmp_path):
     if shutil.which("lv2info") is None:
         pytest.skip("lv2info is missing: apt-get install lilv-utils")
-    import os
-
     folder = tmp_path / "lv2"
     shutil.copytree(plugins["lv2"], folder / "singingbowl.lv2")
     env = dict(os.environ, LV2_PATH=str(folder))
@@ -243,7 +243,6 @@ def test_build_says_what_to_install_when_dpf_is_missing(tmp_path, capsys, monkey
 def test_jalv_plays_the_lv2_on_a_jack_server_in_tune(plugins, jack_server, tmp_path):
     """jalv (an LV2 host) runs the plugin on a private JACK dummy server; a JACK client sends a
     soft note 69 (a rub) on jalv's MIDI input and records its output: it sings A4 within 3 cents."""
-    import os
     import time
 
     import jack
@@ -355,3 +354,23 @@ def test_a_users_bank_is_what_the_plugin_bakes(tmp_path, monkeypatch):
     empty.mkdir()
     with pytest.raises(PluginBuildError, match="no .toml bowl presets"):
         _bank_map(empty)
+
+
+def test_the_clap_plugin_does_not_allocate_on_its_processing_thread(plugins, tmp_path):
+    """A minimal CLAP host (tests/hosts/clap_alloc_host.c) plays 3000 blocks of changing sizes with notes
+    (preset loads), controllers, the pitch wheel and side changes; shared/tools/malloc_counter.c, preloaded,
+    counts the allocations of that thread from block 20 on: none (and it sees the host's own one)."""
+    counter = Path(__file__).resolve().parents[2] / "shared" / "tools" / "malloc_counter.c"
+    headers = Path("/usr/share/dpf/distrho/src/clap")
+    if not counter.exists() or not headers.is_dir() or shutil.which("gcc") is None:
+        pytest.skip("needs shared/tools/malloc_counter.c, DPF's CLAP headers and gcc")
+    host, lib = tmp_path / "clap_host", tmp_path / "libmc.so"
+    subprocess.run(["gcc", "-O1", f"-I{headers}", "-o", str(host), str(Path(__file__).parent / "hosts" /
+                    "clap_alloc_host.c"), "-ldl"], check=True)
+    subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-o", str(lib), str(counter), "-ldl"], check=True)
+    env = dict(os.environ, LD_PRELOAD=str(lib))
+    runs = [subprocess.run([str(host), str(plugins["clap"]), *extra], capture_output=True, text=True, env=env,
+                           timeout=120) for extra in ([], ["--check"])]
+    counts = [int(r.stdout.split()[1]) for r in runs]
+    assert float(runs[0].stdout.split()[3]) > 0.01, "it played"
+    assert counts == [0, 1], (counts, runs[0].stderr[-500:])
