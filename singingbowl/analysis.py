@@ -94,6 +94,66 @@ def band_envelope(x, sample_rate, f_lo, f_hi):
     return np.abs(np.fft.ifft(np.where(mask, 2 * spec, 0)))
 
 
+def band_analytic(x, sample_rate, f_lo, f_hi):
+    """The analytic signal of the part of ``x`` between ``f_lo`` and ``f_hi`` (Hz, FFT band mask,
+    complex, the units of ``x``): :func:`band_envelope` is its magnitude."""
+    x = np.asarray(x, dtype=np.float64)
+    n = len(x)
+    spec = np.fft.fft(x)
+    f = np.fft.fftfreq(n, 1 / sample_rate)
+    mask = (f > f_lo) & (f < f_hi)
+    return np.fft.ifft(np.where(mask, 2 * spec, 0))
+
+
+def windowed_pitch(channels, sample_rate, f_lo, f_hi, window_s=1.0, hop_s=None):
+    """The pitch heard in a band, window by window, Hz: in each window of ``window_s`` s (one every
+    ``hop_s`` s, default ``window_s``) the power-weighted mean of the instantaneous frequency of the
+    band's analytic signal, taken over the whole signal so that a short window does not blur the band
+    (a low note's lines a fraction of a hertz apart stay apart), weighted over the channels by their
+    power. Over a window this is the power-weighted mean frequency of the window's spectrum
+    (:func:`band_centroid`) without a window's leakage. A window that holds a whole number of beats
+    (:func:`line_spacing`) gives the pitch heard of a beating pair exactly; one that cuts a beat short
+    weighs one line more than the other. Returns ``(pitch_hz, power)`` per window (NaN where silent)."""
+    channels = np.atleast_2d(np.asarray(channels, dtype=np.float64))
+    n = int(round(window_s * sample_rate))
+    hop = int(round((hop_s if hop_s is not None else window_s) * sample_rate))
+    starts = range(0, channels.shape[1] - n + 1, hop)
+    num = np.zeros(len(starts))
+    den = np.zeros(len(starts))
+    for ch in channels:
+        z = band_analytic(ch, sample_rate, f_lo, f_hi)
+        # the instantaneous frequency between samples t and t + 1, weighted by |z_t| |z_t+1|
+        turn = z[1:] * np.conj(z[:-1])
+        w = np.abs(turn)
+        wf = w * np.angle(turn) * (sample_rate / (2 * np.pi))
+        cw, cwf = np.concatenate([[0.0], np.cumsum(w)]), np.concatenate([[0.0], np.cumsum(wf)])
+        for k, s in enumerate(starts):
+            e = min(s + n, len(w))
+            num[k] += cwf[e] - cwf[s]
+            den[k] += cw[e] - cw[s]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0, num / den, np.nan), den / n
+
+
+def line_spacing(x, sample_rate, f_lo, f_hi, floor_db=-20.0):
+    """The spacing of the spectral lines in a band, Hz: the smallest distance between the strongest
+    line and the other lines within ``floor_db`` of it (a sung pattern turning with the puja: its two
+    lines f +- n f_rev, 2 n f_rev apart, or a comb of them when the song is modulated). Its inverse is
+    the period of the beat. NaN when the band holds one line."""
+    x = np.asarray(x, dtype=np.float64)
+    pad = 8 * len(x)
+    spec = np.abs(np.fft.rfft(x * np.hanning(len(x)), pad)) ** 2
+    f = np.fft.rfftfreq(pad, 1 / sample_rate)
+    sel = np.flatnonzero((f > f_lo) & (f < f_hi))
+    s = spec[sel]
+    peaks = [i for i in range(1, len(s) - 1) if s[i] >= s[i - 1] and s[i] > s[i + 1]]
+    if not peaks:
+        return float("nan")
+    top = max(peaks, key=lambda i: s[i])
+    near = [abs(f[sel[i]] - f[sel[top]]) for i in peaks if i != top and s[i] >= s[top] * 10 ** (floor_db / 10)]
+    return float(min(near)) if near else float("nan")
+
+
 def band_power(x, sample_rate, f_lo, f_hi):
     """Mean power of the part of ``x`` between ``f_lo`` and ``f_hi`` (Hz), units of x squared."""
     x = np.asarray(x, dtype=np.float64)

@@ -32,6 +32,7 @@ ensure_fresh_cache(_HERE, ("block",), BLOCK_SOURCES, "synth-block")
 
 import math  # noqa: E402
 
+from singingbowl.engine import LIFT_S  # noqa: E402
 from singingbowl.kernel import advance_bowl  # noqa: E402
 from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lanes_supported, scatter_lanes  # noqa: E402
 from singingbowl.layout import (  # noqa: E402
@@ -67,6 +68,7 @@ from .commands import (  # noqa: E402
     K_FORCE,
     K_ANGLE,
     K_BEND,
+    K_LIFT_A,
     K_EASE_LEFT,
     K_FORCE_T,
     K_ON_RIM,
@@ -286,7 +288,14 @@ def _apply_command(code, v, value, a):
         ctrl[v, K_PRESSED] = 0.0
         if ctrl[v, K_ON_RIM] != 0.0 and ctrl[v, K_PHASE] == PHASE_PLAY:
             ctrl[v, K_PHASE] = PHASE_LIFTING
-            ctrl[v, K_PHASE_LEFT] = glob[G_LIFT_SAMPLES]
+            if value > 0.0:  # a lift of its own length (a note-off's release velocity)
+                # the sample rate is the default lift's samples over its length (an integer at every rate)
+                samples = max(1.0, float(round(value * glob[G_LIFT_SAMPLES] / LIFT_S)))
+                ctrl[v, K_PHASE_LEFT] = samples
+                ctrl[v, K_LIFT_A] = 1.0 - math.exp(-1.0 / samples)
+            else:
+                ctrl[v, K_PHASE_LEFT] = glob[G_LIFT_SAMPLES]
+                ctrl[v, K_LIFT_A] = 0.0
     elif code == CMD_SIDE:
         new_side = 1.0 if value >= 0.0 else -1.0
         ctrl[v, K_SIDE_T] = new_side
@@ -295,6 +304,7 @@ def _apply_command(code, v, value, a):
                 if ctrl[v, K_PHASE] == PHASE_PLAY:
                     ctrl[v, K_PHASE] = PHASE_LIFTING
                     ctrl[v, K_PHASE_LEFT] = glob[G_LIFT_SAMPLES]
+                    ctrl[v, K_LIFT_A] = 0.0
             else:
                 a.params[v, P_SIDE] = new_side
                 _hold_off_rim(states[v], n, new_side, glob[G_GAP_M])
@@ -385,7 +395,8 @@ def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
     a_ease = glob[G_A_EASE]
     ease = ctrl[v, K_EASE_LEFT]
     if ctrl[v, K_PHASE] == PHASE_LIFTING:
-        a_f = a_ease  # a lift eases the force off with the lift's time constant
+        # a lift eases the force off with the lift's time constant
+        a_f = ctrl[v, K_LIFT_A] if ctrl[v, K_LIFT_A] > 0.0 else a_ease
     a_s = glob[G_A_SPEED]
     a_g = glob[G_A_GAIN]
     playing = ctrl[v, K_PHASE] == PHASE_PLAY and ctrl[v, K_ON_RIM] != 0.0 and ctrl[v, K_PRESSED] != 0.0

@@ -85,17 +85,22 @@ def _tuning_options(parser):
     parser.add_argument("--keys", choices=["tuned", "natural"], default=None,
                         help="tuned (default): each key plays the nearest bank bowl transposed to its pitch; "
                              "natural: each bank bowl at its own pitch on its nearest key, the others silent")
+    parser.add_argument("--mpe", choices=["off", "lower", "upper", "both"], default=None,
+                        help="MPE zones until the controller sends its own (an MPE Configuration Message): lower "
+                             "(manager channel 1, notes on 2-16), upper (16; 15-1), both (7 member channels each) "
+                             "or off (default: the map's, off)")
 
 
 def _midi_map(args):
-    """The MIDI map of --midi-map with --tuning, --keyboard-map, --a4 and --keys applied."""
+    """The MIDI map of --midi-map with --tuning, --keyboard-map, --a4, --keys and --mpe applied."""
     from dataclasses import replace
 
     from singingbowl.synth.midi import load_midi_map
 
     mapping = load_midi_map(args.midi_map)
     changes = {k: v for k, v in (("tuning_scl", args.tuning), ("keyboard_map", args.keyboard_map),
-                                 ("tuning_a4_hz", args.a4), ("keys", args.keys)) if v is not None}
+                                 ("tuning_a4_hz", args.a4), ("keys", args.keys), ("mpe", args.mpe))
+               if v is not None}
     return replace(mapping, **changes).validate() if changes else mapping
 
 
@@ -434,8 +439,9 @@ def _render(args, parser) -> int:
     except RenderError as exc:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
-    if not args.midi and any(v is not None for v in (args.tuning, args.keyboard_map, args.a4, args.keys)):
-        parser.error("--tuning, --keyboard-map, --a4 and --keys tune the MIDI map: they go with --midi (or play)")
+    if not args.midi and any(v is not None for v in (args.tuning, args.keyboard_map, args.a4, args.keys, args.mpe)):
+        parser.error("--tuning, --keyboard-map, --a4, --keys and --mpe set the MIDI map: they go with --midi "
+                     "(or play)")
     if args.score or args.midi:
         given = [opt for opt, value in (("--preset", args.preset), ("--force", args.force), ("--speed", args.speed),
                                         ("--side", args.side), ("--strike", args.strike),

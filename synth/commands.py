@@ -11,7 +11,7 @@ CMD_FORCE = 1  # value: target normal force, N
 CMD_SPEED = 2  # value: target puja speed, m/s (signed)
 CMD_SIDE = 3  # value: +1 external, -1 internal (lift, move round the rim, press again)
 CMD_PRESS = 4  # put the puja on the rim and push with the target force
-CMD_LIFT = 5  # ease the force off and lift the puja
+CMD_LIFT = 5  # value: how long the lift takes, s (0: LIFT_S); ease the force off and lift the puja
 CMD_STRIKE = 6  # value: strike speed, m/s (adds to the motion of a ringing bowl)
 CMD_LOAD = 7  # value: preset slot; fade the voice out, load the slot, reset the voice
 CMD_GAIN = 8  # value: master gain, linear
@@ -40,8 +40,9 @@ RING_SIZE = 4096  # commands; a producer that finds it full drops and counts
     K_ANGLE,  # contact angle the voice returns to after a load or reset, rad
     K_EASE_LEFT,  # samples left of the slow ease-on of the force after a press on a ringing bowl
     K_BEND,  # the ratio the voice's modal frequencies are bent by from its preset's (1: none)
-) = range(16)
-N_CTRL = 16
+    K_LIFT_A,  # one-pole coefficient of the force's ease-off in this lift (0: the instrument's, G_A_EASE)
+) = range(17)
+N_CTRL = 17
 
 PHASE_PLAY = 0.0
 PHASE_LIFTING = 1.0  # force easing off before the puja leaves the rim

@@ -95,6 +95,14 @@ class MidiMap:
     side_cc: int = 4
     sustain_cc: int = 64
     aftertouch_force: bool = True
+    mpe: str = "off"  # MPE zones until an MPE Configuration Message: "off", "lower", "upper", "both"
+    pressure_floor: float = 0.5  # an MPE note's force at pressure 0, times its bowl's playing force
+    pressure_top: float = 1.5  # ... at pressure 127
+    slide_cc: int = 74  # the MPE slide controller (per note, on a member channel)
+    slide: str = "speed"  # what the slide moves: "speed", "angle" (where the next note lands) or "off"
+    slide_low: float = 0.5  # an MPE note's speed at slide 0, times its bowl's playing speed (64: 1)
+    slide_high: float = 1.5  # ... at slide 127
+    release_velocity: bool = True  # a note-off's velocity sets how quickly the puja lifts (64: 50 ms)
 
     def validate(self, where="MIDI map"):
         """Check every field (the ranges of force, speed and strike come from
@@ -127,6 +135,10 @@ def _map_from_table(t: Table) -> MidiMap:
     k_lo, k_hi = pair("strike_speed_min_m_per_s", "strike_speed_max_m_per_s", strike, strike.minimum)
     r_lo, r_hi = pair("rub_strike_min_m_per_s", "rub_strike_max_m_per_s", strike, strike.minimum)
     angle = BY_ID["contact_angle"]
+    floor = t.number("pressure_floor", 0.0, 4.0, default=d.pressure_floor, unit="x the bowl's force")
+    top = t.number("pressure_top", 0.0, 4.0, default=d.pressure_top, unit="x the bowl's force")
+    if floor > top:
+        raise t.error("pressure_floor", floor, f"must be <= pressure_top = {top:g}")
     return MidiMap(
         channel=t.integer("channel", 0, 16, default=d.channel, allowed="0 (all) or 1 to 16"),
         mode=t.text("mode", d.mode, choices=("split", "strike", "rub")),
@@ -154,6 +166,13 @@ def _map_from_table(t: Table) -> MidiMap:
         side_cc=t.integer("side_cc", 0, 127, default=d.side_cc),
         sustain_cc=t.integer("sustain_cc", 0, 127, default=d.sustain_cc),
         aftertouch_force=t.boolean("aftertouch_force", d.aftertouch_force),
+        mpe=t.text("mpe", d.mpe, choices=("off", "lower", "upper", "both")),
+        pressure_floor=floor, pressure_top=top,
+        slide_cc=t.integer("slide_cc", 0, 127, default=d.slide_cc),
+        slide=t.text("slide", d.slide, choices=("speed", "angle", "off")),
+        slide_low=t.number("slide_low", 0.0, 1.0, default=d.slide_low, unit="x the bowl's speed"),
+        slide_high=t.number("slide_high", 1.0, 4.0, default=d.slide_high, unit="x the bowl's speed"),
+        release_velocity=t.boolean("release_velocity", d.release_velocity),
     )
 
 
@@ -309,6 +328,11 @@ class MidiBank:
         cfg[M.CF_ANGLE_CC], cfg[M.CF_FORCE_CC], cfg[M.CF_SPEED_CC] = m.angle_cc, m.force_cc, m.speed_cc
         cfg[M.CF_SIDE_CC], cfg[M.CF_SUSTAIN_CC] = m.side_cc, m.sustain_cc
         cfg[M.CF_AFTERTOUCH] = 1.0 if m.aftertouch_force else 0.0
+        cfg[M.CF_MPE] = M.MPES[m.mpe]
+        cfg[M.CF_PRESSURE_FLOOR], cfg[M.CF_PRESSURE_TOP] = m.pressure_floor, m.pressure_top
+        cfg[M.CF_SLIDE_CC], cfg[M.CF_SLIDE_TO] = m.slide_cc, M.SLIDES[m.slide]
+        cfg[M.CF_SLIDE_LOW], cfg[M.CF_SLIDE_HIGH] = m.slide_low, m.slide_high
+        cfg[M.CF_RELEASE] = 1.0 if m.release_velocity else 0.0
         return cfg
 
     def preset_rows(self, pool):
@@ -358,7 +382,7 @@ class MidiMapper:
         self.bank = MidiBank(mapping, processor.listener.azimuths_deg)
         self.map = self.bank.map
         self.cfg = self.bank.config()
-        self.st, self.vs, self.msb = M.new_state(processor.n_voices)
+        self.st, self.vs, self.chan = M.new_state(processor.n_voices, M.MPES[self.map.mpe])
         *self.rows, self.play = self.bank.preset_rows(self.pool)
         self.out = np.zeros((M.out_rows(processor.n_voices), 3))
         self.live = live
@@ -391,7 +415,7 @@ class MidiMapper:
         """Map one message into :attr:`out` (nothing posted); returns the commands' count."""
         M = self._M
         before = self.st[M.ST_OUT_OF_RANGE]
-        count = M.map_event(self.cfg, self.st, self.vs, self.msb, self.bank.note_preset, self.play,
+        count = M.map_event(self.cfg, self.st, self.vs, self.chan, self.bank.note_preset, self.play,
                             int(status), int(d1), int(d2), self.out)
         if self.st[M.ST_OUT_OF_RANGE] != before:
             self._log.warning("note outside the bank", f"note {int(self.st[M.ST_LAST_OUT_OF_RANGE])} is outside "

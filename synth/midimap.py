@@ -19,7 +19,9 @@ The arrays (names of their columns below):
 - ``cfg`` (float64, ``N_CFG``): the map's settings (:class:`singingbowl.synth.midi.MidiMap`);
 - ``st`` (float64, ``N_ST``): the map's state and counters;
 - ``vs`` (float64, voices x ``N_VS``): what each voice holds;
-- ``msb`` (float64, 16 x 128): the last MSB of each controller per channel (14-bit pairs);
+- ``chan`` (float64, 16 x ``N_CHAN``): per channel, the last MSB of each controller (columns
+  0-127, for 14-bit pairs and registered parameters) and its wheel, bend range, pressure and slide
+  (``CH_*``: what MPE keeps per member channel);
 - ``note_preset`` (int64, 2 x 128): the bank preset of each note struck (row 0) and
   rubbed (row 1), -1: outside the bank's range;
 - ``preset_play`` (float64, presets x 2): each bank preset's playing force (N) and speed (m/s);
@@ -36,6 +38,7 @@ from numba import njit
 from . import commands as C
 from .block import apply_commands, copy_rows
 from .sync import claim_slot, publish_command
+from singingbowl.engine import LIFT_S
 
 # --- settings: cfg[index] -----------------------------------------------------
 (
@@ -59,9 +62,24 @@ from .sync import claim_slot, publish_command
     CF_SIDE_CC,
     CF_SUSTAIN_CC,
     CF_AFTERTOUCH,  # 1: channel and poly pressure set the force
-) = range(20)
-N_CFG = 20
+    CF_MPE,  # MPE zones at start (MPE_* below); an MPE Configuration Message changes them
+    CF_SLIDE_CC,  # the MPE slide controller (74)
+    CF_SLIDE_TO,  # SLIDE_* below
+    CF_PRESSURE_FLOOR,  # an MPE note's force at pressure 0 and 127, as fractions of its bowl's playing force
+    CF_PRESSURE_TOP,
+    CF_SLIDE_LOW,  # an MPE note's speed at slide 0 and 127, fractions of its bowl's playing speed (64: 1)
+    CF_SLIDE_HIGH,
+    CF_RELEASE,  # 1: a note-off's release velocity sets how quickly the puja lifts
+) = range(28)
+N_CFG = 28
 MODE_SPLIT, MODE_STRIKE, MODE_RUB = 0.0, 1.0, 2.0
+MPE_OFF, MPE_LOWER, MPE_UPPER, MPE_BOTH = 0.0, 1.0, 2.0, 3.0
+MPES = {"off": MPE_OFF, "lower": MPE_LOWER, "upper": MPE_UPPER, "both": MPE_BOTH}
+SLIDE_SPEED, SLIDE_ANGLE, SLIDE_OFF = 0.0, 1.0, 2.0
+SLIDES = {"speed": SLIDE_SPEED, "angle": SLIDE_ANGLE, "off": SLIDE_OFF}
+MPE_MEMBER_BEND = 48.0  # semitones: a member channel's bend range until RPN 0 changes it (MPE 1.0)
+MPE_MANAGER_BEND = 2.0  # semitones: a manager channel's
+LIFT_FASTEST_S, LIFT_SLOWEST_S = LIFT_S / 4.0, LIFT_S * 4.0  # a lift at release velocity 127 and 1
 MODES = {"split": MODE_SPLIT, "strike": MODE_STRIKE, "rub": MODE_RUB}
 
 # --- state and counters: st[index] ---------------------------------------------
@@ -79,14 +97,33 @@ MODES = {"split": MODE_SPLIT, "strike": MODE_STRIKE, "rub": MODE_RUB}
     ST_LAST_OUT_OF_RANGE,  # the last note ignored as out of range (for the log)
     ST_BEND,  # the pitch wheel's bend, semitones
     ST_BEND_RANGE,  # the pitch wheel's range, semitones (RPN 0; default 2)
-) = range(13)
-N_ST = 13
+    ST_LOWER,  # member channels of the MPE lower zone (manager channel 1, members 2..): 0, no zone
+    ST_UPPER,  # member channels of the MPE upper zone (manager channel 16, members 15 down): 0, no zone
+    ST_MCM,  # MPE Configuration Messages heard
+) = range(16)
+N_ST = 16
 RPN_MSB, RPN_LSB, DATA_MSB, DATA_LSB = 101, 100, 6, 38  # controllers of a registered parameter number
+RPN_BEND_RANGE, RPN_MPE = 0, 6  # registered parameters: pitch bend sensitivity, MPE configuration
 BEND_RANGE_SEMITONES = 2.0  # the pitch wheel's range until RPN 0 changes it (MIDI 1.0's default)
 
 # --- per voice: vs[voice, column] -------------------------------------------
-VS_NOTE, VS_PRESET, VS_RUBBING, VS_AGE, VS_RELEASED = range(5)  # note -1: none; preset -1: not the map's
-N_VS = 5
+(
+    VS_NOTE,  # the note it holds or rang, -1: none
+    VS_PRESET,  # its bank preset, -1: not the map's
+    VS_RUBBING,  # 1: its puja rubs
+    VS_AGE,  # the note-on clock when it was given its note
+    VS_RELEASED,  # 1: its note is off
+    VS_CHANNEL,  # the channel (0-15) of an MPE zone its note was played on; -1: a conventional channel
+    VS_TOUCHED,  # 1: an MPE note's pressure has risen above 0 (from then on pressure sets its force)
+) = range(7)
+N_VS = 7
+
+# --- per channel: chan[channel, column] --------------------------------------
+CH_BEND = 128  # the channel's wheel, semitones
+CH_RANGE = 129  # its bend range, semitones (MPE: 48 on member channels, 2 on a manager)
+CH_PRESSURE = 130  # its last channel pressure, 0..1 (NaN: none yet)
+CH_SLIDE = 131  # its last slide (CF_SLIDE_CC), 0..1 (NaN: none yet)
+N_CHAN = 132
 
 ALL_SOUND_OFF = 120  # channel mode messages (MIDI 1.0): silence at once
 RESET_ALL_CONTROLLERS = 121  # controllers back to their defaults, sustain released
@@ -98,8 +135,9 @@ def out_rows(n_voices: int) -> int:
     return 2 * n_voices + 16
 
 
-def new_state(n_voices: int):
-    """``(st, vs, msb)`` of a map that has heard nothing."""
+def new_state(n_voices: int, mpe: float = MPE_OFF):
+    """``(st, vs, chan)`` of a map that has heard nothing, with the MPE zones ``mpe`` (``MPE_*``:
+    lower or upper: one zone of 15 member channels; both: two of 7, MPE 1.0's split)."""
     st = np.zeros(N_ST)
     st[ST_FORCE] = st[ST_SPEED] = st[ST_ANGLE] = np.nan
     st[ST_BEND_RANGE] = BEND_RANGE_SEMITONES
@@ -107,9 +145,16 @@ def new_state(n_voices: int):
     vs[:, VS_NOTE] = -1.0
     vs[:, VS_PRESET] = -1.0
     vs[:, VS_RELEASED] = 1.0
-    msb = np.zeros((16, 128))
-    msb[:, RPN_MSB] = msb[:, RPN_LSB] = 127.0  # no registered parameter selected
-    return st, vs, msb
+    vs[:, VS_CHANNEL] = -1.0
+    chan = np.zeros((16, N_CHAN))
+    chan[:, RPN_MSB] = chan[:, RPN_LSB] = 127.0  # no registered parameter selected
+    chan[:, CH_RANGE] = BEND_RANGE_SEMITONES
+    chan[:, CH_PRESSURE] = chan[:, CH_SLIDE] = np.nan
+    if mpe == MPE_LOWER or mpe == MPE_BOTH:
+        _configure_zone(st, chan, 0, 15.0 if mpe == MPE_LOWER else 7.0)
+    if mpe == MPE_UPPER or mpe == MPE_BOTH:
+        _configure_zone(st, chan, 15, 15.0 if mpe == MPE_UPPER else 7.0)
+    return st, vs, chan
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -125,13 +170,100 @@ def _scale(value, top, lo, hi):
     return lo + (hi - lo) * value / top
 
 
+# --- MPE zones --------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
-def _allocate(vs, note):
-    """The voice of a note: the one that holds (or rang) it, else the oldest free
-    (released, not rubbing), else the oldest."""
+def _zone(st, channel):
+    """The MPE zone of a channel (0-15): 1 lower, 2 upper, 0 none (a conventional channel)."""
+    if st[ST_LOWER] > 0.0 and channel <= st[ST_LOWER]:
+        return 1
+    if st[ST_UPPER] > 0.0 and channel >= 15.0 - st[ST_UPPER]:
+        return 2
+    return 0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _manager(zone):
+    return 0 if zone == 1 else 15
+
+
+@njit(cache=True, error_model="numpy")
+def _configure_zone(st, chan, manager, members):
+    """An MPE Configuration Message on ``manager`` (0: the lower zone, 15: the upper) with
+    ``members`` member channels (0: no zone). A zone that would overlap the other shrinks the
+    other (MPE 1.0, 2.1.1); the zone's bend ranges return to their defaults (48 semitones on
+    the member channels, 2 on the manager)."""
+    members = min(15.0, max(0.0, members))
+    if manager == 0:
+        st[ST_LOWER] = members
+        if st[ST_UPPER] > 0.0 and members + st[ST_UPPER] > 14.0:
+            st[ST_UPPER] = max(0.0, 14.0 - members)
+        first, last = 1, int(members)
+    else:
+        st[ST_UPPER] = members
+        if st[ST_LOWER] > 0.0 and members + st[ST_LOWER] > 14.0:
+            st[ST_LOWER] = max(0.0, 14.0 - members)
+        first, last = 15 - int(members), 14
+    chan[manager, CH_RANGE] = MPE_MANAGER_BEND
+    for c in range(first, last + 1):
+        chan[c, CH_RANGE] = MPE_MEMBER_BEND
+
+
+@njit(cache=True, error_model="numpy")
+def _hears(st, vs, v, channel):
+    """Whether voice ``v`` takes a controller sent on ``channel``: every voice on a conventional
+    channel; on a zone's manager channel, the voices of its zone; on a member channel, its notes."""
+    zone = _zone(st, channel)
+    if zone == 0:
+        return True
+    vc = vs[v, VS_CHANNEL]
+    if vc < 0.0:
+        return False
+    if channel == _manager(zone):
+        return _zone(st, int(vc)) == zone
+    return vc == channel
+
+
+@njit(cache=True, error_model="numpy")
+def _voice_bend(st, vs, chan, v):
+    """The bend (semitones) of voice ``v``: a conventional note, the wheel's; an MPE note, its
+    own channel's plus its zone's manager channel's (MPE 1.0: they add)."""
+    vc = vs[v, VS_CHANNEL]
+    if vc < 0.0:
+        return st[ST_BEND]
+    c = int(vc)
+    zone = _zone(st, c)
+    if zone == 0:
+        return chan[c, CH_BEND]
+    m = _manager(zone)
+    return chan[c, CH_BEND] + (chan[m, CH_BEND] if c != m else 0.0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _pressure_force(cfg, preset_play, p, x):
+    """An MPE note's force at pressure ``x`` (0..1), N: from ``CF_PRESSURE_FLOOR`` times its bowl's
+    playing force (a light touch still sings) to ``CF_PRESSURE_TOP`` times it."""
+    return preset_play[p, 0] * (cfg[CF_PRESSURE_FLOOR] + (cfg[CF_PRESSURE_TOP] - cfg[CF_PRESSURE_FLOOR]) * x)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _slide_speed(cfg, preset_play, p, x):
+    """An MPE note's speed at slide ``x`` (0..1; 64/127 the centre), m/s: its bowl's playing speed
+    at the centre, ``CF_SLIDE_LOW`` and ``CF_SLIDE_HIGH`` times it at the ends."""
+    centre = 64.0 / 127.0
+    if x <= centre:
+        k = cfg[CF_SLIDE_LOW] + (1.0 - cfg[CF_SLIDE_LOW]) * x / centre
+    else:
+        k = 1.0 + (cfg[CF_SLIDE_HIGH] - 1.0) * (x - centre) / (1.0 - centre)
+    return preset_play[p, 1] * k
+
+
+@njit(cache=True, error_model="numpy")
+def _allocate(vs, note, channel):
+    """The voice of a note on ``channel`` (-1: conventional): the one that holds it on that channel
+    or rang it, else the oldest free (released, not rubbing), else the oldest."""
     n_voices = vs.shape[0]
     for v in range(n_voices):
-        if vs[v, VS_NOTE] == note:
+        if vs[v, VS_NOTE] == note and (vs[v, VS_CHANNEL] == channel or vs[v, VS_RELEASED] != 0.0):
             return v
     best = -1
     for v in range(n_voices):
@@ -148,7 +280,7 @@ def _allocate(vs, note):
 
 
 @njit(cache=True, error_model="numpy")
-def _note_on(cfg, st, vs, note_preset, preset_play, note, velocity, out):
+def _note_on(cfg, st, vs, chan, note_preset, preset_play, channel, note, velocity, out):
     mode = cfg[CF_MODE]
     strike = mode == MODE_STRIKE or (mode == MODE_SPLIT and velocity >= cfg[CF_SPLIT_VELOCITY])
     p = note_preset[0 if strike else 1, note]
@@ -157,11 +289,15 @@ def _note_on(cfg, st, vs, note_preset, preset_play, note, velocity, out):
         st[ST_OUT_OF_RANGE] += 1
         st[ST_LAST_OUT_OF_RANGE] = note
         return 0
-    v = _allocate(vs, note)
+    mpe = _zone(st, channel) != 0
+    ch = float(channel) if mpe else -1.0
+    v = _allocate(vs, note, ch)
     st[ST_CLOCK] += 1
     vs[v, VS_AGE] = st[ST_CLOCK]
     vs[v, VS_NOTE] = note
     vs[v, VS_RELEASED] = 0.0
+    vs[v, VS_CHANNEL] = ch
+    vs[v, VS_TOUCHED] = 0.0
     n = 0
     if vs[v, VS_PRESET] != p:
         # a bowl loaded comes with its playing force and speed (as /bowl/<i>/preset does)
@@ -169,8 +305,12 @@ def _note_on(cfg, st, vs, note_preset, preset_play, note, velocity, out):
         n = _emit(out, n, C.CMD_FORCE, v, preset_play[p, 0])
         n = _emit(out, n, C.CMD_SPEED, v, preset_play[p, 1])
         vs[v, VS_PRESET] = p
-    n = _emit(out, n, C.CMD_BEND, v, 2.0 ** (st[ST_BEND] / 12.0))  # the note sounds at the wheel's bend
+    # the note sounds at the wheel's bend (an MPE note: its channel's and its manager's)
+    n = _emit(out, n, C.CMD_BEND, v, 2.0 ** (_voice_bend(st, vs, chan, v) / 12.0))
     angle = st[ST_ANGLE] if st[ST_ANGLE] == st[ST_ANGLE] else cfg[CF_ANGLE_DEG]
+    slide = chan[channel, CH_SLIDE]
+    if mpe and cfg[CF_SLIDE_TO] == SLIDE_ANGLE and slide == slide:
+        angle = -180.0 + 360.0 * slide  # the slide sent before the note places it
     if strike:
         if vs[v, VS_RUBBING] != 0.0:
             n = _emit(out, n, C.CMD_LIFT, v, 0.0)
@@ -183,6 +323,17 @@ def _note_on(cfg, st, vs, note_preset, preset_play, note, velocity, out):
             cfg[CF_RUB_FORCE] if cfg[CF_RUB_FORCE] != 0.0 else preset_play[p, 0])
         speed = st[ST_SPEED] if st[ST_SPEED] == st[ST_SPEED] else (
             cfg[CF_RUB_SPEED] if cfg[CF_RUB_SPEED] != 0.0 else preset_play[p, 1])
+        if mpe:
+            # the first push: the pressure sent before the note if any (MPE sends the note's
+            # expression first), else the note-on velocity on the pressure's scale
+            pressure = chan[channel, CH_PRESSURE]
+            if pressure == pressure and pressure > 0.0:
+                force = _pressure_force(cfg, preset_play, p, pressure)
+                vs[v, VS_TOUCHED] = 1.0
+            else:
+                force = _pressure_force(cfg, preset_play, p, velocity / 127.0)
+            if cfg[CF_SLIDE_TO] == SLIDE_SPEED and slide == slide:
+                speed = _slide_speed(cfg, preset_play, p, slide)
         n = _emit(out, n, C.CMD_FORCE, v, force)
         n = _emit(out, n, C.CMD_SPEED, v, speed)
         n = _emit(out, n, C.CMD_ANGLE, v, math.radians(angle))
@@ -196,32 +347,77 @@ def _note_on(cfg, st, vs, note_preset, preset_play, note, velocity, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _note_off(st, vs, note, out, n):
+def lift_seconds(cfg, release_velocity):
+    """How long a note-off's lift takes, s (0: the instrument's own, ``LIFT_S``): release velocity
+    64 (MIDI's default) and 0 (what keyboards without release sensing send) lift in ``LIFT_S``;
+    127 in ``LIFT_FASTEST_S``, 1 in ``LIFT_SLOWEST_S``, geometrically between."""
+    if cfg[CF_RELEASE] == 0.0 or release_velocity == 0 or release_velocity == 64:
+        return 0.0
+    if release_velocity > 64:
+        return LIFT_S * (LIFT_FASTEST_S / LIFT_S) ** ((release_velocity - 64) / 63.0)
+    return LIFT_S * (LIFT_SLOWEST_S / LIFT_S) ** ((64 - release_velocity) / 63.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _note_off(st, vs, note, channel, lift_s, out, n):
+    """Release ``note`` played on ``channel`` (0-15) by an MPE zone or on a conventional channel (any:
+    a conventional note-off is not matched by channel, and a zone changed while a note was held
+    leaves no note hanging); ``lift_s``: the lift's length (0: the default)."""
     for v in range(vs.shape[0]):
-        if vs[v, VS_NOTE] == note and vs[v, VS_RELEASED] == 0.0:
+        vc = vs[v, VS_CHANNEL]
+        if vs[v, VS_NOTE] == note and vs[v, VS_RELEASED] == 0.0 and (vc < 0.0 or vc == channel):
             vs[v, VS_RELEASED] = 1.0
             if vs[v, VS_RUBBING] != 0.0 and st[ST_SUSTAIN] == 0.0:
-                n = _emit(out, n, C.CMD_LIFT, v, 0.0)
+                n = _emit(out, n, C.CMD_LIFT, v, lift_s)
                 vs[v, VS_RUBBING] = 0.0
     return n
 
 
 @njit(cache=True, error_model="numpy")
-def _rubbing_voices(vs, code, value, out, n):
-    """``code`` with ``value`` for every voice that rubs."""
+def _rubbing_voices(st, vs, channel, code, value, out, n):
+    """``code`` with ``value`` for every voice that rubs and hears ``channel`` (:func:`_hears`)."""
     for v in range(vs.shape[0]):
-        if vs[v, VS_RUBBING] != 0.0:
+        if vs[v, VS_RUBBING] != 0.0 and _hears(st, vs, v, channel):
             n = _emit(out, n, code, v, value)
     return n
 
 
 @njit(cache=True, error_model="numpy")
-def _value14(msb, channel, cc, value):
+def _pressure(cfg, st, vs, chan, preset_play, channel, x, out, n):
+    """Channel pressure ``x`` (0..1) on an MPE zone's channel: the force of each rubbing note that
+    hears it. The zero a controller sends right after a note-on leaves the first push alone; once
+    a note's pressure has risen above 0, it follows (0: the floor, still singing)."""
+    chan[channel, CH_PRESSURE] = x
+    for v in range(vs.shape[0]):
+        if vs[v, VS_RUBBING] == 0.0 or not _hears(st, vs, v, channel):
+            continue
+        if x > 0.0:
+            vs[v, VS_TOUCHED] = 1.0
+        if vs[v, VS_TOUCHED] != 0.0 and vs[v, VS_PRESET] >= 0.0:
+            n = _emit(out, n, C.CMD_FORCE, v, _pressure_force(cfg, preset_play, int(vs[v, VS_PRESET]), x))
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def _slide(cfg, st, vs, chan, preset_play, channel, x, out, n):
+    """The slide ``x`` (0..1) on an MPE zone's channel: the speed of each rubbing note that hears it
+    (or, mapped to the angle, where the next note there lands)."""
+    chan[channel, CH_SLIDE] = x
+    if cfg[CF_SLIDE_TO] != SLIDE_SPEED:
+        return n
+    for v in range(vs.shape[0]):
+        if vs[v, VS_RUBBING] != 0.0 and vs[v, VS_PRESET] >= 0.0 and _hears(st, vs, v, channel):
+            n = _emit(out, n, C.CMD_SPEED, v, _slide_speed(cfg, preset_play, int(vs[v, VS_PRESET]), x))
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def _value14(chan, channel, cc, value):
     """Controller value 0..1: 7-bit, or 14-bit when the LSB (cc + 32) follows."""
     if cc < 32:
-        msb[channel, cc] = value
+        chan[channel, cc] = value
         return value / 127.0
-    return (msb[channel, cc - 32] * 128.0 + value) / 16383.0
+    return (chan[channel, cc - 32] * 128.0 + value) / 16383.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -237,7 +433,32 @@ def _sustain(st, vs, value, out, n):
 
 
 @njit(cache=True, error_model="numpy")
-def _control(cfg, st, vs, msb, channel, cc, value, out):
+def _data_entry(st, chan, channel, cc, value, n):
+    """Data entry (CC 6, 38) for the registered parameter selected on ``channel``: RPN 0, the bend
+    range (semitones, cents); RPN 6 on a zone's manager channel (1 or 16), the MPE Configuration
+    Message (elsewhere ignored)."""
+    chan[channel, cc] = value
+    rpn = chan[channel, RPN_LSB]
+    if rpn == RPN_BEND_RANGE:
+        semitones = chan[channel, DATA_MSB] + chan[channel, DATA_LSB] / 100.0
+        zone = _zone(st, channel)
+        if zone == 0:
+            st[ST_BEND_RANGE] = semitones
+        elif channel == _manager(zone):
+            chan[channel, CH_RANGE] = semitones
+        else:  # sent to a member channel, it sets every member channel of the zone (MPE 1.0, 2.4)
+            for c in range(1, 15):
+                if _zone(st, c) == zone:
+                    chan[c, CH_RANGE] = semitones
+        return n
+    if rpn == RPN_MPE and cc == DATA_MSB and (channel == 0 or channel == 15):
+        st[ST_MCM] += 1
+        _configure_zone(st, chan, channel, value)
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def _control(cfg, st, vs, chan, preset_play, channel, cc, value, out):
     n = 0
     if cc == ALL_SOUND_OFF:
         for v in range(vs.shape[0]):
@@ -247,47 +468,55 @@ def _control(cfg, st, vs, msb, channel, cc, value, out):
     if cc == ALL_NOTES_OFF:
         for note in range(128):  # in note order, as the notes held
             for v in range(vs.shape[0]):
-                if vs[v, VS_NOTE] == note:
-                    n = _note_off(st, vs, note, out, n)
-                    break
+                if vs[v, VS_NOTE] == note and vs[v, VS_RELEASED] == 0.0:
+                    n = _note_off(st, vs, note, vs[v, VS_CHANNEL], 0.0, out, n)
         return n
     if cc == RESET_ALL_CONTROLLERS:  # RP-015: controllers, the wheel to its centre, no RPN selected
         st[ST_FORCE] = st[ST_SPEED] = st[ST_ANGLE] = np.nan
-        for c in range(msb.shape[0]):
-            for k in range(msb.shape[1]):
-                msb[c, k] = 0.0
-            msb[c, RPN_MSB] = msb[c, RPN_LSB] = 127.0
+        for c in range(chan.shape[0]):
+            for k in range(128):
+                chan[c, k] = 0.0
+            chan[c, RPN_MSB] = chan[c, RPN_LSB] = 127.0
+            chan[c, CH_BEND] = 0.0
+            chan[c, CH_PRESSURE] = chan[c, CH_SLIDE] = np.nan
         n = _sustain(st, vs, 0, out, n)
-        return _bend_all(st, vs, 0.0, out, n)
+        return _bend_all(st, vs, chan, 0.0, out, n)
     if cc == RPN_MSB or cc == RPN_LSB:
-        msb[channel, cc] = value
+        chan[channel, cc] = value
         return n
-    if (cc == DATA_MSB or cc == DATA_LSB) and msb[channel, RPN_MSB] == 0.0 and msb[channel, RPN_LSB] == 0.0:
-        msb[channel, cc] = value  # RPN 0: the pitch wheel's range, semitones (MSB) and cents (LSB)
-        st[ST_BEND_RANGE] = msb[channel, DATA_MSB] + msb[channel, DATA_LSB] / 100.0
-        return n
+    if (cc == DATA_MSB or cc == DATA_LSB) and chan[channel, RPN_MSB] == 0.0 and (
+            chan[channel, RPN_LSB] == RPN_BEND_RANGE or chan[channel, RPN_LSB] == RPN_MPE):
+        return _data_entry(st, chan, channel, cc, value, n)
     if cc == cfg[CF_SUSTAIN_CC]:
         return _sustain(st, vs, value, out, n)
+    zone = _zone(st, channel)
+    member = zone != 0 and channel != _manager(zone)
+    if zone != 0 and cc == cfg[CF_SLIDE_CC] and cfg[CF_SLIDE_TO] != SLIDE_OFF:
+        return _slide(cfg, st, vs, chan, preset_play, channel, value / 127.0, out, n)
     if cc == cfg[CF_FORCE_CC] or cc == cfg[CF_FORCE_CC] + 32:
-        x = _value14(msb, channel, cc, value)
-        st[ST_FORCE] = cfg[CF_FORCE_MIN] + x * (cfg[CF_FORCE_MAX] - cfg[CF_FORCE_MIN])
-        return _rubbing_voices(vs, C.CMD_FORCE, st[ST_FORCE], out, n)
+        x = _value14(chan, channel, cc, value)
+        force = cfg[CF_FORCE_MIN] + x * (cfg[CF_FORCE_MAX] - cfg[CF_FORCE_MIN])
+        if not member:
+            st[ST_FORCE] = force  # a member channel's controller is its note's alone
+        return _rubbing_voices(st, vs, channel, C.CMD_FORCE, force, out, n)
     if cc == cfg[CF_SPEED_CC] or cc == cfg[CF_SPEED_CC] + 32:
-        x = _value14(msb, channel, cc, value)
-        st[ST_SPEED] = cfg[CF_SPEED_MIN] + x * (cfg[CF_SPEED_MAX] - cfg[CF_SPEED_MIN])
-        return _rubbing_voices(vs, C.CMD_SPEED, st[ST_SPEED], out, n)
+        x = _value14(chan, channel, cc, value)
+        speed = cfg[CF_SPEED_MIN] + x * (cfg[CF_SPEED_MAX] - cfg[CF_SPEED_MIN])
+        if not member:
+            st[ST_SPEED] = speed
+        return _rubbing_voices(st, vs, channel, C.CMD_SPEED, speed, out, n)
     if cc == cfg[CF_ANGLE_CC]:
         st[ST_ANGLE] = -180.0 + 360.0 * value / 127.0
         return n  # taken by the next note: a pressing puja is not moved
     if cc == cfg[CF_SIDE_CC]:
-        return _rubbing_voices(vs, C.CMD_SIDE, -1.0 if value >= 64 else 1.0, out, n)
+        return _rubbing_voices(st, vs, channel, C.CMD_SIDE, -1.0 if value >= 64 else 1.0, out, n)
     if cc < 32:
-        msb[channel, cc] = value
+        chan[channel, cc] = value
     return n
 
 
 @njit(cache=True, error_model="numpy")
-def map_event(cfg, st, vs, msb, note_preset, preset_play, status, d1, d2, out):
+def map_event(cfg, st, vs, chan, note_preset, preset_play, status, d1, d2, out):
     """The commands of one MIDI message, written into ``out``; returns how many.
 
     Parameters
@@ -312,26 +541,36 @@ def map_event(cfg, st, vs, msb, note_preset, preset_play, status, d1, d2, out):
     if cfg[CF_CHANNEL] != 0.0 and channel != cfg[CF_CHANNEL] - 1:
         st[ST_IGNORED] += 1
         return 0
+    zone = _zone(st, channel)
     if kind == 0x90 and d2 > 0:
-        return _note_on(cfg, st, vs, note_preset, preset_play, d1, d2, out)
+        return _note_on(cfg, st, vs, chan, note_preset, preset_play, channel, d1, d2, out)
     if kind == 0x80 or kind == 0x90:
-        return _note_off(st, vs, d1, out, 0)
+        return _note_off(st, vs, d1, float(channel), lift_seconds(cfg, d2 if kind == 0x80 else 0), out, 0)
     if kind == 0xB0:
-        return _control(cfg, st, vs, msb, channel, d1, d2, out)
+        return _control(cfg, st, vs, chan, preset_play, channel, d1, d2, out)
+    if kind == 0xD0 and zone != 0:  # MPE: pressure is the note's (a manager's, its zone's)
+        return _pressure(cfg, st, vs, chan, preset_play, channel, d1 / 127.0, out, 0)
     if kind == 0xD0 and cfg[CF_AFTERTOUCH] != 0.0:
         force = _scale(d1, 127.0, cfg[CF_FORCE_MIN], cfg[CF_FORCE_MAX])
-        return _rubbing_voices(vs, C.CMD_FORCE, force, out, 0)
+        return _rubbing_voices(st, vs, channel, C.CMD_FORCE, force, out, 0)
     if kind == 0xA0 and cfg[CF_AFTERTOUCH] != 0.0:
         force = _scale(d2, 127.0, cfg[CF_FORCE_MIN], cfg[CF_FORCE_MAX])
         n = 0
         for v in range(vs.shape[0]):
-            if vs[v, VS_NOTE] == d1 and vs[v, VS_RUBBING] != 0.0:
+            if vs[v, VS_NOTE] == d1 and vs[v, VS_RUBBING] != 0.0 and _hears(st, vs, v, channel):
                 n = _emit(out, n, C.CMD_FORCE, v, force)
         return n
-    if kind == 0xE0:  # the pitch wheel: every sounding voice bent (centre 8192, +-ST_BEND_RANGE)
+    if kind == 0xE0:  # the pitch wheel (centre 8192): the conventional wheel bends every sounding voice
         wheel = d2 * 128 + d1 - 8192
-        semitones = st[ST_BEND_RANGE] * (wheel / 8191.0 if wheel > 0 else wheel / 8192.0)
-        return _bend_all(st, vs, semitones, out, 0)
+        x = wheel / 8191.0 if wheel > 0 else wheel / 8192.0
+        if zone == 0:
+            return _bend_all(st, vs, chan, st[ST_BEND_RANGE] * x, out, 0)
+        chan[channel, CH_BEND] = chan[channel, CH_RANGE] * x  # an MPE channel's: the notes that hear it
+        n = 0
+        for v in range(vs.shape[0]):
+            if vs[v, VS_NOTE] >= 0 and _hears(st, vs, v, channel):
+                n = _emit(out, n, C.CMD_BEND, v, 2.0 ** (_voice_bend(st, vs, chan, v) / 12.0))
+        return n
     # program change does nothing in this map (a bowl is chosen by the note): counted as ignored
     st[ST_IGNORED] += 1
     if kind == 0xC0:
@@ -342,13 +581,13 @@ def map_event(cfg, st, vs, msb, note_preset, preset_play, status, d1, d2, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _bend_all(st, vs, semitones, out, n):
-    """The wheel at ``semitones``: every voice that holds or rings a note is bent to it."""
+def _bend_all(st, vs, chan, semitones, out, n):
+    """The conventional wheel at ``semitones``: every voice that holds or rings a note is bent
+    (an MPE note by its own channels' wheels)."""
     st[ST_BEND] = semitones
-    ratio = 2.0 ** (semitones / 12.0)
     for v in range(vs.shape[0]):
         if vs[v, VS_NOTE] >= 0:
-            n = _emit(out, n, C.CMD_BEND, v, ratio)
+            n = _emit(out, n, C.CMD_BEND, v, 2.0 ** (_voice_bend(st, vs, chan, v) / 12.0))
     return n
 
 

@@ -157,7 +157,7 @@ def instrument_at(rate, voices, mapping=None):
     mapper = MidiMapper(proc, mapping)
     block = list(proc.pool.arrays)
     rows = mapper.rows
-    maps = [mapper.cfg, mapper.st, mapper.vs, mapper.msb, mapper.bank.note_preset, mapper.play, *rows, mapper.out]
+    maps = [mapper.cfg, mapper.st, mapper.vs, mapper.chan, mapper.bank.note_preset, mapper.play, *rows, mapper.out]
     return block, maps
 
 

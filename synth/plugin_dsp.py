@@ -51,7 +51,7 @@ PARAM_FORCE, PARAM_SPEED, PARAM_SIDE, PARAM_ANGLE, PARAM_GAIN, PARAM_LISTENER_L,
 
 #: the MIDI map's arrays in the order of the map table: name, dtype, number of dimensions
 MAP_ARRAYS = (
-    ("cfg", np.float64, 1), ("st", np.float64, 1), ("vs", np.float64, 2), ("msb", np.float64, 2),
+    ("cfg", np.float64, 1), ("st", np.float64, 1), ("vs", np.float64, 2), ("chan", np.float64, 2),
     ("note_preset", np.int64, 2), ("preset_play", np.float64, 2), ("p_coefs", np.float64, 4),
     ("p_orders", np.int64, 2), ("p_params", np.float64, 2), ("p_works", np.float64, 3),
     ("p_weights", np.float64, 2), ("out", np.float64, 2),
@@ -114,9 +114,9 @@ def sb_render(table, outp, frames):
 @cfunc(types.int32(types.voidptr, types.voidptr, types.int64, types.int64, types.int64), error_model="numpy")
 def sb_midi(table, mtable, status, d1, d2):
     a = unpack_table(carray(table, (TABLE_LEN,), np.int64))
-    cfg, st, vs, msb, note_preset, play, p_coefs, p_orders, p_params, p_works, p_weights, out = \
+    cfg, st, vs, chan, note_preset, play, p_coefs, p_orders, p_params, p_works, p_weights, out = \
         _map_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
-    count = M.map_event(cfg, st, vs, msb, note_preset, play, status, d1, d2, out)
+    count = M.map_event(cfg, st, vs, chan, note_preset, play, status, d1, d2, out)
     if count > 0:
         M.post_mapped(a, p_coefs, p_orders, p_params, p_works, p_weights, out, count, True)
     return 0
@@ -125,7 +125,7 @@ def sb_midi(table, mtable, status, d1, d2):
 @cfunc(types.int32(types.voidptr, types.voidptr, types.int64, types.float64), error_model="numpy")
 def sb_param(table, mtable, index, value):
     a = unpack_table(carray(table, (TABLE_LEN,), np.int64))
-    cfg, st, vs, msb, note_preset, play, p_coefs, p_orders, p_params, p_works, p_weights, out = \
+    cfg, st, vs, chan, note_preset, play, p_coefs, p_orders, p_params, p_works, p_weights, out = \
         _map_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
     if not (value == value):
         return 0  # a NaN from a host is ignored

@@ -312,6 +312,9 @@ def test_host_parameters_gain_and_side(vst3):
     exact), and the side parameter moves the rub inside, where the bowl does not sing."""
     strike = [(bytes([0x90, 62, 100]), 0.0)]
     rub = [(bytes([0x90, 62, 30]), 0.0)]
+    # pedalboard sets a value to its parameter's step grid (-12.0 becomes -11.984): the defaults are
+    # put back as the raw (normalised) values they had, or every later test would play 0.016 dB louder
+    saved = {name: vst3.parameters[name].raw_value for name in ("gain_db", "side")}
     try:
         loud = vst3(strike, duration=1.0, sample_rate=FS, num_channels=2, reset=True)
         vst3.gain_db = -18.0
@@ -326,8 +329,8 @@ def test_host_parameters_gain_and_side(vst3):
         level = lambda a: np.sqrt(np.mean(a[:, late].astype(np.float64) ** 2))
         assert level(outside) > 0.01 and level(inside) < 0.05 * level(outside), (level(outside), level(inside))
     finally:
-        vst3.gain_db = -12.0
-        vst3.side = False
+        for name, raw in saved.items():
+            vst3.parameters[name].raw_value = raw
 
 
 def test_a_users_bank_is_what_the_plugin_bakes(tmp_path, monkeypatch):
@@ -374,3 +377,27 @@ def test_the_clap_plugin_does_not_allocate_on_its_processing_thread(plugins, tmp
     counts = [int(r.stdout.split()[1]) for r in runs]
     assert float(runs[0].stdout.split()[3]) > 0.01, "it played"
     assert counts == [0, 1], (counts, runs[0].stderr[-500:])
+
+
+@pytest.mark.slow
+def test_mpe_in_the_vst3_sounds_as_render_midi_and_a_reset_forgets_it(tmp_path, vst3):
+    """An MPE performance (the zone set by the controller's MPE Configuration Message, per-note
+    pressure, slide and bend, release velocities) plays in the plugin as in ``render --midi``; the
+    host's reset returns the plugin to the map it was built with (no zones)."""
+    cc = lambda k: k * CC_STEP  # noqa: E731  (JUCE moves controllers, pressure and bends on block starts)
+    events = sorted([
+        # MCM: the lower zone, 15 member channels. CC 101 goes to 127 first: JUCE's VST3 host drops a
+        # controller's first message in a render when its value is 0, once the instance has rendered
+        (cc(0), [0xB0, 101, 127]), (cc(1), [0xB0, 101, 0]), (cc(2), [0xB0, 100, 6]), (cc(3), [0xB0, 6, 15]),
+        (cc(3) + 40, [0x91, 60, 40]), (cc(3) + 60, [0x92, 67, 40]), (cc(3) + 80, [0x93, 64, 110]),
+        (cc(4), [0xD1, 0]), (cc(5), [0xD1, 100]), (cc(6), [0xB2, 74, 120]), (cc(7), [0xE2, 0x00, 0x44]),
+        (cc(8), [0xD1, 30]), (cc(9), [0xE0, 0x7F, 0x5F]),  # the manager's wheel: every note of the zone
+        (cc(10) + 17, [0x81, 60, 127]), (cc(11) + 33, [0x82, 67, 1]), (cc(12), [0xB2, 74, 10]),
+    ], key=lambda e: e[0])
+    seconds = 14.0
+    ref = rendered(tmp_path, events, seconds, name="mpe")
+    out = hosted(vst3, events, seconds)
+    assert np.abs(ref).max() > 0.05
+    assert db_re_peak(out, ref) < -100.0, f"{db_re_peak(out, ref):.1f} dB"
+    plain = [(0, [0x91, 62, 100]), (100, [0x92, 55, 30]), (300, [0x82, 55, 0])]  # channels 2, 3: no zone now
+    assert db_re_peak(hosted(vst3, plain, 0.6), rendered(tmp_path, plain, 0.6, name="plain")) < -100.0

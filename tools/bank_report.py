@@ -176,7 +176,10 @@ def write_report(path, bowls, notes):
     lines += ["", "## The MIDI map: tuning, speaking and headroom per note", "",
               "Struck notes at velocity 127, rubbed at velocity 40 (a light strike starts the rub); the instrument's "
               "default gain (-12 dB). Tuning must be within 3 cents; a rub must reach within 6 dB of its steady "
-              "level within 3 s; peaks must stay at or below -1 dBFS.", "",
+              "level within 3 s; peaks must stay at or below -1 dBFS. Pitch heard: the power-weighted mean frequency "
+              "within +-3 semitones of the target, of the whole strike and of a rub's last 7 s taken as one window "
+              "(a rub's pitch while it is held, window by window from the time it speaks, is in "
+              "[held_tuning.md](held_tuning.md)).", "",
               "| note | bowl | target Hz | strike heard Hz | cents | peak dBFS | rub sings Hz | cents | speaks (s) "
               "| peak dBFS |", "|---|---|---|---|---|---|---|---|---|---|"]
     by_note = {}
