@@ -65,10 +65,16 @@ from .commands import (  # noqa: E402
     G_GAIN_T,
     G_GAP_M,
     G_LIFT_SAMPLES,
+    G_MS_0,
+    G_MS_1,
+    G_PEAK_0,
+    G_PEAK_1,
+    METER_S,
     K_FORCE,
     K_ANGLE,
     K_BEND,
     K_LIFT_A,
+    K_ENERGY,
     K_EASE_LEFT,
     K_FORCE_T,
     K_ON_RIM,
@@ -576,6 +582,7 @@ def render_block(a, out, frames):
     gain = glob[G_GAIN]
     gain_t = glob[G_GAIN_T]
     clip = glob[G_CLIP]
+    peak0 = peak1 = sq0 = sq1 = 0.0
     for j in range(frames):
         gain += a_g * (gain_t - gain)
         gain = gain_t if abs(gain_t - gain) < SNAP else gain
@@ -591,4 +598,20 @@ def render_block(a, out, frames):
                 x = -clip
                 stats[S_CLIPPED] += 1
             out[j, c] = x
+            if c == 0:
+                peak0 = max(peak0, abs(x))
+                sq0 += x * x
+            elif c == 1:
+                peak1 = max(peak1, abs(x))
+                sq1 += x * x
     glob[G_GAIN] = gain
+    # the meters (read by a panel; nothing here waits for it): the peak falls and the mean square is
+    # smoothed with METER_S; the sample rate is the default lift's samples over its length
+    decay = math.exp(-frames * LIFT_S / (METER_S * glob[G_LIFT_SAMPLES]))
+    glob[G_PEAK_0] = max(peak0, glob[G_PEAK_0] * decay)
+    glob[G_PEAK_1] = max(peak1, glob[G_PEAK_1] * decay)
+    glob[G_MS_0] = glob[G_MS_0] * decay + (1.0 - decay) * sq0 / frames
+    glob[G_MS_1] = glob[G_MS_1] * decay + (1.0 - decay) * sq1 / frames
+    n = a.orders.shape[1]
+    for v in range(n_voices):
+        ctrl[v, K_ENERGY] = modal_energy(states[v], a.coefs[v], n)

@@ -233,6 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --seconds: after it the sticks lift and the bowls ring S seconds (auto: 3), then "
                         "fade out")
     p.add_argument("--quiet", action="store_true", help="do not print xruns and CPU load every second")
+    p.add_argument("--ui", metavar="[HOST:]PORT", nargs="?", const="127.0.0.1:0", default=None,
+                   help="serve a control panel to a browser (default 127.0.0.1 and a free port; it prints the URL; "
+                        "another address than loopback needs the token the URL carries)")
 
     mp = sub.add_parser("map", help="where a bowl sings: a map over force and speed",
                         description="The playability map of a bowl over a grid of force and speed (log-spaced): "
@@ -640,7 +643,7 @@ def _play(args, parser) -> int:
     pool = proc.pool
     pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T]  # start at the gain, no ramp
     pool.render(0)  # compile and warm the block with the exact types the callback uses
-    osc = midi = None
+    osc = midi = panel = None
     try:
         stream = RealtimeStream(pool, args.device, args.blocksize, latency)
         if args.osc_port is not None:
@@ -655,6 +658,14 @@ def _play(args, parser) -> int:
             midi = MidiInput(proc, mapping, port=args.midi_port, virtual=args.midi_virtual, api=args.midi_api).start()
             print(f"MIDI in: {midi.port_name}")
         stream.start()
+        if args.ui is not None:
+            from singingbowl.synth.panel import Panel, PanelUnavailable, parse_listen
+
+            try:
+                panel = Panel(proc, stream, *parse_listen(args.ui)).start()
+            except (PanelUnavailable, ValueError) as exc:
+                raise OSError(str(exc)) from None
+            print(f"panel: {panel.url}", flush=True)
         if midi is not None:
             from singingbowl.synth.jack import ONE_LIBJACK_FIX, libjack_copies
 
@@ -666,6 +677,8 @@ def _play(args, parser) -> int:
         print(f"singingbowl: {exc}", file=sys.stderr)
         if osc:
             osc.stop()
+        if panel:
+            panel.stop()
         return 2
     block_ms = 1e3 * args.blocksize / args.sample_rate
     print(f"playing: {args.voices} voices, {args.sample_rate} Hz, blocks of {args.blocksize} frames "
@@ -688,6 +701,8 @@ def _play(args, parser) -> int:
                 extra = f"  {osc.summary()}" if osc else ""
                 if midi:
                     extra += f"  {midi.summary()}"
+                if panel:
+                    extra += f"  {panel.summary()}"
                 print(f"t={time.monotonic() - t0:6.1f} s  xruns {stream.xruns}  cpu {100 * stream.cpu_load():5.1f} %"
                       f"  resets {int(pool.stats[C.S_RESETS])}  clipped {clipped}{extra}", flush=True)
         if args.seconds is not None and not stopping:
@@ -698,12 +713,16 @@ def _play(args, parser) -> int:
             osc.stop()
         if midi:
             midi.stop()
+        if panel:
+            panel.stop()
     summary = [f"xruns {stream.xruns}", f"voices reset {int(pool.stats[C.S_RESETS])}",
                f"clipped samples {int(pool.stats[C.S_CLIPPED])}"]
     if osc:
         summary.append(osc.summary())
     if midi:
         summary.append(midi.summary())
+    if panel:
+        summary.append(panel.summary())
     print(f"stopped after {time.monotonic() - t0:.1f} s: {', '.join(summary)}")
     return 0
 

@@ -41,8 +41,9 @@ RING_SIZE = 4096  # commands; a producer that finds it full drops and counts
     K_EASE_LEFT,  # samples left of the slow ease-on of the force after a press on a ringing bowl
     K_BEND,  # the ratio the voice's modal frequencies are bent by from its preset's (1: none)
     K_LIFT_A,  # one-pole coefficient of the force's ease-off in this lift (0: the instrument's, G_A_EASE)
-) = range(17)
-N_CTRL = 17
+    K_ENERGY,  # the voice's modal energy at the end of the last block, J (for a panel's meters)
+) = range(18)
+N_CTRL = 18
 
 PHASE_PLAY = 0.0
 PHASE_LIFTING = 1.0  # force easing off before the puja leaves the rim
@@ -60,8 +61,13 @@ PHASE_FADING = 2.0  # voice fading out before a preset load or a panic reset
     G_GAP_M,  # how far a lifted puja is held from the rim, m
     G_CLIP,  # output limit (absolute value)
     G_A_EASE,  # one-pole coefficient of the force's ease-on after a press on a ringing bowl
-) = range(10)
-N_GLOB = 10
+    G_PEAK_0,  # output meters of channels 0 and 1, written by the block for a panel to read: peak
+    G_PEAK_1,  # (|sample|, falling with METER_S), and mean square (smoothed over METER_S)
+    G_MS_0,
+    G_MS_1,
+) = range(14)
+N_GLOB = 14
+METER_S = 0.3  # time constant of the output meters' fall and smoothing, s
 
 # --- statistics: stats[index] (int64) ----------------------------------------
 (

@@ -1,0 +1,39 @@
+"""Build hook: compile the kernels into the wheel (pyproject.toml holds everything else).
+
+``pip install .`` builds a wheel; after the sources are copied into the build tree, the kernels are
+compiled there (``python -m singingbowl.precompile``, about 50 s on 2 cores), so that Numba's cache files
+sit beside the sources they were compiled from and are installed with them: the first ``render``,
+``play``, score, MIDI file or map then starts within a few seconds instead of compiling for 10-50 s.
+Numba loads them only where the source content, its version and the CPU match (else it compiles, as
+without them). ``SINGINGBOWL_NO_PRECOMPILE=1`` skips it; an editable install compiles on first use.
+"""
+
+import os
+import subprocess
+import sys
+
+from setuptools import setup
+from setuptools.command.build_py import build_py
+
+
+class BuildPyPrecompiled(build_py):
+    def run(self):
+        super().run()
+        if getattr(self, "editable_mode", False) or os.environ.get("SINGINGBOWL_NO_PRECOMPILE"):
+            return
+        build_lib = os.path.abspath(self.build_lib)
+        for folder, _, files in os.walk(build_lib):  # a build folder reused: no cache of older sources
+            for name in files:
+                if name.endswith((".nbi", ".nbc")):
+                    os.unlink(os.path.join(folder, name))
+        env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+        # the build tree first; the rest of the path is where the build's own requirements are
+        env["PYTHONPATH"] = os.pathsep.join([build_lib] + [p for p in [os.environ.get("PYTHONPATH")] if p])
+        print("singingbowl: compiling the kernels for this machine (about a minute, once)", flush=True)
+        done = subprocess.run([sys.executable, "-m", "singingbowl.precompile"], env=env, cwd=build_lib)
+        if done.returncode != 0:
+            print("singingbowl: the kernels were not compiled ahead (the first run of each command will)",
+                  flush=True)
+
+
+setup(cmdclass={"build_py": BuildPyPrecompiled})

@@ -1,0 +1,137 @@
+"""Compile every cached kernel ahead of time, so that a command's first run does not.
+
+Usage: python -m singingbowl.precompile [--part render|block|midi ...] [--jobs N]
+
+``pip install .`` runs this while it builds the wheel (``setup.py``'s ``build_py``), on the files it is
+about to install: Numba writes each compiled function beside its source (``__pycache__``, the in-tree
+cache) and the wheel carries those files. A cached function is valid where it is loaded when four things
+match, and Numba checks all four: the source's *content* (a SHA-256 of the file: a moved install loads,
+an edited or upgraded one recompiles), Numba's version, the CPU's name and features (a wheel built on one
+machine and installed on another recompiles there) and the function's signature; the cache guard
+(:mod:`singingbowl.cache_guard`) adds the files a function inlines or reads constants from, whose stamps
+are written here too. Nothing here is required: where it did not run, the first use compiles, as before.
+
+The work is what the commands run, on tiny inputs: the scalar engine (``render``, maps in the time
+domain, ``simulate``) and the instrument (its block, the voices side by side, the MIDI map, the real-time
+callback: ``play``, scores, MIDI files). The parts compile in two processes (``--jobs``); the MIDI map waits for the block.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+
+
+def compile_render() -> None:
+    """The scalar engine as ``render``, ``simulate`` and the maps use it (rubs, strikes, diagnostics)."""
+    import numpy as np
+
+    import singingbowl as sb
+    from singingbowl.regimes import map_sample_rate  # noqa: F401  (imported by the maps)
+
+    for diagnostics in (False, True):
+        sb.simulate("inacio-bowl2", "soft", force=8.0, speed=0.4, duration=0.002, sample_rate=48000.0,
+                    diagnostics=diagnostics)
+    sb.simulate("inacio-bowl2", "rigid", force=0.0, speed=0.0, strike=1.0, duration=0.002, sample_rate=48000.0,
+                diagnostics=False)
+    sb.simulate("inacio-bowl2", "soft", force=np.full(96, 3.0), speed=np.full(96, 0.3), duration=0.002,
+                sample_rate=48000.0, diagnostics=False)
+    from singingbowl.maps import playability_map
+
+    playability_map("inacio-bowl2", "soft", "external", [3.0], [0.3], workers=1, time_domain=True, seconds=4.0)
+
+
+def compile_block() -> None:
+    """The instrument's block (commands, voices side by side, the scalar kernel for the rest) and the
+    real-time callback that calls it."""
+    from singingbowl.synth.processor import Processor
+
+    for live in (False, True):
+        p = Processor(voices=2)
+        p.prepare(48000.0, 256, live=live)  # compiles (or loads) the block
+        p.render_messages([(0, p.send, ("/bowl/0/strike", 1.0)), (10, p.send, ("/bowl/1/press", ))], 64)
+        p.get_state()
+    _done("block")
+    from singingbowl.synth import stream  # noqa: F401  (the callback: a cached cfunc, compiled on import)
+
+
+def compile_midi() -> None:
+    """The compiled MIDI map (for ``render --midi``, ``play``): the map itself at once, what posts its
+    commands once the block (whose command code it calls) is cached by the other process."""
+    import numpy as np
+
+    from singingbowl.synth import midimap as M
+
+    st, vs, chan = M.new_state(2)
+    out = np.zeros((M.out_rows(2), 3))
+    M.map_event(np.zeros(M.N_CFG), st, vs, chan, np.zeros((2, 128), dtype=np.int64), np.zeros((1, 2)), 0x90, 60, 100,
+                out)
+    _wait("block")
+    from singingbowl.synth.midi import MidiMapper
+    from singingbowl.synth.processor import Processor
+
+    for live in (False, True):
+        p = Processor(voices=2)
+        p.prepare(48000.0, 256, live=live)
+        mapper = MidiMapper(p, live=live)
+        ring = [(0, mapper.feed, (0x90, 69, 100)), (10, mapper.feed, (0x90, 60, 30)),
+                (20, mapper.feed, (0xB0, 1, 64)), (30, mapper.feed, (0xE0, 0, 80)), (40, mapper.feed, (0x80, 60, 0))]
+        p.render_messages(ring, 64)
+
+
+def _done(name):
+    marker = os.environ.get("SINGINGBOWL_PRECOMPILE_MARKS")
+    if marker:
+        open(os.path.join(marker, name), "w").close()
+
+
+def _wait(name, timeout_s=900.0):
+    """Wait for a part run in another process (its cache files written), so that this one loads them."""
+    marker = os.environ.get("SINGINGBOWL_PRECOMPILE_MARKS")
+    if not marker:
+        return
+    end = time.monotonic() + timeout_s
+    while not os.path.exists(os.path.join(marker, name)) and time.monotonic() < end:
+        time.sleep(0.2)
+
+
+#: the parts, and which run one after the other in each of two processes (the MIDI map waits for the block:
+#: compiled beside it, it would compile the block's command code a second time)
+PARTS = {"render": compile_render, "block": compile_block, "midi": compile_midi}
+JOBS = (("block",), ("render", "midi"))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--part", choices=list(PARTS), action="append", help="compile this part here (repeatable; "
+                                                                           "default: every part, in parallel)")
+    ap.add_argument("--jobs", type=int, default=2, help="parallel processes for --part all (default 2)")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    if args.part:
+        for name in args.part:
+            t = time.perf_counter()
+            PARTS[name]()
+            print(f"singingbowl: compiled the {name} kernels in {time.perf_counter() - t:.1f} s", flush=True)
+        return 0
+    if args.jobs <= 1:
+        for part in PARTS.values():
+            part()
+    else:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as marks:
+            env = dict(os.environ, SINGINGBOWL_PRECOMPILE_MARKS=marks)
+            procs = [subprocess.Popen([sys.executable, "-m", "singingbowl.precompile",
+                                       *[a for name in job for a in ("--part", name)]], env=env) for job in JOBS]
+            if any(p.wait() != 0 for p in procs):
+                return 1
+    print(f"singingbowl: compiled every kernel in {time.perf_counter() - t0:.1f} s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
