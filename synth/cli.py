@@ -640,6 +640,9 @@ def _play(args, parser) -> int:
     except PresetError as exc:
         print(f"singingbowl: error: {exc}", file=sys.stderr)
         return 2
+    session = _nsm_session(proc, args)
+    if session == 2:
+        return 2
     pool = proc.pool
     pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T]  # start at the gain, no ramp
     pool.render(0)  # compile and warm the block with the exact types the callback uses
@@ -654,7 +657,7 @@ def _play(args, parser) -> int:
         if args.midi_port or args.midi_virtual:
             from singingbowl.synth.midi import MidiInput
 
-            mapping = _midi_map(args)
+            mapping = session.mapping if session and session.mapping else _midi_map(args)
             midi = MidiInput(proc, mapping, port=args.midi_port, virtual=args.midi_virtual, api=args.midi_api).start()
             print(f"MIDI in: {midi.port_name}")
         stream.start()
@@ -715,6 +718,8 @@ def _play(args, parser) -> int:
             midi.stop()
         if panel:
             panel.stop()
+        if session:
+            session.client.stop()
     summary = [f"xruns {stream.xruns}", f"voices reset {int(pool.stats[C.S_RESETS])}",
                f"clipped samples {int(pool.stats[C.S_CLIPPED])}"]
     if osc:
@@ -725,6 +730,47 @@ def _play(args, parser) -> int:
         summary.append(panel.summary())
     print(f"stopped after {time.monotonic() - t0:.1f} s: {', '.join(summary)}")
     return 0
+
+
+class _Session:
+    """``play`` under a session manager: its client, and the MIDI map the session holds."""
+
+    def __init__(self):
+        self.client = None
+        self.mapping = None
+
+
+def _nsm_session(proc, args):
+    """Under NSM (``NSM_URL`` set): announce, wait for the session to open, take its client id as the
+    JACK client name and restore its state. None without NSM; 2 after a one-line error."""
+    import os
+
+    url = os.environ.get("NSM_URL")
+    if not url:
+        return None
+    from singingbowl.synth.jack import set_portaudio_client_name
+    from singingbowl.synth.nsm import NsmClient, NsmError, read_state, write_state
+
+    session = _Session()
+
+    def load(folder):
+        state, mapping = read_state(folder)
+        if state is not None:
+            proc.set_state(state)
+            session.mapping = mapping
+
+    def save(folder):
+        write_state(folder, proc, session.mapping or _midi_map(args))
+
+    try:
+        session.client = NsmClient(url, save, load).start()
+    except (NsmError, OSError) as exc:
+        print(f"singingbowl: {exc}", file=sys.stderr)
+        return 2
+    named = set_portaudio_client_name(session.client.client_id)
+    print(f"NSM: session client {session.client.client_id} ({session.client.path})"
+          + ("" if named else "; PortAudio keeps its own JACK client name"), flush=True)
+    return session
 
 
 def _ring_out(proc, tail_s) -> None:

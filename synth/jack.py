@@ -143,3 +143,30 @@ class PrivateServer:
 
     def __exit__(self, *exc):
         self.stop()
+
+
+_CLIENT_NAME = None  # PortAudio keeps the pointer: the buffer lives as long as the process
+
+
+def set_portaudio_client_name(name: str) -> bool:
+    """Name the JACK client PortAudio opens (``PaJack_SetClientName``; a session manager's client id).
+    PortAudio reads it when it initialises, so this must come before sounddevice is imported; returns
+    False where PortAudio has no JACK host API or was already initialised."""
+    global _CLIENT_NAME
+    import ctypes
+    import ctypes.util
+    import sys
+
+    if "sounddevice" in sys.modules:
+        return False
+    path = ctypes.util.find_library("portaudio")
+    if path is None:
+        return False
+    try:
+        lib = ctypes.CDLL(path)
+        setter = lib.PaJack_SetClientName
+    except (OSError, AttributeError):
+        return False
+    setter.argtypes = [ctypes.c_char_p]
+    _CLIENT_NAME = ctypes.create_string_buffer(name.encode()[:63])
+    return setter(_CLIENT_NAME) == 0
