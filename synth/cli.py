@@ -929,11 +929,11 @@ def _plugin(args, parser) -> int:
     return 0
 
 
-def _compile_notice(instrument: bool) -> None:
+def _compile_notice(instrument: bool, midi: bool = False) -> None:
     """Say on stderr what compiled code a command needs that is not cached yet (a first run), and
     about how long it takes: the physics kernel, and for the instrument (scores, MIDI files, play)
-    its block and the voices side by side. The cache files are where Numba keeps them (next to the
-    sources, or under ``NUMBA_CACHE_DIR`` when it is set)."""
+    its block and the voices side by side, and the MIDI map. The cache files are where Numba keeps them (next
+    to the sources, where ``pip install .`` puts them compiled, or under ``NUMBA_CACHE_DIR`` when it is set)."""
     from singingbowl.kernel import advance_bowl
 
     # measured on a 2-core machine: the kernel 7 s; the instrument's block and its voices side by side 30 s more
@@ -943,6 +943,10 @@ def _compile_notice(instrument: bool) -> None:
         from singingbowl.synth.block import render_block
 
         parts += [("the voices side by side", advance_lanes, 6), ("the instrument's block", render_block, 24)]
+    if midi:
+        from singingbowl.synth.midimap import map_event
+
+        parts += [("the MIDI map", map_event, 11)]
     missing = [(name, seconds) for name, dispatcher, seconds in parts if not _cached(dispatcher)]
     if missing:
         what = ", ".join(name for name, _ in missing)
@@ -975,7 +979,8 @@ def _main(args, parser) -> int:
         # SIGTERM as Ctrl-C: the render stops and leaves no partial file
         signal.signal(signal.SIGTERM, lambda *a: (_ for _ in ()).throw(KeyboardInterrupt()))
     if args.command in ("render", "play"):
-        _compile_notice(args.command == "play" or bool(args.score or args.midi))
+        _compile_notice(args.command == "play" or bool(args.score or args.midi),
+                        args.command == "play" or bool(getattr(args, "midi", None)))
     if args.command == "render":
         return _render(args, parser)
     if args.command == "play":

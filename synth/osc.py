@@ -171,6 +171,16 @@ class OscControl:
         log.info("OSC listening on %s:%d", self.host, self.port)
         return self
 
+    def drain(self) -> int:
+        """Apply, in this thread, every message waiting for the control worker (for a host that runs no
+        worker, and for tests); returns how many were applied."""
+        applied = 0
+        while not self._queue.empty():
+            item = self._queue.get_nowait()
+            if item is not None and self.handle(*item):
+                applied += 1
+        return applied
+
     def wait_idle(self, timeout=5.0) -> bool:
         """Wait until every queued message has been handled (for tests and hosts)."""
         deadline = time.monotonic() + timeout

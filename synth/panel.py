@@ -182,6 +182,7 @@ class Panel:
                 "speed": float(ctrl[v, C.K_SPEED]), "speed_target": float(ctrl[v, C.K_SPEED_T]),
                 "side": "internal" if ctrl[v, C.K_SIDE_T] < 0 else "external",
                 "energy_db": 10 * math.log10(energy) if energy > 0 else -200.0,
+                "contact_angle_deg": math.degrees(float(ctrl[v, C.K_ANGLE])),
                 "angle_deg": angle, "pattern_deg": pattern,
                 "bowl": getattr(bowl, "name", ""), "puja": getattr(puja, "name", ""),
             })
@@ -192,7 +193,8 @@ class Panel:
             meters.append({"peak_db": 20 * math.log10(peak) if peak > 0 else -200.0,
                            "rms_db": 10 * math.log10(ms) if ms > 0 else -200.0})
         stream = self.stream
-        return {"type": "state", "voices": voices, "meters": meters,
+        listeners = [math.degrees(float(x)) for x in pool.arrays.azimuths[:2]]
+        return {"type": "state", "voices": voices, "meters": meters, "listeners_deg": listeners,
                 "gain_db": 20 * math.log10(max(float(glob[C.G_GAIN_T]), 1e-10)),
                 "clipped": int(pool.stats[C.S_CLIPPED]), "resets": int(pool.stats[C.S_RESETS]),
                 "xruns": int(stream.xruns) if stream is not None else 0,

@@ -62,7 +62,9 @@ def test_engine_run_rejects_wrong_shapes_with_a_clear_error(what):
         e.orders = e.orders.astype(np.float64)
     with pytest.raises(ArrayContractError) as info:
         e.run(force, speed, out, diag)
-    assert any(name in str(info.value) for name in ("speed", "out", "diag", "orders"))
+    named = {"speed shorter than force": "speed", "out too short": "out", "diag too short": "diag",
+             "out with wrong channels": "out", "force as float32": "out", "orders as float": "orders"}[what]
+    assert named in str(info.value), str(info.value)
     # and the process is alive and the engine still works
     e.orders = np.asarray(e.bowl.orders, dtype=np.int64)
     o, _ = e.run(np.full(n, 3.0), np.full(n, 0.3), None, np.empty((N_DIAG, 0)))

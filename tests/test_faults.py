@@ -7,26 +7,31 @@ import singingbowl as sb
 
 from helpers import damped, run_engine
 
+from singingbowl.layout import D_CONTACT, D_DELTA, state_layout
+
 HARD = sb.Puja("very-hard", 0.02, 1e9, 50.0, 0.4, 0.2, 0.1)
 
 
 def test_implicit_step_holds_a_very_stiff_puja_at_one_substep(bowl2):
     """sqrt(K_c/m) h = 4.6 at 48 kHz: far beyond an explicit step's limit of 2."""
     _, _, diag = run_engine(damped(bowl2), HARD, 0.3, speed=0.0, substeps=1, scheme="implicit")
-    assert diag[14, -1] == pytest.approx(3.0 / 1e9, rel=1e-3)
-    assert np.all(diag[16, -4800:] == 1.0)
+    assert diag[D_DELTA, -1] == pytest.approx(3.0 / 1e9, rel=1e-3)  # the penetration that holds 3 N
+    assert np.all(diag[D_CONTACT, -4800:] == 1.0)
 
 
 def test_explicit_step_chatters_on_the_same_puja(bowl2):
     _, _, diag = run_engine(damped(bowl2), HARD, 0.3, speed=0.0, substeps=1, scheme="explicit")
-    settled = abs(diag[14, -1] / (3.0 / 1e9) - 1) < 1e-2 and np.all(diag[16, -4800:] == 1.0)
-    assert not settled
+    delta, contact = diag[D_DELTA, -4800:], diag[D_CONTACT, -4800:]
+    assert np.all(np.isfinite(delta)) and np.all(np.isfinite(contact)), "it chatters; nothing is NaN"
+    lost = np.mean(contact < 1.0)
+    off = abs(delta[-1] / (3.0 / 1e9) - 1)
+    assert lost > 0.01 or off > 1e-2, f"the explicit step settled (contact lost {lost:.0%}, penetration off {off:.1%})"
 
 
 def test_non_finite_state_is_detected_muted_and_reset(bowl2):
     engine = sb.BowlEngine(bowl2, sb.load_puja("soft"), 48000.0)
     engine.run(np.full(480, 3.0), np.full(480, 0.3))
-    engine.state[3] = np.nan
+    engine.state[state_layout(bowl2.n_modes).qb] = np.nan  # q_B of the (2,0) pair
     out, diag = engine.run(np.full(480, 3.0), np.full(480, 0.3))
     assert engine.status != 0
     assert np.all(np.isfinite(out)) and np.all(out == 0)

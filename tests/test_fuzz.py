@@ -103,8 +103,7 @@ def test_osc_datagrams(instrument, data):
             except OscParseError:
                 pass
             osc.handle_datagram(d)  # never raises
-        while not osc._queue.empty():
-            osc.handle(*osc._queue.get())  # never raises
+        osc.drain()  # never raises
         assert osc.rejected["internal_error"] == 0
     finally:
         osc.sock.close()
@@ -118,9 +117,18 @@ def test_control_messages(instrument, address, args):
         actions = parse(address, args, instrument.n_voices)
     except ControlError:
         return
+    from dataclasses import fields
+
+    from singingbowl.synth.control import Command, LoadPreset, SetListener
+
     for action in actions:
-        value = getattr(action, "value", 0.0)
-        assert math.isfinite(value)
+        assert isinstance(action, (Command, LoadPreset, SetListener)), action
+        numbers = [getattr(action, f.name) for f in fields(action)]
+        numbers = [x for v in numbers for x in (v if isinstance(v, tuple) else (v,))
+                   if isinstance(x, (int, float)) and not isinstance(x, bool)]
+        assert numbers and all(math.isfinite(x) for x in numbers), action  # every action carries a voice or value
+        if isinstance(action, Command):
+            assert -1 <= action.voice < instrument.n_voices
     try:
         instrument.send(address, *args)
     except sb.PresetError:

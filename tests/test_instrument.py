@@ -156,6 +156,14 @@ def test_parameter_table_is_complete():
         if p.taper in ("linear", "log"):
             assert p.minimum <= p.default <= p.maximum
             assert p.from_normalized(p.to_normalized(p.default)) == pytest.approx(p.default)
+    # no parameter of the table has a log taper today: the taper itself, on one that would
+    from singingbowl.params import ParamInfo
+
+    hz = ParamInfo("cutoff", "Cutoff", "Hz", 20.0, 20000.0, 1000.0, "log")
+    assert hz.from_normalized(0.0) == 20.0 and hz.from_normalized(1.0) == pytest.approx(20000.0)
+    assert hz.from_normalized(0.5) == pytest.approx((20.0 * 20000.0) ** 0.5), "geometric, not arithmetic"
+    assert hz.to_normalized(2000.0) == pytest.approx(2 / 3) and hz.from_normalized(hz.to_normalized(1000.0)) == \
+        pytest.approx(1000.0)
 
 
 def test_eight_voices_with_their_own_presets_sing_together():

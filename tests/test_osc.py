@@ -48,8 +48,7 @@ def server():
 
 def drain(p, osc):
     """Apply what the receiver queued (the control worker's job), as the worker would."""
-    while not osc._queue.empty():
-        osc.handle(*osc._queue.get())
+    osc.drain()
     p.pool.render(0)
 
 

@@ -1,7 +1,7 @@
 """The seed paper's result: rubbed outside the bowl sings, inside it does not.
 
 The paper's case: Bowl 2, 7 mode pairs, 20 g puja, F_N = 3 N, v_T = 0.3 m/s.
-These tests run the live setting (implicit, 2 sub-steps at 48 kHz); the
+These tests run the live setting (implicit, one sub-step a sample at 48 kHz: DEFAULT_SUBSTEPS); the
 comparison with the paper's reference step (explicit, dt = 1e-6 s) shows that
 it is the same behaviour, not just the same verdict.
 """

@@ -112,6 +112,7 @@ function build(h) {
 
 function select(v) {
   voice = v;
+  last = last && { ...last, voices: last.voices.map((x, k) => (k === v ? { ...x, bowl: null } : x)) };
   $("voice-number").textContent = v;
   document.querySelectorAll(".voice-row").forEach((r, k) => r.classList.toggle("selected", k === v));
   map = null;
@@ -146,6 +147,8 @@ function show(s) {
     c.output.textContent = fmt(c.info, value);
   };
   set("force", vs.force_target); set("speed", vs.speed_target); set("gain", s.gain_db);
+  set("contact_angle", vs.contact_angle_deg);
+  if (s.listeners_deg.length >= 2) { set("listener_left", s.listeners_deg[0]); set("listener_right", s.listeners_deg[1]); }
   if (sliders.side && sliders.side.select && document.activeElement !== sliders.side.select)
     sliders.side.select.value = vs.side;
   s.meters.forEach((m, c) => {
@@ -158,7 +161,10 @@ function show(s) {
   });
   drawBowl(vs);
   drawMap(vs);
-  if (changedBowl) requestMap(vs);
+  if (changedBowl) {
+    if ([...$("bowl").options].some((o) => o.value === vs.bowl)) $("bowl").value = vs.bowl;
+    requestMap(vs);
+  }
 }
 
 function drawBowl(vs) {
