@@ -55,7 +55,9 @@ def compile_block() -> None:
         p.render_messages([(0, p.send, ("/bowl/0/strike", 1.0)), (10, p.send, ("/bowl/1/press", ))], 64)
         p.get_state()
     _done("block")
-    from singingbowl.synth import stream  # noqa: F401  (the callback: a cached cfunc, compiled on import)
+    from singingbowl.synth import stream  # the callback: a cached cfunc, compiled on import
+
+    stream.address_table(p.pool)  # the check of the callback's table (play, at every start)
 
 
 def compile_midi() -> None:

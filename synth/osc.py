@@ -39,6 +39,24 @@ log = logging.getLogger("singingbowl.osc")
 QUEUE_LIMIT = 65536  # messages waiting for the control worker; more are dropped and counted
 
 
+def apply_message(processor, address, args, reject) -> bool:
+    """Validate and apply one control message (OSC's, the panel's) through ``processor.send``; what is
+    refused goes to ``reject(reason, text)`` (reasons: ``bad_preset``, ``bad_message``, ``internal_error``)
+    and never raises. Returns whether it was applied."""
+    try:
+        processor.send(address, *args)
+    except PresetError as exc:
+        reject("bad_preset", f"{address} {list(args)!r} ignored: {exc}")
+        return False
+    except (ControlError, ValueError, TypeError) as exc:
+        reject("bad_message", f"{address} {list(args)!r} ignored: {exc}")
+        return False
+    except Exception as exc:  # noqa: BLE001 - never let a message stop the thread that applies it
+        reject("internal_error", f"{address} ignored after an unexpected error: {exc!r}")
+        return False
+    return True
+
+
 class OscControl:
     """An OSC server that controls a :class:`singingbowl.synth.processor.Processor`.
 
@@ -108,19 +126,10 @@ class OscControl:
     def handle(self, address, args) -> bool:
         """Validate and apply one message (the control worker's work); returns whether it was applied."""
         self.received += 1
-        try:
-            self.processor.send(address, *args)
-        except PresetError as exc:
-            self._reject("bad_preset", f"{address} {list(args)!r} ignored: {exc}")
-            return False
-        except (ControlError, ValueError, TypeError) as exc:
-            self._reject("bad_message", f"{address} {list(args)!r} ignored: {exc}")
-            return False
-        except Exception as exc:  # noqa: BLE001 - never let a message stop the worker
-            self._reject("internal_error", f"{address} ignored after an unexpected error: {exc!r}")
-            return False
-        self.applied += 1
-        return True
+        if apply_message(self.processor, address, args, self._reject):
+            self.applied += 1
+            return True
+        return False
 
     def summary(self) -> str:
         """The counts a performer reads: applied, refused (messages and whole datagrams), superseded, dropped."""

@@ -218,24 +218,13 @@ class Panel:
         self._log.warning(reason, text)
 
     def handle(self, address, args) -> bool:
-        """Apply one message as OSC does (the same validation); returns whether it was applied."""
-        from singingbowl.presets import PresetError
+        """Apply one message as OSC does (the same validation and counting); returns whether it was applied."""
+        from .osc import apply_message
 
-        from .control import ControlError
-
-        try:
-            self.processor.send(address, *args)
-        except PresetError as exc:
-            self._reject("bad_preset", f"{address} {args!r} ignored: {exc}")
-            return False
-        except (ControlError, ValueError, TypeError) as exc:
-            self._reject("bad_message", f"{address} {args!r} ignored: {exc}")
-            return False
-        except Exception as exc:  # noqa: BLE001 - never let a message stop the panel
-            self._reject("internal_error", f"{address} ignored after an unexpected error: {exc!r}")
-            return False
-        self.applied += 1
-        return True
+        if apply_message(self.processor, address, args, self._reject):
+            self.applied += 1
+            return True
+        return False
 
     # -- the server ---------------------------------------------------------------
     @property

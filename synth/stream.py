@@ -160,7 +160,7 @@ def unpack_table(t):
     )
 
 
-@njit
+@njit(cache=True)  # cached: compiled at every start it cost play 2-3 s
 def _unpack_for_check(t):
     return unpack_table(t)
 

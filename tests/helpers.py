@@ -37,3 +37,16 @@ def modal_block(engine_or_state, key, n=None):
     n = engine_or_state.bowl.n_modes if n is None else n
     start = getattr(state_layout(n), key)
     return state[start:start + n]
+
+
+def copy_package(tree):
+    """A copy of the package's sources (the instrument's folder and the bank included, no compiled code)
+    under ``tree``, importable with ``PYTHONPATH=tree``: for tests that edit or move an install."""
+    import shutil
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    shutil.copytree(root / "singingbowl", Path(tree) / "singingbowl", symlinks=False,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(root / "presets", Path(tree) / "presets")
+    return Path(tree)

@@ -199,8 +199,9 @@ function drawMap(vs) {
   const nf = map.forces.length, ns = map.speeds.length;
   let top = 1e-9;
   map.growth.flat().forEach((x) => { top = Math.max(top, Math.abs(x)); });
+  const scale = (g) => Math.sign(g) * Math.log1p(Math.abs(g)) / Math.log1p(top); // growth spans decades
   for (let i = 0; i < nf; i++) for (let j = 0; j < ns; j++) {
-    const x = map.growth[i][j] / top;
+    const x = scale(map.growth[i][j]);
     g.fillStyle = x > 0 ? `rgba(230,150,60,${0.25 + 0.75 * x})` : `rgba(70,110,170,${0.25 + 0.75 * -x})`;
     g.fillRect(j * w / ns, h - (i + 1) * h / nf, w / ns + 1, h / nf + 1);
   }
