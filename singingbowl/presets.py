@@ -19,7 +19,6 @@ from __future__ import annotations
 import difflib
 import math
 import os
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -40,11 +39,14 @@ class PresetError(InputError):
 
 
 def factory_dir() -> Path:
-    """Folder of the factory bank (installed package data, or the source tree)."""
-    installed = resources.files("singingbowl") / "bank"
-    if installed.is_dir():
-        return Path(str(installed))
-    return Path(__file__).resolve().parents[1] / "presets"
+    """Folder of the factory bank: the package ``singingbowl.bank`` (the source tree's ``presets/``,
+    installed inside the package; an editable install maps it to ``presets/``)."""
+    import singingbowl.bank as bank
+
+    for folder in bank.__path__:
+        if Path(folder).is_dir():
+            return Path(folder)
+    raise PresetError("the factory bank (singingbowl.bank) is not installed: pip install .")
 
 
 def user_dir() -> Path:

@@ -1,9 +1,25 @@
-"""Shared fixtures: the paper's bowl and pujas, and a small fast bowl."""
+"""Shared fixtures: the paper's bowl and pujas, and a small fast bowl.
 
-import numpy as np
+The suite tests the installed package (``pip install .`` or ``pip install -e .``), never the source folder
+by accident: ``python -m pytest`` puts the working folder first on ``sys.path``, where ``singingbowl/``
+holds the physics but not the instrument (``synth/``, installed as ``singingbowl.synth``)."""
+
+import os
+import sys
+from pathlib import Path
+
 import pytest
 
-import singingbowl as sb
+_ROOT = Path(__file__).resolve().parents[1]
+sys.path[:] = [p for p in sys.path if Path(p or os.curdir).resolve() != _ROOT]
+try:
+    import singingbowl.synth  # noqa: E402,F401
+except ImportError as exc:
+    pytest.exit(f"singingbowl is not installed ({exc}): pip install '.[test]' (or pip install -e '.[test]')", 2)
+
+import numpy as np  # noqa: E402
+
+import singingbowl as sb  # noqa: E402
 
 
 @pytest.fixture(scope="session")

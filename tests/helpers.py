@@ -46,7 +46,9 @@ def copy_package(tree):
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    shutil.copytree(root / "singingbowl", Path(tree) / "singingbowl", symlinks=False,
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    shutil.copytree(root / "presets", Path(tree) / "presets")
+    skip = shutil.ignore_patterns("__pycache__")
+    package = Path(tree) / "singingbowl"
+    shutil.copytree(root / "singingbowl", package, ignore=skip)  # laid out as pip installs it
+    shutil.copytree(root / "synth", package / "synth", ignore=skip)
+    shutil.copytree(root / "presets", package / "bank", ignore=skip)
     return Path(tree)

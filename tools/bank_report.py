@@ -27,13 +27,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-sys.path.insert(0, ROOT)
 
 import singingbowl as sb  # noqa: E402
 from singingbowl.analysis import (band_power, beat_frequency, dominant_frequency, pair_bands,  # noqa: E402

@@ -27,7 +27,6 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from singingbowl import BowlEngine, load_bowl, load_puja  # noqa: E402
 from singingbowl.engine import DEFAULT_SUBSTEPS  # noqa: E402

@@ -62,7 +62,6 @@ def _timed(cmd, env, cwd) -> float:
 
 def _play_ready(exe: Path, env, work: Path) -> tuple:
     """``(seconds to 'playing:', peak of what a strike sent then gave)`` on a private JACK server."""
-    sys.path.insert(0, str(ROOT))
     from singingbowl.synth.jack import PrivateServer
 
     server = PrivateServer(period=256).start()

@@ -39,13 +39,11 @@ import argparse
 import itertools
 import json
 import os
-import sys
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-sys.path.insert(0, ROOT)
 
 import singingbowl as sb  # noqa: E402
 from singingbowl.analysis import pair_bands  # noqa: E402

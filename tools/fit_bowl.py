@@ -28,7 +28,6 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import singingbowl as sb  # noqa: E402
 from singingbowl.identify import identify_modes  # noqa: E402

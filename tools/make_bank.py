@@ -31,11 +31,9 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from singingbowl.scaling import thickness_from_frequency  # noqa: E402
 

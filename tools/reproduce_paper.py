@@ -20,12 +20,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import singingbowl as sb  # noqa: E402
 from singingbowl.engine import DEFAULT_SUBSTEPS  # noqa: E402

@@ -14,11 +14,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 from dataclasses import replace
 
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import singingbowl as sb  # noqa: E402
 from singingbowl.shell import hemispherical_mass_fraction, ring_mass_fraction  # noqa: E402

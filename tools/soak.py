@@ -22,7 +22,6 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import singingbowl as sb  # noqa: E402
 from singingbowl.synth import commands as C  # noqa: E402

@@ -19,7 +19,6 @@ import sys
 import numpy as np
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-sys.path.insert(0, ROOT)
 
 import singingbowl as sb  # noqa: E402
 from singingbowl.analysis import band_envelope, pair_bands, rms_envelope  # noqa: E402
