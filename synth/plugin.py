@@ -164,7 +164,8 @@ def instrument_at(rate, voices, mapping=None):
 def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
     """``singingbowl_dsp.h`` and ``singingbowl_data.cpp`` in ``folder``."""
     from .arrays import BLOCK_ARRAYS, FIELD
-    from .plugin_dsp import MAP_ARRAYS, PLUGIN_PARAMETERS
+    from .plugin_dsp import MAP_ARRAYS
+    from .plugin_params import PLUGIN_PARAMETERS
     from .stream import SLOTS, TABLE_LEN
 
     folder = Path(folder)

@@ -12,6 +12,7 @@ import pytest
 
 _ROOT = Path(__file__).resolve().parents[1]
 sys.path[:] = [p for p in sys.path if Path(p or os.curdir).resolve() != _ROOT]
+os.environ["PYTHONSAFEPATH"] = "1"  # the same for the Pythons the tests start (python -m singingbowl, -c)
 try:
     import singingbowl.synth  # noqa: E402,F401
 except ImportError as exc:

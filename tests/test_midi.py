@@ -330,7 +330,7 @@ def test_a_burst_of_1000_midi_events_in_one_jack_period_arrives_whole_and_in_ord
 
     midi = Recording(proc, virtual="sb-burst", api="jack").start()
     burst = [(0x90 | (i % 16), 30 + i % 60, 1 + i % 127) for i in range(1000)]
-    state = {"send": False, "sent": 0, "xruns": 0}
+    state = {"send": False, "sent": 0, "xruns": 0, "late": False}
     client = jack.Client("sb-burster", servername=jack_server.name, no_start_server=True)
     out = client.midi_outports.register("out")
 
@@ -339,9 +339,12 @@ def test_a_burst_of_1000_midi_events_in_one_jack_period_arrives_whole_and_in_ord
         out.clear_buffer()
         if state["send"]:
             state["send"] = False
+            t0 = time.perf_counter()
             for k, event in enumerate(burst):
                 out.write_midi_event(k * frames // len(burst), bytes(event))
                 state["sent"] += 1
+            # the sender itself (1000 Python calls) must fit its period, or JACK repeats or cuts its buffer
+            state["late"] = time.perf_counter() - t0 > 0.8 * frames / FS
 
     @client.set_xrun_callback
     def xrun(delay):
@@ -353,12 +356,23 @@ def test_a_burst_of_1000_midi_events_in_one_jack_period_arrives_whole_and_in_ord
         assert target, client.get_ports(is_midi=True)
         client.connect(out, target[0])
         time.sleep(0.5)
-        floor = state["xruns"]
-        state["send"] = True
-        deadline = time.monotonic() + 10
-        while len(received) < len(burst) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        time.sleep(0.3)
+        # a trial counts when the sending client wrote its burst within its period and JACK ran no xrun
+        # meanwhile (on a loaded machine the test's own Python sender can overrun: its buffer is then
+        # repeated or cut by JACK, which says nothing of the receiver); up to 5 trials
+        for trial in range(5):
+            received.clear()
+            state["sent"], state["late"] = 0, False
+            floor = state["xruns"]
+            state["send"] = True
+            deadline = time.monotonic() + 10
+            while len(received) < len(burst) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            time.sleep(0.3)
+            if not state["late"] and state["xruns"] == floor:
+                break
+        else:
+            pytest.skip("the test's JACK client could not send 1000 events within one period on this machine "
+                        "(5 trials, each with its own xrun or overrun)")
     finally:
         client.deactivate()
         client.close()
