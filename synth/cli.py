@@ -348,8 +348,7 @@ def _render_instrument(args, parser) -> int:
             try:
                 score = load_score(args.score)
             except ScoreError as exc:
-                print(f"singingbowl: error: {exc}", file=sys.stderr)
-                return 2
+                return _error(str(exc))
             proc = Processor(voices=args.voices or score.voices, bowl=score.bowl or args.bowl,
                              puja=score.puja or args.puja, listener=_listener(args), substeps=args.substeps)
             proc.prepare(rate, 4800)
@@ -364,19 +363,16 @@ def _render_instrument(args, parser) -> int:
             try:
                 messages, total = midi_file_messages(proc, args.midi, 0.0, _midi_map(args), total_s=args.seconds)
             except (MidiFileError, MidiMapError, TuningError) as exc:
-                print(f"singingbowl: error: {exc}", file=sys.stderr)
-                return 2
+                return _error(str(exc))
         room = _room(args, rate, proc.n_channels)
         play = (room(block.T) for _, block in proc.iter_messages(messages, total, ProgressBar() if show else None))
         blocks = natural_end(play, lambda: (room(block.T) for block in proc.ring_blocks()), rate, total, args.tail)
         done = write_stream(args.out, blocks, rate, proc.n_channels, fmt=args.format, gain_db=args.gain_db,
                             normalize=args.normalize)
     except PresetError as exc:
-        print(f"singingbowl: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     except RenderError as exc:
-        print(f"singingbowl: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     stats = proc.pool.stats
     print(f"wrote {args.out}: {done.format_text}, {done.frames / rate:.2f} s ({total / rate:.2f} s played, "
           f"{tail_text(args.tail)}), {proc.n_channels} channels, {proc.n_voices} voices, gain {20 * math.log10(done.gain):+.1f} dB, peak {_dbfs(done.peak)} dBFS; "
@@ -440,8 +436,7 @@ def _render(args, parser) -> int:
         if args.diagnostics:
             check_output_path(args.diagnostics, "--diagnostics")
     except RenderError as exc:
-        print(f"singingbowl: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     if not args.midi and any(v is not None for v in (args.tuning, args.keyboard_map, args.a4, args.keys, args.mpe)):
         parser.error("--tuning, --keyboard-map, --a4, --keys and --mpe set the MIDI map: they go with --midi "
                      "(or play)")
@@ -465,8 +460,7 @@ def _render(args, parser) -> int:
     try:
         _apply_playing_preset(args)
     except PresetError as exc:
-        print(f"singingbowl: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     if args.score or args.midi:
         return _render_instrument(args, parser)
     force, speed = args.force, args.speed
@@ -506,11 +500,9 @@ def _render(args, parser) -> int:
         else:
             unstable = run.unstable
     except PresetError as exc:
-        print(f"singingbowl: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     except RenderError as exc:
-        print(f"singingbowl: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     if unstable:
         print("singingbowl: warning: the simulation went unstable and was muted; try more --substeps",
               file=sys.stderr)
@@ -547,8 +539,7 @@ def _map(args, parser) -> int:
         try:
             import matplotlib  # noqa: F401
         except ImportError:
-            print("singingbowl: error: the map's picture needs matplotlib: pip install matplotlib", file=sys.stderr)
-            return 2
+            return _error("the map's picture needs matplotlib: pip install matplotlib")
         if partial and os.path.exists(partial):
             print(f"resuming from {partial}", file=sys.stderr)
         show = args.progress if args.progress is not None else sys.stderr.isatty()
@@ -557,8 +548,7 @@ def _map(args, parser) -> int:
                             time_domain=args.time_domain, seconds=args.seconds, sample_rate=args.sample_rate,
                             partial=partial, dask=args.dask)
     except (PresetError, RenderError, SweepError) as exc:
-        print(f"singingbowl: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     plot_map(m, args.out, default=(bowl.play_force_n, bowl.play_speed_m_per_s)
              if args.side == "external" and puja == bowl.play_puja else None)
     td = m.time_domain
@@ -638,8 +628,7 @@ def _play(args, parser) -> int:
         proc.prepare(float(args.sample_rate), max(args.blocksize, 1024), live=True)
         proc.send("/gain", args.gain_db)
     except PresetError as exc:
-        print(f"singingbowl: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     session = _nsm_session(proc, args)
     if session == 2:
         return 2
@@ -842,8 +831,7 @@ def _presets(args, parser) -> int:
                         for key, value in load_playing(args.name).items():
                             print(f"  {key} = {value}")
                     return 0
-            print(f"singingbowl: error: no preset named {args.name!r}", file=sys.stderr)
-            return 2
+            return _error(f"no preset named {args.name!r}")
         if args.presets_command == "new":
             src = load_bowl(args.source)
             if args.diameter is None and args.fundamental is None:
@@ -854,10 +842,8 @@ def _presets(args, parser) -> int:
                 from singingbowl.synth.control import MAX_NAME, is_preset_name
 
                 if not is_preset_name(args.name):
-                    print(f"singingbowl: error: --name {args.name!r}: a preset name is letters, digits, '-', '_', "
-                          f"'+' and '.' (at most {MAX_NAME}, starting with a letter or digit), not a path",
-                          file=sys.stderr)
-                    return 2
+                    return _error(f"--name {args.name!r}: a preset name is letters, digits, '-', '_', '+' and '.' "
+                                  f"(at most {MAX_NAME}, starting with a letter or digit), not a path")
             name = args.name or (Path(args.output).stem if args.output else f"{src.name}-{f2:.0f}hz")
             bowl = scale_bowl(src, diameter_m=args.diameter, fundamental_hz=args.fundamental, name=name,
                               thickness_m=src.thickness_m if np.isfinite(src.thickness_m) else None)
@@ -867,8 +853,7 @@ def _presets(args, parser) -> int:
             if path.suffix != ".toml":
                 path = path.with_name(path.name + ".toml")
             if path.exists() and not args.force:
-                print(f"singingbowl: error: {path} exists; give --force to replace it", file=sys.stderr)
-                return 2
+                return _error(f"{path} exists; give --force to replace it")
             # what would be written must load (ranges, masses) before anything is written
             import tempfile
 
@@ -879,21 +864,18 @@ def _presets(args, parser) -> int:
                 try:
                     load_bowl(probe)
                 except PresetError as exc:
-                    print(f"singingbowl: error: the scaled bowl is not a valid preset, nothing written: "
-                          f"{str(exc).split(': ', 1)[-1]}", file=sys.stderr)
-                    return 2
+                    return _error(f"the scaled bowl is not a valid preset, nothing written: "
+                                  f"{str(exc).split(': ', 1)[-1]}")
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
                 path.write_text(text)
             except OSError as exc:
-                print(f"singingbowl: error: {path}: cannot write the preset: {exc.strerror}", file=sys.stderr)
-                return 2
+                return _error(f"{path}: cannot write the preset: {exc.strerror}")
             print(f"wrote {path}: {2000 * bowl.radius_m:.0f} mm, f(2,0) {f2:.1f} Hz, {bowl.mass_kg:.3f} kg, "
                   f"wall {1000 * bowl.thickness_m:.2f} mm")
             return 0
     except PresetError as exc:
-        print(f"singingbowl: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     parser.parse_args(["presets", "--help"])
     return 2
 
@@ -920,13 +902,18 @@ def _plugin(args, parser) -> int:
         built = build(args.output, voices=int(args.voices or DEFAULT_VOICES), bank_dir=args.bank,
                       install=args.install, log=lambda text: print(text, file=sys.stderr, flush=True))
     except (PluginBuildError, PresetError) as exc:
-        print(f"singingbowl: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(str(exc))
     for kind, path in built.items():
         print(f"{kind}: {path}")
     if "clap" in built:
         print("(the CLAP plugin is built but not tested here: no headless CLAP host)", file=sys.stderr)
     return 0
+
+
+def _error(message: str) -> int:
+    """The one error path of every command: one line on stderr, exit status 2."""
+    print(f"singingbowl: error: {message}", file=sys.stderr)
+    return 2
 
 
 def _compile_notice(instrument: bool, midi: bool = False) -> None:
