@@ -629,8 +629,9 @@ def _play(args, parser) -> int:
         proc.send("/gain", args.gain_db)
     except PresetError as exc:
         return _error(str(exc))
-    session = _nsm_session(proc, args)
-    if session == 2:
+    try:
+        session = _nsm_session(proc, args)
+    except _SessionFailed:
         return 2
     pool = proc.pool
     pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T]  # start at the gain, no ramp
@@ -721,6 +722,10 @@ def _play(args, parser) -> int:
     return 0
 
 
+class _SessionFailed(Exception):
+    """The session manager could not be reached or did not open a session (said in one line)."""
+
+
 class _Session:
     """``play`` under a session manager: its client, and the MIDI map the session holds."""
 
@@ -731,7 +736,8 @@ class _Session:
 
 def _nsm_session(proc, args):
     """Under NSM (``NSM_URL`` set): announce, wait for the session to open, take its client id as the
-    JACK client name and restore its state. None without NSM; 2 after a one-line error."""
+    JACK client name and restore its state. None without NSM; :class:`_SessionFailed` after a one-line
+    error."""
     import os
 
     url = os.environ.get("NSM_URL")
@@ -755,7 +761,7 @@ def _nsm_session(proc, args):
         session.client = NsmClient(url, save, load).start()
     except (NsmError, OSError) as exc:
         print(f"singingbowl: {exc}", file=sys.stderr)
-        return 2
+        raise _SessionFailed from None
     named = set_portaudio_client_name(session.client.client_id)
     print(f"NSM: session client {session.client.client_id} ({session.client.path})"
           + ("" if named else "; PortAudio keeps its own JACK client name"), flush=True)
