@@ -13,6 +13,11 @@ import pytest
 _ROOT = Path(__file__).resolve().parents[1]
 sys.path[:] = [p for p in sys.path if Path(p or os.curdir).resolve() != _ROOT]
 os.environ["PYTHONSAFEPATH"] = "1"  # the same for the Pythons the tests start (python -m singingbowl, -c)
+# never a JACK server the tests did not start (a user's may be running): PortAudio, which connects to JACK when
+# sounddevice is first imported, looks for a server of this name, which does not exist, until a test's private
+# server (jackserver.py) takes its place; closing a client on a user's server crashed PortAudio's terminate
+os.environ["JACK_DEFAULT_SERVER"] = f"sb-tests-no-server-{os.getpid()}"
+os.environ["JACK_NO_START_SERVER"] = "1"
 try:
     import singingbowl.synth  # noqa: E402,F401
 except ImportError as exc:
