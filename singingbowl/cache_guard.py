@@ -16,8 +16,8 @@ from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
 #: the files the physics kernel is compiled from
-KERNEL_SOURCES = tuple(_PACKAGE / name for name in ("layout.py", "friction.py", "numba_flags.py", "rim.py", "kernel.py",
-                                                      "lanes.py"))
+KERNEL_SOURCES = tuple(_PACKAGE / name for name in ("layout.py", "friction.py", "numba_flags.py", "rim.py",
+                                                      "substep.py", "kernel.py", "lanes.py"))
 
 
 def sources_hash(sources) -> str:
@@ -28,8 +28,8 @@ def sources_hash(sources) -> str:
     return digest.hexdigest()
 
 
-def ensure_fresh_cache(package_dir=_PACKAGE, modules=("kernel", "friction", "rim", "lanes"), sources=KERNEL_SOURCES,
-                       tag="singingbowl-kernel") -> None:
+def ensure_fresh_cache(package_dir=_PACKAGE, modules=("kernel", "friction", "rim", "substep", "lanes"),
+                       sources=KERNEL_SOURCES, tag="singingbowl-kernel") -> None:
     """Remove the cached Numba functions of ``modules`` (in ``package_dir``) if any
     of ``sources`` changed since they were cached."""
     cache = Path(package_dir) / "__pycache__"

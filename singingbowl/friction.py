@@ -73,6 +73,60 @@ def exp_near(x):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def sliding_newton(u, target, ex, b_alpha, beta_s, mu_s, mu_d, dmu, inv_v0, eps):
+    """One Newton step of the sliding branch of :func:`solve_contact_friction`.
+
+    Solves ``(u - target)(1 - m beta_s) + b_alpha m = 0`` for the slip speed ``u = |w|``
+    (m/s), ``m = mu_D + (mu_S - mu_D) ex`` with ``ex = exp(-u / v0)`` given.
+
+    Returns
+    -------
+    (u_1, du, m, dm, settled)
+        The next ``u`` (at least ``eps``), the step taken, the coefficient and its slope
+        at ``u`` (``dmu = (mu_S - mu_D) / v0``), and whether the step settles it: Newton's
+        next correction, about ``f'' du^2 / 2 f'``, is below 1e-14 of ``u`` and ``du``
+        below 1e-6 of it (then ``m - dm du`` is the coefficient to first order).
+    """
+    m = mu_d + (mu_s - mu_d) * ex
+    dm = -dmu * ex
+    x = u - target
+    f = x * (1.0 - m * beta_s) + b_alpha * m
+    df = (1.0 - m * beta_s) - x * dm * beta_s + b_alpha * dm
+    df = 0.5 if df < 0.5 else df
+    du = f / df
+    u1 = u - du
+    u1 = eps if u1 < eps else u1
+    settled = (0.5 * b_alpha * dmu * inv_v0 * ex * du * du <= 1e-14 * u1 * df) & (abs(du) <= 1e-6 * u1)
+    return u1, du, m, dm, settled
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def sliding_exp(u, target, e_t, inv_v0):
+    """``exp(-u / v0)`` near the no-friction slip ``target`` (``e_t = exp(-target / v0)``) by
+    :func:`exp_near`, and whether the series holds there (else the
+    caller takes ``math.exp``)."""
+    x = (target - u) * inv_v0
+    return e_t * exp_near(x), abs(x) < EXP_NEAR
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def slides(a_w, b_w, alpha, beta, mu_a, eps):
+    """Whether the solve's root is in the sliding branch (``|w| > eps``), decided from
+    ``r(+-eps)``: ``(slides, sign of w, beta sign(w))``."""
+    sgn = 1.0 if a_w > 0.0 else -1.0
+    beta_s = beta * sgn
+    return (sgn * a_w - eps) * (1.0 - mu_a * beta_s) > b_w * mu_a * alpha, sgn, beta_s
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def forces_from_coefficient(m, alpha, beta):
+    """``(f^T, f_c)`` from the signed friction coefficient ``m``: ``f^T = m alpha / (1 - m beta)``,
+    ``f_c = alpha + beta f^T`` (N)."""
+    ft = m * alpha / (1.0 - m * beta)
+    return ft, alpha + beta * ft
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps):
     """Solve the implicit step's contact and friction forces together.
 
@@ -113,10 +167,8 @@ def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
     """
     if alpha <= 0.0:
         return a_w, 0.0, 0.0
-    sgn = 1.0 if a_w > 0.0 else -1.0
-    beta_s = beta * sgn
-    den_eps = 1.0 - mu_a * beta_s
-    if (sgn * a_w - eps) * den_eps > b_w * mu_a * alpha:
+    slide, sgn, beta_s = slides(a_w, b_w, alpha, beta, mu_a, eps)
+    if slide:
         # sliding, u = |w| > eps. One exp() at the no-friction slip; the
         # Newton corrections d = target - u are small (b_w alpha mu, about
         # 1e-3 of u), so exp(-u/v0) = e_t exp(d/v0) with the series of
@@ -128,27 +180,13 @@ def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
         e_t = math.exp(-target * inv_v0)
         m = mu_d
         for _ in range(30):
-            x = (target - u) * inv_v0
-            if abs(x) < EXP_NEAR:
-                ex = e_t * exp_near(x)
-            else:
+            ex, near = sliding_exp(u, target, e_t, inv_v0)
+            if not near:
                 ex = math.exp(-u * inv_v0)
-            m = mu_d + (mu_s - mu_d) * ex
-            dm = -dmu * ex
-            x = u - target
-            f = x * (1.0 - m * beta_s) + b_alpha * m
-            df = (1.0 - m * beta_s) - x * dm * beta_s + b_alpha * dm
-            if df < 0.5:
-                df = 0.5
-            du = f / df
-            u -= du
-            if u < eps:
-                u = eps
-            # Newton's next correction is about f'' du^2 / (2 f'), with
-            # f'' ~ b_w alpha m'' = b_w alpha dmu ex / v0: stop when it is
-            # below 1e-14 of u (usually after the first iteration) and update
-            # m to first order instead of iterating again
-            if 0.5 * b_alpha * dmu * inv_v0 * ex * du * du <= 1e-14 * u * df and abs(du) <= 1e-6 * u:
+            u, du, m, dm, settled = sliding_newton(u, target, ex, b_alpha, beta_s, mu_s, mu_d, dmu, inv_v0, eps)
+            if settled:
+                # the next correction would be below 1e-14 of u (usually after the first
+                # iteration): m to first order instead of iterating again
                 m -= dm * du
                 break
         w = sgn * u
@@ -165,8 +203,7 @@ def solve_contact_friction(a_w, b_w, alpha, beta, mu_a, mu_s, mu_d, inv_v0, eps)
                 if abs(dw) <= 1e-12 * (abs(w) + eps):
                     break
         m = k_a * w
-    ft = m * alpha / (1.0 - m * beta)
-    fc = alpha + beta * ft
+    ft, fc = forces_from_coefficient(m, alpha, beta)
     if fc <= 0.0:
         return a_w, 0.0, 0.0
     return w, ft, fc

@@ -33,11 +33,12 @@ implicit). The convective terms (Eq. 11) enter through the penetration rate and
 the slip, which use the change of the rim displacement *at the moving contact*
 (on) or at a fixed angle (off).
 
-Code layout: every loop over the modes is written out in :func:`advance_bowl`
-itself, and the physics between the loops is in helpers that take scalars
-only. A helper that takes an array costs a reference-count increment and
-decrement (atomic operations) per array per call even when inlined: about
-40 ns per sub-step with three arrays.
+Code layout: every equation is a helper of :mod:`singingbowl.substep` (and
+:mod:`singingbowl.friction`) that takes and returns scalars, the same helpers
+that the lanes (:mod:`singingbowl.lanes`) call; here they are summed over the
+modes in the named steps of one sub-step (:func:`_implicit_sums`,
+:func:`_implicit_forces`, :func:`_turn_and_step`, ...), and
+:func:`advance_bowl` is the loop over samples and sub-steps that calls them.
 """
 
 from __future__ import annotations
@@ -109,22 +110,36 @@ from .layout import (  # noqa: E402
     state_layout_jit,
 )
 from .rim import nearer_unit_phasor, reset_state, unit_phasor  # noqa: E402
+from .substep import (  # noqa: E402
+    compliance_rr,
+    compliance_rt,
+    compliance_tt,
+    exact_row,
+    explicit_contact,
+    free_puja_position,
+    free_step,
+    hand_hold,
+    implicit_contact,
+    kinetic2,
+    modal_forces,
+    puja_energy,
+    puja_position,
+    puja_velocity,
+    rim_radial,
+    rim_slope,
+    rim_tangential,
+    rotation,
+    turned,
+    with_strain2,
+)
 from .numba_flags import FASTMATH  # noqa: E402
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _rotation(dtheta):
-    """``(cos dtheta, sin dtheta)``; a Taylor series (error < 1e-20) for the
-    small angles of a sub-step, the library otherwise."""
-    if abs(dtheta) < 1e-2:
-        x2 = dtheta * dtheta
-        c = 1.0 - x2 * (0.5 - x2 * (1.0 / 24.0 - x2 * (1.0 / 720.0)))
-        s = dtheta * (1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0 - x2 * (1.0 / 5040.0))))
-        return c, s
-    return math.cos(dtheta), math.sin(dtheta)
+def _inline(fn):
+    return njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")(fn)
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+@_inline
 def _contact_loss(fc, delta_spring, delta0, delta1, kc):
     """Energy lost in the contact over a step, J.
 
@@ -144,49 +159,6 @@ def _contact_loss(fc, delta_spring, delta0, delta1, kc):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _modal_step(state, coef, L, i, fa, fb):
-    """One exact step of mode pair ``i`` with the modal forces ``fa, fb`` (N) held:
-    updates ``q_A, v_A, q_B, v_B`` in ``state`` (offsets ``L``, a StateLayout)
-    and returns them (m, m/s)."""
-    qa = state[L.qa + i]
-    va = state[L.va + i]
-    qb = state[L.qb + i]
-    vb = state[L.vb + i]
-    qa1 = coef[0, C_A, i] * qa + coef[0, C_B, i] * va + coef[0, C_G, i] * fa
-    qb1 = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb + coef[1, C_G, i] * fb
-    va1 = coef[0, C_AP, i] * qa + coef[0, C_BP, i] * va + coef[0, C_GV, i] * fa
-    vb1 = coef[1, C_AP, i] * qb + coef[1, C_BP, i] * vb + coef[1, C_GV, i] * fb
-    state[L.qa + i] = qa1
-    state[L.va + i] = va1
-    state[L.qb + i] = qb1
-    state[L.vb + i] = vb1
-    return qa1, va1, qb1, vb1
-
-
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _turn_and_step(state, coef, work, L, i, fr, ft, at_end, want_diag):
-    """Mode pair ``i`` over one sub-step: turn its phasor by n Omega h, project the
-    contact forces ``fr, ft`` (N) on its shapes at the end angle (``at_end``) or the
-    start angle, and step it exactly. Returns the diagnostics' contributions
-    ``(Y^R(theta_1), Y^T(theta_1), Y^R(theta_0), Y^T(theta_0), c v^2)`` of the new
-    state (zeros without ``want_diag``)."""
-    c0 = state[L.cos_n + i]
-    s0 = state[L.sin_n + i]
-    c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
-    s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
-    state[L.cos_n + i] = c1
-    state[L.sin_n + i] = s1
-    inv = work[W_INV_N, i]
-    pc = c1 if at_end else c0
-    ps = s1 if at_end else s0
-    qa1, va1, qb1, vb1 = _modal_step(state, coef, L, i, fr * pc - ft * ps * inv, fr * ps + ft * pc * inv)
-    if want_diag:
-        return (qa1 * c1 + qb1 * s1, (qb1 * c1 - qa1 * s1) * inv, qa1 * c0 + qb1 * s0, (qb1 * c0 - qa1 * s0) * inv,
-                coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1)
-    return 0.0, 0.0, 0.0, 0.0, 0.0
-
-
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _come_to_rest(state, n):
     """The bowl's modes exactly at rest (q = v = 0), its phasors and the puja as they are.
@@ -199,49 +171,37 @@ def _come_to_rest(state, n):
         state[L.vb + i] = 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _free_puja_position(z0, zd0, force_n, pk):
-    """The puja's position after a step under the player's push alone, m."""
-    return z0 + pk.h * zd0 - pk.hh2m * pk.side * force_n
+@_inline
+def alike_compliances(coef, work, n):
+    """``(split, srr_c, stt_c)`` of a bowl: 1.0 when its families A and B differ (the
+    compliances then depend on the angle), else 0.0, and the compliances of a bowl whose
+    families are alike, m/N (``work`` row ``W_INV_N`` holds 1/n)."""
+    split = False
+    srr_c = 0.0
+    stt_c = 0.0
+    for i in range(n):
+        split = split or coef[0, C_G, i] != coef[1, C_G, i]
+        srr_c += coef[0, C_G, i]
+        stt_c += coef[0, C_G, i] * work[W_INV_N, i] * work[W_INV_N, i]
+    split_f = 1.0 if split else 0.0
+    return split_f, srr_c, stt_c
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _explicit_forces(yr0, yt0, yr0v, yt0v, yr0th, yt0th, z0, zd0, omega, v_t, pk):
-    """Contact and friction forces from the state at the start of the step.
-
-    Parameters are the rim displacement, velocity and angular slope at the
-    contact (radial ``r``, tangential ``t``), the puja's ``Z, dZ/dt``, and the
-    :class:`singingbowl.layout.ContactScalars` ``pk`` of :func:`advance_bowl`.
-
-    Returns
-    -------
-    (f_R, f_T, w, f_c, delta_0)
-        Forces on the bowl (N), slip (m/s), contact force magnitude (N),
-        penetration (m).
-    """
-    side = pk.side
-    conv = pk.conv
-    delta0 = side * (yr0 - z0)
-    fc = 0.0
-    if delta0 > 0.0:
-        fc = pk.kc * delta0 + pk.cc * side * (yr0v + conv * omega * yr0th - zd0)
-        if fc < 0.0:
-            fc = 0.0
-    w = v_t - (yt0v + conv * omega * yt0th)
-    ft = friction_force(w, fc, pk.mu_a, pk.mu_s, pk.mu_d, pk.inv_v0, pk.eps)
-    return -side * fc, ft, w, fc, delta0
+@_inline
+def contact_scalars(par, split, srr_c, stt_c):
+    """The :class:`singingbowl.layout.ContactScalars` of a bowl: its parameters ``par``
+    (rows ``P_*``) and :func:`alike_compliances`. The lanes' first rows hold the same values
+    (:func:`singingbowl.lanes.gather_lanes`)."""
+    return ContactScalars(h=par[P_H], side=par[P_SIDE], kc=par[P_KC], cc=par[P_CC], inv_mp=1.0 / par[P_MASS],
+                          conv=par[P_CONVECTIVE], hh2m=par[P_HH2M], inv_h=par[P_INV_H], kappa=par[P_KAPPA],
+                          mu_a=par[P_MU_A], mu_s=par[P_MUS], mu_d=par[P_MUD], inv_v0=1.0 / par[P_V0],
+                          eps=par[P_EPS], split=split, srr_c=srr_c, stt_c=stt_c)
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+@_inline
 def _implicit_forces(yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, force_n, v_t, pk):
-    """Contact and friction forces solved together with the step.
-
-    ``yr0, yt0``: rim displacement at the contact at the start; ``yr0p, yt0p``:
-    the start state seen at the end angle; ``hyr1, hyt1``: the free (zero
-    force) step at the end angle; ``srr, stt, srt``: compliances of the end
-    rim displacement to the forces (m/N). The end-of-step state is affine in
-    the forces, so the midpoint contact force and the end slip reduce to one
-    scalar equation (:func:`singingbowl.friction.solve_contact_friction`).
+    """Contact and friction forces solved together with the step
+    (:func:`singingbowl.substep.implicit_contact`, then the friction law).
 
     Returns
     -------
@@ -249,38 +209,75 @@ def _implicit_forces(yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, f
         Forces on the bowl (N), slip (m/s), contact force magnitude (N),
         start penetration (m) and the puja's free-step position (m).
     """
-    side = pk.side
-    inv_h = pk.inv_h
-    hh2m = pk.hh2m
-    kappa = pk.kappa
-    zhat1 = _free_puja_position(z0, zd0, force_n, pk)
-    delta0 = side * (yr0 - z0)
-    if pk.conv != 0.0:
-        delta0r = delta0
-        yt0r = yt0
-    else:
-        delta0r = side * (yr0p - z0)
-        yt0r = yt0p
-    dhat1 = side * (hyr1 - zhat1)
-    w_hat = v_t - (hyt1 - yt0r) * inv_h
+    zhat1, delta0, touches, alpha, beta, a_w, b_w, w_hat = implicit_contact(
+        pk.side, pk.inv_h, pk.hh2m, pk.kappa, z0, pk.h, zd0, force_n, yr0, pk.conv, yr0p, yt0, yt0p, hyr1, v_t, hyt1,
+        pk.split, srr, stt, srt, pk.srr_c, pk.stt_c, pk.kc, pk.cc)
     fc = 0.0
     ft = 0.0
     w = w_hat
-    if delta0 + dhat1 > 0.0:
-        # contact force at the midpoint, affine in f_c and f^T:
-        #   f_c = p0 - kappa c_r f_c + kappa side srt f^T
-        # slip at the end of the step, affine in f_c and f^T:
-        #   w = w_hat + side srt f_c / h - stt f^T / h
-        p0 = 0.5 * pk.kc * (delta0 + dhat1) + pk.cc * (dhat1 - delta0r) * inv_h
-        gain = 1.0 / (1.0 + kappa * (srr + hh2m))
-        alpha = p0 * gain
-        beta = kappa * side * srt * gain
-        a_w = w_hat + side * srt * alpha * inv_h
-        b_w = (stt - side * srt * beta) * inv_h
+    if touches:
         w, ft, fc = solve_contact_friction(a_w, b_w, alpha, beta, pk.mu_a, pk.mu_s, pk.mu_d, pk.inv_v0, pk.eps)
         if fc == 0.0:
             w = w_hat
-    return -side * fc, ft, w, fc, delta0, zhat1
+    return -pk.side * fc, ft, w, fc, delta0, zhat1
+
+
+@_inline
+def _explicit_forces(yr0, yr0v, yr0th, yt0v, yt0th, z0, zd0, omega, v_t, pk):
+    """Contact and friction forces from the state at the start of the step
+    (:func:`singingbowl.substep.explicit_contact`, then the friction law).
+
+    Returns
+    -------
+    (f_R, f_T, w, f_c, delta_0)
+        Forces on the bowl (N), slip (m/s), contact force magnitude (N), penetration (m).
+    """
+    fc, delta0, w = explicit_contact(yr0, yr0v, yr0th, yt0v, yt0th, z0, zd0, omega, v_t, pk.side, pk.kc, pk.cc,
+                                     pk.conv)
+    ft = friction_force(w, fc, pk.mu_a, pk.mu_s, pk.mu_d, pk.inv_v0, pk.eps)
+    return -pk.side * fc, ft, w, fc, delta0
+
+
+@_inline
+def _turn_and_step(state, coef, work, L, i, fr, ft, at_end, want_diag):
+    """Mode pair ``i`` over one sub-step: turn its phasor by n Omega h, project the
+    contact forces ``fr, ft`` (N) on its shapes at the end angle (``at_end``) or the
+    start angle, and step it exactly. Returns the diagnostics' contributions
+    ``(Y^R(theta_1), Y^T(theta_1), Y^R(theta_0), Y^T(theta_0), c v^2)`` of the new
+    state (zeros without ``want_diag``)."""
+    c0 = state[L.cos_n + i]
+    s0 = state[L.sin_n + i]
+    c1, s1 = turned(c0, s0, work[W_CD, i], work[W_SD, i])
+    state[L.cos_n + i] = c1
+    state[L.sin_n + i] = s1
+    inv = work[W_INV_N, i]
+    fa, fb = modal_forces(fr, ft, c1 if at_end else c0, s1 if at_end else s0, inv)
+    qa = state[L.qa + i]
+    va = state[L.va + i]
+    qb = state[L.qb + i]
+    vb = state[L.vb + i]
+    qa1 = exact_row(qa, va, fa, coef[0, C_A, i], coef[0, C_B, i], coef[0, C_G, i])
+    qb1 = exact_row(qb, vb, fb, coef[1, C_A, i], coef[1, C_B, i], coef[1, C_G, i])
+    va1 = exact_row(qa, va, fa, coef[0, C_AP, i], coef[0, C_BP, i], coef[0, C_GV, i])
+    vb1 = exact_row(qb, vb, fb, coef[1, C_AP, i], coef[1, C_BP, i], coef[1, C_GV, i])
+    state[L.qa + i] = qa1
+    state[L.va + i] = va1
+    state[L.qb + i] = qb1
+    state[L.vb + i] = vb1
+    if want_diag:
+        return (rim_radial(qa1, qb1, c1, s1), rim_tangential(qa1, qb1, c1, s1, inv), rim_radial(qa1, qb1, c0, s0),
+                rim_tangential(qa1, qb1, c0, s0, inv), coef[0, C_DAMP, i] * va1 * va1 + coef[1, C_DAMP, i] * vb1 * vb1)
+    return 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@_inline
+def _silence(out, diag, j, want_diag):
+    """Column ``j`` of the output (and of the diagnostics) silent."""
+    for ch in range(out.shape[0]):
+        out[ch, j] = 0.0
+    if want_diag:
+        for r in range(diag.shape[0]):
+            diag[r, j] = 0.0
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", nogil=True)
@@ -322,60 +319,40 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         energy above ``par[P_MAX_ENERGY]`` or not finite): the state is then
         reset to rest and the rest of the block is silent.
     """
+
     n = orders.shape[0]
     n_samples = force.shape[0]
     n_ch = out.shape[0]
     want_diag = diag.shape[1] > 0
     L = state_layout_jit(n)
-    iz = L.z
-    izd = L.zdot
-    iqa = L.qa
-    ic = L.cos_n  # cos(n theta_c) per order, then sin(n theta_c)
-    is_ = L.sin_n
-    iva = L.va
-    iqb = L.qb
-    ivb = L.vb
     m_sub = int(par[P_SUBSTEPS])
+    # read once: a load inside the loop could alias the stores (and arcp turns v_t / radius
+    # into a product only for a value held in a register)
     h = par[P_H]
     side = par[P_SIDE]
     kc = par[P_KC]
     mp = par[P_MASS]
     radius = par[P_RADIUS]
-    conv = par[P_CONVECTIVE]
     implicit = par[P_SCHEME] != 0.0
     max_energy = par[P_MAX_ENERGY]
     hand_gap = par[P_HAND_GAP]
-    inv_mp = 1.0 / mp
-    hh2m = par[P_HH2M]
-    split = False
-    srr_c = 0.0
-    stt_c = 0.0
-    for i in range(n):
-        split = split or coef[0, C_G, i] != coef[1, C_G, i]
-        srr_c += coef[0, C_G, i]
-        stt_c += coef[0, C_G, i] * work[W_INV_N, i] * work[W_INV_N, i]
     # scalars for the force helpers, by name: a tuple lives in registers, so
     # nothing is re-read from memory that the state stores might alias
-    pk = ContactScalars(h=h, side=side, kc=kc, cc=par[P_CC], inv_mp=inv_mp, conv=conv, hh2m=hh2m,
-                        inv_h=par[P_INV_H], kappa=par[P_KAPPA], mu_a=par[P_MU_A], mu_s=par[P_MUS],
-                        mu_d=par[P_MUD], inv_v0=1.0 / par[P_V0], eps=par[P_EPS], split=split, srr_c=srr_c,
-                        stt_c=stt_c)
-    need_fixed = conv == 0.0 or want_diag
+    split_f, srr_c, stt_c = alike_compliances(coef, work, n)
+    pk = contact_scalars(par, split_f, srr_c, stt_c)
+    split = split_f != 0.0
+    need_fixed = pk.conv == 0.0 or want_diag
     status = STATUS_OK
     last_dtheta = math.nan
     for j in range(n_samples):
         if status != STATUS_OK:
-            for ch in range(n_ch):
-                out[ch, j] = 0.0
-            if want_diag:
-                for r in range(diag.shape[0]):
-                    diag[r, j] = 0.0
+            _silence(out, diag, j, want_diag)
             continue
         force_n = force[j]
         v_t = speed[j]
         omega = v_t / radius
         dtheta = omega * h
-        cd, sd = _rotation(dtheta)
+        cd, sd = rotation(dtheta)
         ct = state[L.cos_c]
         st = state[L.sin_c]
         if dtheta != last_dtheta:
@@ -387,7 +364,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
             order = 0
             while idx < n:
                 order += 1
-                cdn, sdn = cdn * cd - sdn * sd, sdn * cd + cdn * sd
+                cdn, sdn = turned(cdn, sdn, cd, sd)
                 if order == orders[idx]:
                     work[W_CD, idx] = cdn
                     work[W_SD, idx] = sdn
@@ -395,8 +372,8 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         pd0 = 0.0
         if want_diag:
             for i in range(n):
-                va = state[iva + i]
-                vb = state[ivb + i]
+                va = state[L.va + i]
+                vb = state[L.vb + i]
                 pd0 += coef[0, C_DAMP, i] * va * va + coef[1, C_DAMP, i] * vb * vb
         sum_fr = 0.0
         sum_ft = 0.0
@@ -408,14 +385,15 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         w_ml = 0.0
         n_contact = 0
         for _ in range(m_sub):
-            z0 = state[iz]
-            zd0 = state[izd]
+            z0 = state[L.z]
+            zd0 = state[L.zdot]
             yr0 = 0.0  # Y^R(theta_0, q_0)
             yt0 = 0.0
             yr0p = 0.0  # Y^R(theta_1, q_0)
             yt0p = 0.0
-            # 1. the contact and friction forces of this sub-step (reads only,
-            #    so that the loops can be vectorised)
+            # 1. the contact and friction forces of this sub-step. The sums over the modes read
+            #    only, so that they vectorise; they are written here, not in helpers that take
+            #    the arrays (measured: 5 % of the step), one equation a line
             if implicit:
                 hyr1 = 0.0  # Y^R(theta_1, free step)
                 hyt1 = 0.0
@@ -423,34 +401,29 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 stt = 0.0
                 srt = 0.0
                 for i in range(n):
-                    qa = state[iqa + i]
-                    va = state[iva + i]
-                    qb = state[iqb + i]
-                    vb = state[ivb + i]
-                    c0 = state[ic + i]
-                    s0 = state[is_ + i]
-                    c1 = c0 * work[W_CD, i] - s0 * work[W_SD, i]
-                    s1 = s0 * work[W_CD, i] + c0 * work[W_SD, i]
+                    qa = state[L.qa + i]
+                    va = state[L.va + i]
+                    qb = state[L.qb + i]
+                    vb = state[L.vb + i]
+                    c0 = state[L.cos_n + i]
+                    s0 = state[L.sin_n + i]
+                    c1, s1 = turned(c0, s0, work[W_CD, i], work[W_SD, i])
                     inv = work[W_INV_N, i]
-                    hqa = coef[0, C_A, i] * qa + coef[0, C_B, i] * va
-                    hqb = coef[1, C_A, i] * qb + coef[1, C_B, i] * vb
-                    yr0 += qa * c0 + qb * s0
-                    yt0 += (qb * c0 - qa * s0) * inv
-                    hyr1 += hqa * c1 + hqb * s1
-                    hyt1 += (hqb * c1 - hqa * s1) * inv
+                    hqa = free_step(qa, va, coef[0, C_A, i], coef[0, C_B, i])
+                    hqb = free_step(qb, vb, coef[1, C_A, i], coef[1, C_B, i])
+                    yr0 += rim_radial(qa, qb, c0, s0)
+                    yt0 += rim_tangential(qa, qb, c0, s0, inv)
+                    hyr1 += rim_radial(hqa, hqb, c1, s1)
+                    hyt1 += rim_tangential(hqa, hqb, c1, s1, inv)
                     if need_fixed:
-                        yr0p += qa * c1 + qb * s1
-                        yt0p += (qb * c1 - qa * s1) * inv
+                        yr0p += rim_radial(qa, qb, c1, s1)
+                        yt0p += rim_tangential(qa, qb, c1, s1, inv)
                     if split:
                         ga = coef[0, C_G, i]
                         gb = coef[1, C_G, i]
-                        srr += ga * c1 * c1 + gb * s1 * s1
-                        stt += (ga * s1 * s1 + gb * c1 * c1) * inv * inv
-                        srt += (gb - ga) * s1 * c1 * inv
-                if not split:
-                    # A and B alike: the compliances do not depend on the angle
-                    srr = srr_c
-                    stt = stt_c
+                        srr += compliance_rr(ga, gb, c1, s1)
+                        stt += compliance_tt(ga, gb, c1, s1, inv)
+                        srt += compliance_rt(ga, gb, c1, s1, inv)
                 fr, ft, w, fc, delta0, zhat1 = _implicit_forces(
                     yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, force_n, v_t, pk)
             else:
@@ -459,22 +432,21 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 yr0th = 0.0
                 yt0th = 0.0
                 for i in range(n):
-                    qa = state[iqa + i]
-                    va = state[iva + i]
-                    qb = state[iqb + i]
-                    vb = state[ivb + i]
-                    c0 = state[ic + i]
-                    s0 = state[is_ + i]
+                    qa = state[L.qa + i]
+                    va = state[L.va + i]
+                    qb = state[L.qb + i]
+                    vb = state[L.vb + i]
+                    c0 = state[L.cos_n + i]
+                    s0 = state[L.sin_n + i]
                     inv = work[W_INV_N, i]
-                    yr0 += qa * c0 + qb * s0
-                    yt0 += (qb * c0 - qa * s0) * inv
-                    yr0v += va * c0 + vb * s0
-                    yt0v += (vb * c0 - va * s0) * inv
-                    yr0th += (qb * c0 - qa * s0) * work[W_N, i]
-                    yt0th -= qa * c0 + qb * s0
-                fr, ft, w, fc, delta0 = _explicit_forces(yr0, yt0, yr0v, yt0v, yr0th, yt0th, z0, zd0,
-                                                         omega, v_t, pk)
-                zhat1 = _free_puja_position(z0, zd0, force_n, pk)
+                    yr0 += rim_radial(qa, qb, c0, s0)
+                    yt0 += rim_tangential(qa, qb, c0, s0, inv)
+                    yr0v += rim_radial(va, vb, c0, s0)
+                    yt0v += rim_tangential(va, vb, c0, s0, inv)
+                    yr0th += rim_slope(qa, qb, c0, s0, work[W_N, i])
+                    yt0th -= rim_radial(qa, qb, c0, s0)  # dY^T/dtheta = -Y^R
+                fr, ft, w, fc, delta0 = _explicit_forces(yr0, yr0v, yr0th, yt0v, yt0th, z0, zd0, omega, v_t, pk)
+                zhat1 = free_puja_position(z0, zd0, force_n, side, h, pk.hh2m)
             # 2. one exact modal step with the forces held, projected on the mode
             #    shapes where the scheme evaluates them (end angle for implicit,
             #    start angle for explicit); the phasors turn. Two loops that differ
@@ -503,9 +475,9 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                     yt1p += d[3]
                     pd1 += d[4]
             # 3. the puja: the player's push and the contact force
-            z1 = zhat1 - hh2m * fr
-            state[iz] = z1
-            state[izd] = zd0 + h * inv_mp * (-side * force_n - fr)
+            z1 = puja_position(zhat1, pk.hh2m, fr)
+            state[L.z] = z1
+            state[L.zdot] = puja_velocity(zd0, h, pk.inv_mp, side, force_n, fr)
             if want_diag:
                 delta1 = side * (yr1 - z1)
                 if implicit:
@@ -524,18 +496,19 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
                 pd0 = pd1
                 if fr != 0.0:
                     n_contact += 1
-            ct, st = ct * cd - st * sd, st * cd + ct * sd
+            # the contact point turns, each component taken on its own (unpacking the pair
+            # carried round the loop rounds the phasor differently from the lanes)
+            ct, st = turned(ct, st, cd, sd)[0], turned(ct, st, cd, sd)[1]
         state[L.cos_c], state[L.sin_c] = unit_phasor(ct, st)
         for i in range(n):
-            state[ic + i], state[is_ + i] = nearer_unit_phasor(state[ic + i], state[is_ + i])
-        # sample-end quantities, in one pass over the modes: the listeners,
-        # then the modal energy (rim.modal_energy), the rim displacement at
-        # the contact (rim.rim_displacement) and the diagnostics' velocities
-        # together (separate passes cost 3-5 % of the live step)
+            state[L.cos_n + i], state[L.sin_n + i] = nearer_unit_phasor(state[L.cos_n + i], state[L.sin_n + i])
+        # the sample's end, in one pass over the modes (separate passes cost 3-5 % of the live
+        # step): the listeners, then the modal energy, the rim displacement at the contact and
+        # the diagnostics' velocities together
         for ch in range(n_ch):
             acc = 0.0
             for i in range(n):
-                acc += lis_c[ch, i] * state[iva + i] + lis_s[ch, i] * state[ivb + i]
+                acc += lis_c[ch, i] * state[L.va + i] + lis_s[ch, i] * state[L.vb + i]
             out[ch, j] = acc
         e_modal = 0.0
         e_kin = 0.0
@@ -545,54 +518,43 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         vr_th = 0.0
         vt_th = 0.0
         for i in range(n):
-            qa = state[iqa + i]
-            va = state[iva + i]
-            qb = state[iqb + i]
-            vb = state[ivb + i]
-            kin = coef[0, C_MASS, i] * va * va + coef[1, C_MASS, i] * vb * vb
+            qa = state[L.qa + i]
+            va = state[L.va + i]
+            qb = state[L.qb + i]
+            vb = state[L.vb + i]
+            kin = kinetic2(va, vb, coef[0, C_MASS, i], coef[1, C_MASS, i])
             e_kin += kin
-            e_modal += kin + coef[0, C_STIFF, i] * qa * qa + coef[1, C_STIFF, i] * qb * qb
-            c = state[ic + i]
-            s = state[is_ + i]
-            yr += qa * c + qb * s
+            e_modal += with_strain2(kin, qa, qb, coef[0, C_STIFF, i], coef[1, C_STIFF, i])
+            c = state[L.cos_n + i]
+            s = state[L.sin_n + i]
+            yr += rim_radial(qa, qb, c, s)
             if want_diag:
                 inv = work[W_INV_N, i]
-                vr += va * c + vb * s
-                vt += (vb * c - va * s) * inv
-                vr_th += (qb * c - qa * s) * work[W_N, i]
-                vt_th -= qa * c + qb * s
+                vr += rim_radial(va, vb, c, s)
+                vt += rim_tangential(va, vb, c, s, inv)
+                vr_th += rim_slope(qa, qb, c, s, work[W_N, i])
+                vt_th -= rim_radial(qa, qb, c, s)
         e_modal *= 0.5
         if 0.0 < e_modal < E_REST_J:
             _come_to_rest(state, n)  # a ring decayed to nothing (layout.E_REST_J)
             e_modal = 0.0
             e_kin = 0.0
-        z = state[iz]
-        zd = state[izd]
-        delta = side * (yr - z)
-        if hand_gap > 0.0 and delta < -hand_gap:
-            # the hand holding the puja stops it this far off the rim: a free puja
-            # flung off a loud rim under a light push would drift away for good and
-            # come back from afar at speed (energy leaves with it: not in the balance)
-            z = yr + side * hand_gap
-            zd = 0.0
-            state[iz] = z
-            state[izd] = zd
-            delta = -hand_gap
-        e_puja = 0.5 * mp * zd * zd
-        if delta > 0.0:
-            e_puja += 0.5 * kc * delta * delta
+        # the hand holding the puja stops it this far off the rim: a free puja flung off a
+        # loud rim under a light push would drift away for good and come back from afar at
+        # speed (energy leaves with it: not in the balance)
+        z, zd, delta = hand_hold(yr, state[L.z], state[L.zdot], side, hand_gap)
+        state[L.z] = z
+        state[L.zdot] = zd
+        e_puja = puja_energy(mp, kc, zd, delta)
         if not (e_modal + e_puja < max_energy):
             # unstable or not finite: mute, and reset to rest at contact angle 0
             reset_state(state, n)
             status = STATUS_RESET
-            for ch in range(n_ch):
-                out[ch, j] = 0.0
-            if want_diag:
-                for r in range(diag.shape[0]):
-                    diag[r, j] = 0.0
+            _silence(out, diag, j, want_diag)
             continue
         if want_diag:
             inv_t = 1.0 / (m_sub * h)
+            conv = pk.conv
             diag[D_VR, j] = vr + conv * omega * vr_th
             diag[D_VT, j] = vt + conv * omega * vt_th
             diag[D_VR_CONV, j] = omega * vr_th

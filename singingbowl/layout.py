@@ -88,7 +88,8 @@ N_PARAMS = 19
 SCHEME_EXPLICIT = 0
 SCHEME_IMPLICIT = 1
 
-# --- the scalars of the contact and friction helpers (named, never positional)
+# --- the scalars of the contact and friction helpers (named, never positional; all float,
+# so that the lanes copy them row by row: singingbowl.lanes' first rows are these, in this order)
 ContactScalars = namedtuple("ContactScalars", (
     "h",  # sub-step, s
     "side",  # +1 external, -1 internal
@@ -104,7 +105,7 @@ ContactScalars = namedtuple("ContactScalars", (
     "mu_d",  # mu_D
     "inv_v0",  # 1 / v0, s/m
     "eps",  # regularisation speed, m/s
-    "split",  # True when A and B differ (compliances depend on the angle)
+    "split",  # 1.0 when A and B differ (compliances depend on the angle), else 0.0
     "srr_c",  # radial compliance of a symmetric bowl, m/N
     "stt_c",  # tangential compliance of a symmetric bowl, m/N
 ))
