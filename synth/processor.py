@@ -19,7 +19,8 @@ import numpy as np
 from singingbowl import Listener
 
 from . import commands as C
-from .control import Command, ControlError, LoadPreset, SetListener, apply, parse
+from .control import ControlError, parse, transposed
+from .events import PANIC, Event
 from singingbowl.params import BY_ID, PARAMETERS
 from .block import listener_weights
 from .pool import VoicePool
@@ -43,8 +44,9 @@ def _finite(where, value, shape) -> np.ndarray:
                          f"({len(bad)} not finite)")
     return arr
 
-# the per-voice parameter a command sets, and how its value is kept
-_COMMAND_PARAMETER = {C.CMD_FORCE: "force", C.CMD_SPEED: "speed", C.CMD_SIDE: "side", C.CMD_STRIKE: "strike"}
+# the block's command for an event's parameter (the value posted as the event carries it)
+_COMMAND = {"force": C.CMD_FORCE, "speed": C.CMD_SPEED, "side": C.CMD_SIDE, "strike": C.CMD_STRIKE}
+_LOADS = ("bowl", "puja", "transpose")  # a run of these for one voice is one preset load
 
 
 class Processor:
@@ -132,24 +134,28 @@ class Processor:
         ----------
         out : np.ndarray [shape=(frames, channels), dtype=float32]
             Any number of frames, 0 included (longer than ``max_block`` is split).
-        events : iterable of (int, str or callable, tuple)
-            ``(offset, address, args)``: control messages (see
-            :mod:`singingbowl.synth.control`) applied at sample ``offset`` of this block
-            (0 <= offset <= frames); an ``address`` that is callable is called with
-            ``args`` there (:meth:`singingbowl.synth.midi.MidiMapper.feed`).
+        events : iterable of Event or (int, str or callable, tuple)
+            :class:`singingbowl.synth.events.Event` objects, applied at their ``frame``, or
+            ``(offset, address, args)``: a control message (:mod:`singingbowl.synth.control`)
+            applied at sample ``offset`` of this block (0 <= offset <= frames); an ``address``
+            that is callable is called with ``args`` there (the compiled MIDI map's bytes,
+            :meth:`singingbowl.synth.midi.MidiMapper.feed`).
         """
         self._require()
         frames = out.shape[0]
         if out.ndim != 2 or out.shape[1] != self.n_channels or out.dtype != np.float32:
             raise ValueError(f"out: expected float32 array of shape (frames, {self.n_channels})")
         pos = 0
-        for offset, address, args in sorted(events, key=lambda e: e[0]):
+        timed = [(e.frame, e, None) if isinstance(e, Event) else e for e in events]
+        for offset, address, args in sorted(timed, key=lambda e: e[0]):
             if not 0 <= offset <= frames:
                 raise ValueError(f"event offset {offset} outside the block (0 to {frames})")
             self._render(out, pos, offset)
             pos = offset
-            if callable(address):
-                address(*args)  # a typed event (the compiled MIDI map's bytes), applied here
+            if isinstance(address, Event):
+                self.apply_events([address])
+            elif callable(address):
+                address(*args)  # the compiled MIDI map's bytes, applied here
             else:
                 self.send(address, *args)
         self._render(out, pos, frames)
@@ -160,9 +166,9 @@ class Processor:
 
         Parameters
         ----------
-        messages : list of (int, str, tuple)
-            ``(sample, address, args)`` sorted by sample; messages at or after
-            ``total`` are dropped.
+        messages : list of (int, str, tuple) or (int, Event)
+            ``(sample, address, args)`` or ``(sample, event)`` sorted by sample;
+            messages at or after ``total`` are dropped.
         total : int
             Samples to render.
         progress : callable, optional
@@ -188,7 +194,8 @@ class Processor:
             events = []
             while i < len(messages) and messages[i][0] < stop:
                 if messages[i][0] >= start:
-                    events.append((messages[i][0] - start, messages[i][1], messages[i][2]))
+                    m = messages[i]
+                    events.append(m[1].at(m[0] - start) if len(m) == 2 else (m[0] - start, m[1], m[2]))
                 i += 1
             block = buf[:stop - start]
             self.process(block, events)
@@ -214,64 +221,108 @@ class Processor:
 
     # -- control -----------------------------------------------------------
     def send(self, address: str, *args) -> None:
-        """Apply a control message now (at the next sample to be rendered).
-        Raises :class:`singingbowl.synth.control.ControlError` for a bad message.
+        """Apply a control message now (at the next sample to be rendered): its events
+        (:func:`singingbowl.synth.control.parse`). Raises
+        :class:`singingbowl.synth.control.ControlError` for a bad message.
         Thread-safe: OSC, MIDI and the host may send at once."""
         self._require()
-        actions = parse(address, args, self.n_voices)
-        with self._lock:
-            self._remember(apply(self.pool, actions))
+        self.apply_events(parse(address, args, self.n_voices))
 
-    def _remember(self, actions):
-        """Keep the parameter values that the applied actions set (for get_state)."""
-        for action in actions:
-            if isinstance(action, Command):
-                key = _COMMAND_PARAMETER.get(action.code)
-                if action.code == C.CMD_GAIN:
-                    self._values[("gain", None)] = round(20 * np.log10(max(action.value, 1e-300)), 9)
-                elif action.code in (C.CMD_PRESS, C.CMD_LIFT):
-                    self._values[("contact", action.voice)] = 1.0 if action.code == C.CMD_PRESS else 0.0
-                elif action.code == C.CMD_ANGLE:
-                    self._values[("contact_angle", action.voice)] = round(float(np.degrees(action.value)), 9)
-                elif key is not None:
-                    self._values[(key, action.voice)] = action.value
-            elif isinstance(action, LoadPreset):
-                if action.bowl is not None:
-                    self._values[("bowl", action.voice)] = action.bowl
-                    self._values[("transpose", action.voice)] = action.transpose
-                self._values[("puja", action.voice)] = self.pool.presets[action.voice][1].name \
-                    if action.puja is None else action.puja
-            elif isinstance(action, SetListener):
-                self._values[("listener_left", None)], self._values[("listener_right", None)] = action.azimuths_deg
+    def apply_events(self, events) -> None:
+        """Apply :class:`singingbowl.synth.events.Event` objects now, in order (their ``frame`` is
+        :meth:`process`'s business). A run of bowl, puja and transposition events for one voice
+        is one preset load (a bowl loaded comes with its own puja unless one is given, and sets
+        the voice's force and speed to its playing defaults); the two listener azimuths are one
+        change. Preset names are resolved here (a bad name raises
+        :class:`singingbowl.PresetError` before anything is applied); the audio block only ever
+        sees arrays. Thread-safe."""
+        from singingbowl.presets import PresetError, is_known
+
+        self._require()
+        events = list(events)
+        for e in events:
+            if e.voice is not None and e.voice >= self.n_voices:
+                raise ControlError(f"{e.pid}: voice must be 0 to {self.n_voices - 1}, got {e.voice}")
+            if e.pid in ("bowl", "puja") and not is_known(e.value, e.pid + "s"):
+                raise PresetError(f"unknown {e.pid} preset {e.value!r} (see 'singingbowl presets list')")
+        with self._lock:
+            i = 0
+            while i < len(events):
+                e = events[i]
+                if e.pid in _LOADS:
+                    j = i
+                    load = {}
+                    while j < len(events) and events[j].pid in _LOADS and events[j].voice == e.voice:
+                        load[events[j].pid] = events[j].value
+                        j += 1
+                    self._load(e.voice, load)
+                    i = j
+                    continue
+                if e.pid in ("listener_left", "listener_right"):
+                    j = i
+                    pair = {"listener_left": self._values[("listener_left", None)],
+                            "listener_right": self._values[("listener_right", None)]}
+                    while j < len(events) and events[j].pid in pair:
+                        pair[events[j].pid] = events[j].value
+                        j += 1
+                    self.pool.set_listener(Listener(azimuths_deg=(pair["listener_left"], pair["listener_right"])))
+                    self._values.update({(k, None): v for k, v in pair.items()})
+                    i = j
+                    continue
+                self._post(e)
+                i += 1
+
+    def _post(self, e: Event) -> None:
+        """One event that is one command of the block, and its value kept (for get_state)."""
+        post = self.pool.post
+        if e.pid == PANIC:
+            post(C.CMD_PANIC)
+            return
+        if e.pid == "gain":
+            post(C.CMD_GAIN, -1, 10 ** (e.value / 20))
+        elif e.pid == "contact":
+            post(C.CMD_PRESS if e.value else C.CMD_LIFT, e.voice)
+        elif e.pid == "contact_angle":
+            post(C.CMD_ANGLE, e.voice, float(np.radians(e.value)))
+        else:
+            post(_COMMAND[e.pid], e.voice, e.value)
+        self._values[(e.pid, e.voice)] = e.value
+
+    def _load(self, v: int, load: dict) -> None:
+        """One preset load on voice ``v`` from a run of bowl/puja/transpose events: with a bowl
+        (or a transposition alone, of the voice's bowl) the bowl transposed, its own puja unless
+        one is given, and its playing force and speed; a puja alone changes the puja only."""
+        if "bowl" in load or "transpose" in load:
+            name = load.get("bowl", self._values[("bowl", v)])
+            shift = load.get("transpose", 0.0)
+            bowl = transposed(name, shift)
+            default_puja = bowl.play_puja if "bowl" in load else self._values[("puja", v)]
+            puja = load.get("puja", default_puja)
+            self.pool.load_preset(v, bowl, puja)
+            self._values[("bowl", v)] = name
+            self._values[("transpose", v)] = shift
+            self._values[("puja", v)] = puja if isinstance(puja, str) else self.pool.presets[v][1].name
+            for pid, value in (("force", bowl.play_force_n), ("speed", bowl.play_speed_m_per_s)):
+                self._post(Event(pid, v, float(value)))
+        else:
+            bowl = self.pool.presets[v][0]
+            self.pool.load_preset(v, bowl, load["puja"])
+            self._values[("puja", v)] = load["puja"]
 
     def set_parameter(self, pid: str, value, voice: int | None = None) -> None:
-        """Set a declared parameter (see :data:`singingbowl.params.PARAMETERS`).
+        """Set a declared parameter (see :data:`singingbowl.params.PARAMETERS`), as one event
+        per voice (``voice=None``: every voice for a per-voice parameter).
 
-        Numbers outside the range raise :class:`ControlError` naming the range.
-        ``voice=None`` sets a per-voice parameter on every voice.
+        Values outside the range raise :class:`ControlError` naming the range.
         """
         if pid not in BY_ID:
             raise ControlError(f"unknown parameter {pid!r} (known: {', '.join(BY_ID)})")
-        target = "*" if voice is None else str(voice)
-        if pid == "gain":
-            self.send("/gain", value)
-        elif pid in ("listener_left", "listener_right"):
-            left = value if pid == "listener_left" else self._values[("listener_left", None)]
-            right = value if pid == "listener_right" else self._values[("listener_right", None)]
-            self.send("/listener", left, right)
-        elif pid == "contact":
-            self.send(f"/bowl/{target}/{'press' if value else 'lift'}")
-        elif pid == "side":
-            self.send(f"/bowl/{target}/side", value if isinstance(value, str) else float(value))
-        elif pid in ("bowl", "puja"):
-            self.send(f"/bowl/{target}/{'preset' if pid == 'bowl' else 'puja'}", value)
-        elif pid == "contact_angle":
-            self.send(f"/bowl/{target}/angle", float(value))
-        elif pid == "transpose":
-            for v in range(self.n_voices) if voice is None else [voice]:
-                self.send(f"/bowl/{v}/preset", self._values[("bowl", v)], self._values[("puja", v)], float(value))
-        else:
-            self.send(f"/bowl/{target}/{pid}", float(value))
+        self._require()
+        if not BY_ID[pid].per_voice:
+            self.apply_events([Event(pid, None, value)])
+            return
+        voices = range(self.n_voices) if voice is None else [voice]
+        self.apply_events([Event(pid, v, value) for v in voices])
 
     def get_parameter(self, pid: str, voice: int | None = None):
         info = BY_ID[pid]
@@ -317,9 +368,8 @@ class Processor:
         value is checked first, and a refused state (:class:`ValueError` naming the key, the
         element and what was wrong) changes nothing."""
         self._require()
-        messages, voices, engine = self._checked_state(state)
-        for address, args in messages:
-            self.send(address, *args)
+        events, voices, engine = self._checked_state(state)
+        self.apply_events(events)
         for v, vs in enumerate(voices):
             self._values[("strike", v)] = float(vs["strike"]) if "strike" in vs else None
         if engine is not None:
@@ -332,8 +382,9 @@ class Processor:
             p.ctrl[:, C.K_SPEED] = p.ctrl[:, C.K_SPEED_T]
 
     def _checked_state(self, state: dict):
-        """Every value of a saved state checked before anything is applied: ``(messages, voices,
-        engine arrays or None)``. Raises ValueError naming what is wrong."""
+        """Every value of a saved state checked before anything is applied: ``(events, voices,
+        engine arrays or None)``, the events of what the state stores (what the events that made
+        it carried). Raises ValueError naming what is wrong."""
         from singingbowl.presets import is_known
 
         if not isinstance(state, dict) or state.get("state_version") != STATE_VERSION:
@@ -343,33 +394,39 @@ class Processor:
         if not isinstance(voices, list) or len(voices) != self.n_voices:
             raise ValueError(f"voices: the state has {len(voices) if isinstance(voices, list) else voices!r}, "
                              f"this processor {self.n_voices}")
-        messages = []
+        events = []
+        where = "state"
         try:
-            messages.append(("/gain", (float(state["gain"]),)))
-            messages.append(("/listener", (float(state["listener_left"]), float(state["listener_right"]))))
+            for pid in ("gain", "listener_left", "listener_right"):
+                where = f"{pid}"
+                events.append(Event(pid, None, state[pid]))
             for v, vs in enumerate(voices):
-                shift = float(vs.get("transpose", 0.0))
+                where = f"voices[{v}]"
+                if not isinstance(vs, dict):
+                    raise ValueError(f"{where}: expected a table of parameters, got {type(vs).__name__}")
+                shift = vs.get("transpose", 0.0)
                 current = (self._values[("bowl", v)], self._values[("puja", v)], self._values[("transpose", v)])
                 for key, kind in (("bowl", "bowls"), ("puja", "pujas")):
                     if not is_known(vs[key], kind):
                         raise ValueError(f"voices[{v}].{key}: unknown {kind[:-1]} preset {vs[key]!r}")
                 if (vs["bowl"], vs["puja"], shift) != current:
-                    messages.append((f"/bowl/{v}/preset", (vs["bowl"], vs["puja"], shift)))
-                messages += [(f"/bowl/{v}/force", (float(vs["force"]),)), (f"/bowl/{v}/speed", (float(vs["speed"]),)),
-                             (f"/bowl/{v}/side", (vs["side"],)),
-                             (f"/bowl/{v}/angle", (float(vs.get("contact_angle", BY_ID["contact_angle"].default)),)),
-                             (f"/bowl/{v}/{'press' if vs['contact'] else 'lift'}", ())]
+                    events += [Event("bowl", v, vs["bowl"]), Event("puja", v, vs["puja"]),
+                               Event("transpose", v, shift)]
+                for pid in ("force", "speed", "side"):
+                    where = f"voices[{v}].{pid}"
+                    events.append(Event(pid, v, vs[pid]))
+                where = f"voices[{v}].contact_angle"
+                events.append(Event("contact_angle", v, vs.get("contact_angle", BY_ID["contact_angle"].default)))
+                where = f"voices[{v}].contact"
+                events.append(Event("contact", v, vs["contact"]))
         except KeyError as exc:
             raise ValueError(f"state: missing key {exc.args[0]!r}") from None
+        except ControlError as exc:
+            raise ValueError(f"state: {where}: {exc}") from None
         except (TypeError, AttributeError) as exc:
             raise ValueError(f"state: a value of the wrong type ({exc})") from None
-        for address, args in messages:
-            try:
-                parse(address, args, self.n_voices)  # ranges and types, as a control message
-            except ControlError as exc:
-                raise ValueError(f"state: {exc}") from None
         engine = state.get("engine")
-        return messages, voices, None if engine is None else self._checked_engine(engine)
+        return events, voices, None if engine is None else self._checked_engine(engine)
 
     def _checked_engine(self, engine: dict) -> dict:
         a = self.pool.arrays

@@ -48,11 +48,12 @@ from singingbowl.params import BY_ID
 from singingbowl.tomlfile import Table, read_toml
 
 from .control import ControlError, parse
+from .events import Event
 
 RAMP_STEP_SAMPLES = 32
 SCORE_KEYS = {"duration_s", "voices", "bowl", "puja", "sample_rate"}
 EVENT_KEYS = {"time_s", "address", "value", "args", "ramp_s"}
-RAMPABLE = {"force": "force", "speed": "speed"}
+RAMPABLE = ("force", "speed", "gain")  # the parameters a ramp_s can glide
 MAX_DURATION_S = 3600.0
 MAX_VOICES = 64
 
@@ -67,7 +68,7 @@ class Score:
     voices: int
     bowl: str | None
     puja: str | None
-    events: list  # (time_s, address, args, ramp_s)
+    events: list  # (time_s, events, ramp_s): the address's typed events (singingbowl.synth.events)
 
 
 def _event_lines(text: str) -> list[int]:
@@ -106,14 +107,14 @@ def load_score(path) -> Score:
             raise ev.error("args", raw["args"], "must be a list of arguments")
         args = tuple(raw["args"]) if ev.has("args") else ((raw["value"],) if ev.has("value") else ())
         try:
-            parse(address, args, voices)
+            typed = parse(address, args, voices)
         except ControlError as exc:
             raise ev.error("args" if ev.has("args") else "value", args[0] if len(args) == 1 else list(args),
                            str(exc)) from None
         ramp = ev.number("ramp_s", 0.0, MAX_DURATION_S, default=0.0, unit="s")
-        if ramp > 0 and not (address.rsplit("/", 1)[-1] in RAMPABLE or address == "/gain"):
+        if ramp > 0 and not all(e.pid in RAMPABLE for e in typed):
             raise ev.error("ramp_s", ramp, f"only force, speed and /gain can ramp, not {address}")
-        events.append((float(t), address, args, float(ramp)))
+        events.append((float(t), tuple(typed), float(ramp)))
     events.sort(key=lambda e: e[0])
     return Score(float(duration), voices, bowl, puja, events)
 
@@ -124,28 +125,25 @@ def data_text(path) -> str:
 
 
 def expand(score: Score, sample_rate: float) -> list:
-    """The score as ``(sample, address, args)`` messages, ramps stepped every
-    ``RAMP_STEP_SAMPLES`` samples, in time order."""
+    """The score as ``(sample, event)`` messages, ramps stepped every ``RAMP_STEP_SAMPLES``
+    samples (from the value each voice has then), in time order."""
     current = {}
     out = []
-    for t, address, args, ramp in score.events:
+    for t, events, ramp in score.events:
         start = int(round(t * sample_rate))
-        key = address.rsplit("/", 1)[-1] if address != "/gain" else "gain"
         if ramp > 0:
-            voice = address.split("/")[2] if address != "/gain" else None
-            start_value = current.get((key, voice), BY_ID[RAMPABLE.get(key, "gain")].default)
-            end_value = float(args[0])
             steps = max(1, int(round(ramp * sample_rate / RAMP_STEP_SAMPLES)))
+            starts = {e: current.get((e.pid, e.voice), BY_ID[e.pid].default) for e in events}
             for k in range(1, steps + 1):
-                value = start_value + (end_value - start_value) * k / steps
-                out.append((start + k * RAMP_STEP_SAMPLES, address, (value,)))
-            current[(key, voice)] = end_value
-        else:
-            if key in RAMPABLE or key == "gain":
-                voice = address.split("/")[2] if address != "/gain" else None
-                current[(key, voice)] = float(args[0])
-            out.append((start, address, args))
-    out.sort(key=lambda e: e[0])
+                for e in events:
+                    value = starts[e] + (e.value - starts[e]) * k / steps
+                    out.append((start + k * RAMP_STEP_SAMPLES, Event(e.pid, e.voice, value)))
+        for e in events:
+            if e.pid in RAMPABLE:
+                current[(e.pid, e.voice)] = e.value
+            if ramp == 0:
+                out.append((start, e))
+    out.sort(key=lambda m: m[0])
     return out
 
 

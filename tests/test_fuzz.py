@@ -117,18 +117,24 @@ def test_control_messages(instrument, address, args):
         actions = parse(address, args, instrument.n_voices)
     except ControlError:
         return
-    from dataclasses import fields
+    from singingbowl.params import BY_ID
+    from singingbowl.synth.events import PANIC, Event
 
-    from singingbowl.synth.control import Command, LoadPreset, SetListener
-
-    for action in actions:
-        assert isinstance(action, (Command, LoadPreset, SetListener)), action
-        numbers = [getattr(action, f.name) for f in fields(action)]
-        numbers = [x for v in numbers for x in (v if isinstance(v, tuple) else (v,))
-                   if isinstance(x, (int, float)) and not isinstance(x, bool)]
-        assert numbers and all(math.isfinite(x) for x in numbers), action  # every action carries a voice or value
-        if isinstance(action, Command):
-            assert -1 <= action.voice < instrument.n_voices
+    assert actions, (address, args)  # a message that parses does something
+    for event in actions:
+        assert isinstance(event, Event), event
+        if event.pid == PANIC:
+            assert event.voice is None and event.value is None
+            continue
+        info = BY_ID[event.pid]
+        if info.per_voice:
+            assert 0 <= event.voice < instrument.n_voices, event
+        else:
+            assert event.voice is None, event
+        if info.taper == "choice" and event.pid in ("bowl", "puja"):
+            assert isinstance(event.value, str) and event.value, event
+        else:  # a number in the table's range (side and contact as numbers too)
+            assert isinstance(event.value, float) and info.minimum <= event.value <= info.maximum, event
     try:
         instrument.send(address, *args)
     except sb.PresetError:

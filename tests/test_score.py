@@ -26,11 +26,18 @@ def test_example_score_sings_then_stops_inside():
 def test_ramp_reaches_its_value():
     import singingbowl.synth.score as sc
 
+    from singingbowl.synth import commands as C
+    from singingbowl.synth.control import parse
+
     p = Processor(voices=1)
     p.prepare(48000.0, 512)
-    score = sc.Score(1.0, 1, None, None, [(0.0, "/bowl/0/speed", (0.5,), 0.5)])
+    score = sc.Score(1.0, 1, None, None, [(0.0, tuple(parse("/bowl/0/speed", (0.5,), 1)), 0.5)])
+    messages = sc.expand(score, 48000.0)
+    assert len(messages) == round(0.5 * 48000 / sc.RAMP_STEP_SAMPLES)  # a step every 32 samples
+    assert [e.value for _, e in messages[-2:]] == pytest.approx([0.5 - 0.2 / len(messages), 0.5])
     render_score(p, score)
-    assert p.pool.ctrl[0, 2] == pytest.approx(0.5)
+    assert p.get_parameter("speed", 0) == 0.5
+    assert p.pool.ctrl[0, C.K_SPEED_T] == 0.5  # the block's target speed
 
 
 @pytest.mark.parametrize("body,fragment", [
