@@ -70,14 +70,26 @@ class ParamInfo:
         span = self.maximum - self.minimum
         return 0.0 if span == 0 else (value - self.minimum) / span
 
+    def problem(self, value):
+        """What is wrong with ``value`` for this parameter, or None: ``(text, is_type)``, the
+        text without a location ("must be a number (0 to 20 N), got 'x'", "25 is out of range:
+        allowed 0 to 20 N"), ``is_type`` when it is not a finite number at all. The one range
+        check: :meth:`check`, control events and the MIDI map's keys all use it."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"must be a number ({self.range_text()}), got {value!r}", True
+        value = float(value)
+        if not math.isfinite(value):
+            return f"must be a finite number ({self.range_text()}), got {value!r}", True
+        if not self.in_range(value):
+            return f"{value:g} is out of range: allowed {self.range_text()}", False
+        return None
+
     def check(self, value, where: str) -> float:
         """``value`` as a float, or :class:`ValueError` ``"{where}: ... allowed <range>"``."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"{where}: must be a number ({self.range_text()}), got {value!r}")
-        value = float(value)
-        if not self.in_range(value):
-            raise ValueError(f"{where}: {value:g} is out of range: allowed {self.range_text()}")
-        return value
+        wrong = self.problem(value)
+        if wrong is not None:
+            raise ValueError(f"{where}: {wrong[0]}")
+        return float(value)
 
     def range_text(self) -> str:
         if self.taper == "choice":

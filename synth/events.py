@@ -22,7 +22,6 @@ Values are in the parameter's own unit, as the table gives it::
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 
@@ -49,15 +48,13 @@ def is_preset_name(value) -> bool:
 
 
 def _number(pid, value) -> float:
+    """``value`` by the parameter table's own check (:meth:`singingbowl.params.ParamInfo.problem`)."""
     info = BY_ID[pid]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ControlError(f"{info.name.lower()} must be a number ({info.range_text()}), got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ControlError(f"{info.name.lower()} must be finite, got {value!r}")
-    if not info.in_range(value):
-        raise ControlError(f"{value:g} is out of range: allowed {info.range_text()}")
-    return value
+    wrong = info.problem(value)
+    if wrong is not None:
+        text, is_type = wrong
+        raise ControlError(f"{info.name.lower()} {text}" if is_type else text)
+    return float(value)
 
 
 def _checked_value(pid, value):
