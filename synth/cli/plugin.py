@@ -1,0 +1,43 @@
+"""``singingbowl plugin build``: the instrument as LV2, VST3 and CLAP plugins."""
+
+from __future__ import annotations
+
+import sys
+
+from .options import _error, _ranged
+
+
+def add_parser(sub) -> None:
+    """The ``plugin`` command's actions."""
+    pg = sub.add_parser("plugin", help="build the instrument as LV2, VST3 and CLAP plugins (needs DPF and g++)")
+    pgsub = pg.add_subparsers(dest="plugin_command", metavar="ACTION")
+    pb = pgsub.add_parser("build", help="compile the block to native code and build the plugins",
+                          description="Build singingbowl.lv2/, singingbowl.vst3/ and singingbowl.clap from the "
+                                      "instrument's compiled block (no Python at run time). Needs Debian's "
+                                      "dpf-source and g++.")
+    pb.add_argument("-o", "--output", default="plugins", help="folder for the plugins (default: ./plugins)")
+    pb.add_argument("--bank", metavar="DIR", help="bake this folder's bowl presets as the MIDI bank "
+                                                  "(default: the factory bank)")
+    pb.add_argument("--voices", type=_ranged("--voices", 1, 128, int), default=None,
+                    help="voices of the plugin (default: 16)")
+    pb.add_argument("--install", action="store_true", help="copy the plugins to ~/.lv2, ~/.vst3 and ~/.clap")
+
+
+def run(args, parser) -> int:
+    """``plugin build``: the plugins from the compiled block."""
+    if args.plugin_command != "build":
+        parser.parse_args(["plugin", "--help"])
+        return 2
+    from singingbowl import PresetError
+    from singingbowl.synth.plugin import DEFAULT_VOICES, PluginBuildError, build
+
+    try:
+        built = build(args.output, voices=int(args.voices or DEFAULT_VOICES), bank_dir=args.bank,
+                      install=args.install, log=lambda text: print(text, file=sys.stderr, flush=True))
+    except (PluginBuildError, PresetError) as exc:
+        return _error(str(exc))
+    for kind, path in built.items():
+        print(f"{kind}: {path}")
+    if "clap" in built:
+        print("(the CLAP plugin is built but not tested here: no headless CLAP host)", file=sys.stderr)
+    return 0
