@@ -13,7 +13,8 @@ are written here too. Nothing here is required: where it did not run, the first 
 
 The work is what the commands run, on tiny inputs: the scalar engine (``render``, maps in the time
 domain, ``simulate``) and the instrument (its block, the voices side by side, the MIDI map, the real-time
-callback: ``play``, scores, MIDI files). The parts compile in two processes (``--jobs``); the MIDI map waits for the block.
+callback: ``play``, scores, MIDI files). The parts compile in two processes (``--jobs``, :data:`JOBS`): the block's
+callees first, split between them, then the block; the MIDI map waits for the block.
 """
 
 from __future__ import annotations
@@ -44,11 +45,56 @@ def compile_render() -> None:
     playability_map("inacio-bowl2", "soft", "external", [3.0], [0.3], workers=1, time_domain=True, seconds=4.0)
 
 
+def _scratch_pool(voices=8):
+    """A small instrument's arrays, for the compiles that take them (nothing is rendered)."""
+    from singingbowl.synth.pool import VoicePool
+
+    return VoicePool(48000.0, voices=voices, max_block=16)
+
+
+def compile_lanes() -> None:
+    """The voices side by side (gather, step, scatter) and the scalar kernel for the signature the block
+    calls it with (its output a column slice), as the block calls them: compiled here while the other
+    process compiles the command code, so that the block's own compile loads them all."""
+    import numba
+
+    from singingbowl.kernel import advance_bowl
+    from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lanes_supported, scatter_lanes
+
+    a = _scratch_pool().arrays
+    lanes_supported(a.params, 0, LANES)
+    gather_lanes(a.states, a.coefs, a.orders, a.params, a.works, a.lis_c, a.lis_s, 0, LANES, a.lane_modes,
+                 a.lane_consts, a.lane_listen, a.lane_rows)
+    ns = 8
+    n_ch = a.mix.shape[0]
+    advance_lanes(a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows, 1, a.lane_force[:ns * LANES],
+                  a.lane_speed[:ns * LANES], a.lane_out[:ns * n_ch * LANES], a.lane_status)
+    scatter_lanes(a.lane_modes, a.lane_rows, a.states, 0, LANES)
+    v = 0
+    block_call = (a.states[v], a.coefs[v], a.orders[v], a.params[v], a.fbuf[v, 0:ns], a.sbuf[v, 0:ns], a.lis_c[v],
+                  a.lis_s[v], a.vout[:, 0:ns], a.no_diag, a.works[v])
+    advance_bowl.compile(tuple(numba.typeof(x) for x in block_call))
+
+
+def compile_commands() -> None:
+    """The block's command code (preset loads, presses, strikes, bends: what the MIDI map calls too) and
+    its end of a phase, for the signatures the block calls them with."""
+    import numba
+
+    from singingbowl.synth.block import _apply_command, _end_phase
+
+    a = _scratch_pool().arrays
+    _apply_command.compile((numba.int64, numba.int64, numba.float64, numba.typeof(a)))
+    _end_phase.compile((numba.int64, numba.typeof(a)))
+    _done("commands")
+
+
 def compile_block() -> None:
-    """The instrument's block (commands, voices side by side, the scalar kernel for the rest) and the
-    real-time callback that calls it."""
+    """The instrument's block and the real-time callback that calls it: once the other process has
+    cached the command code (the voices side by side and the kernel are cached by this one)."""
     from singingbowl.synth.processor import Processor
 
+    _wait("commands")
     for live in (False, True):
         p = Processor(voices=2)
         p.prepare(48000.0, 256, live=live)  # compiles (or loads) the block
@@ -100,10 +146,15 @@ def _wait(name, timeout_s=900.0):
         time.sleep(0.2)
 
 
-#: the parts, and which run one after the other in each of two processes (the MIDI map waits for the block:
-#: compiled beside it, it would compile the block's command code a second time)
-PARTS = {"render": compile_render, "block": compile_block, "midi": compile_midi}
-JOBS = (("block",), ("render", "midi"))
+#: the parts, and which run one after the other in each of two processes. The block's chain is the
+#: critical path: its callees are compiled first, the voices side by side and the kernel in one process,
+#: the command code in the other, so that the block's own compile loads them (measured on 2 cores: 58.6 s
+#: for the block with its callees in one process against the scalar engine and the MIDI map in the other,
+#: 50.4 s for the callees split); the MIDI map, which calls the command code, waits for the block (compiled
+#: beside it, it would compile that a second time)
+PARTS = {"render": compile_render, "lanes": compile_lanes, "commands": compile_commands, "block": compile_block,
+         "midi": compile_midi}
+JOBS = (("lanes", "block"), ("render", "commands", "midi"))
 
 
 def main(argv=None) -> int:
