@@ -35,10 +35,12 @@ the slip, which use the change of the rim displacement *at the moving contact*
 
 Code layout: every equation is a helper of :mod:`singingbowl.substep` (and
 :mod:`singingbowl.friction`) that takes and returns scalars, the same helpers
-that the lanes (:mod:`singingbowl.lanes`) call; here they are summed over the
-modes in the named steps of one sub-step (:func:`_implicit_sums`,
-:func:`_implicit_forces`, :func:`_turn_and_step`, ...), and
-:func:`advance_bowl` is the loop over samples and sub-steps that calls them.
+that the lanes (:mod:`singingbowl.lanes`) call, one equation a line. The loops
+over the modes that sum them stay written out in :func:`advance_bowl`: moved
+into helpers that take the arrays, the same arithmetic ran 5 % slower
+(``tools/bench.py --against``), so the steps of a sub-step are its numbered
+comments, and the force solves and a mode's step are helpers
+(:func:`_implicit_forces`, :func:`_explicit_forces`, :func:`_turn_and_step`).
 """
 
 from __future__ import annotations
