@@ -23,7 +23,8 @@ Layout (flat float64 arrays; ``LANES`` values per field; the fields from the tab
                                                             kernel, Z, dZ/dt, the contact phasor, and
                                                             the sub-step's scalars
 
-Every index is written through :func:`_at`, :func:`_mode` and :func:`_const`, and
+Every index comes from those tables: through :func:`_at`, :func:`_mode` and :func:`_const`
+outside the sample loop, as unsigned offsets (:data:`RB`, :data:`MB`, :data:`KB`) inside it, and
 every equation is a helper of :mod:`singingbowl.substep` or
 :mod:`singingbowl.friction` that the scalar kernel calls too: this module holds the
 layout and the order of the steps (:func:`advance_lanes` is a loop over them).
@@ -128,6 +129,7 @@ ModeFields = namedtuple("ModeFields", (
 ))
 M = ModeFields(*range(len(ModeFields._fields)))
 N_MODE_FIELDS = len(M)
+MB = ModeFields(*(np.uint64(f * LANES) for f in range(N_MODE_FIELDS)))  # each field's offset in a pair, unsigned
 
 #: per mode pair, per lane: consts[((i * N_MODE_CONSTS) + K.<field>) * LANES + lane]
 ModeConsts = namedtuple("ModeConsts", (
@@ -139,6 +141,7 @@ ModeConsts = namedtuple("ModeConsts", (
 ))
 K = ModeConsts(*range(len(ModeConsts._fields)))
 N_MODE_CONSTS = len(K)
+KB = ModeConsts(*(np.uint64(f * LANES) for f in range(N_MODE_CONSTS)))  # each constant's offset, unsigned
 _STEP_ROWS = (C_A, C_B, C_AP, C_BP, C_G, C_GV)  # a family's exact step, in ModeConsts' order
 
 #: per lane: lane[R.<row> * LANES + lane]. The first rows are the contact scalars of the
@@ -154,6 +157,10 @@ LaneRows = namedtuple("LaneRows", ContactScalars._fields + (
 ))
 R = LaneRows(*range(len(LaneRows._fields)))
 N_LANE_ROWS = len(R)
+#: each row's first index, unsigned (``lane[RB.<row> + np.uint64(k)]``: the row's lane ``k``), for the sample
+#: loop: written out rather than through :func:`_at`, whose every inlined call Numba types again (with
+#: :data:`MB` and :data:`KB`, 4.6 s of the compile)
+RB = LaneRows(*(np.uint64(r * LANES) for r in range(len(LaneRows._fields))))
 N_SCALAR_ROWS = len(ContactScalars._fields)
 
 
@@ -332,138 +339,157 @@ def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status)
     split = False
     need_fixed = False
     for k in range(nl):
+        ku = np.uint64(k)
         status[k] = STATUS_OK
-        lane[_at(R.dead, k)] = 0.0
-        lane[_at(R.last_dtheta, k)] = math.nan
-        split = split or lane[_at(R.split, k)] != 0.0
-        need_fixed = need_fixed or lane[_at(R.conv, k)] == 0.0
+        lane[RB.dead + ku] = 0.0
+        lane[RB.last_dtheta + ku] = math.nan
+        split = split or lane[RB.split + ku] != 0.0
+        need_fixed = need_fixed or lane[RB.conv + ku] == 0.0
     any_dead = False
     for j in range(n_samples):
         # 0. the sample's push, speed and turn per sub-step (the series; the library for
         #    the rare turn above SERIES_TURN), and each pair's turn when a speed changed
         fj = j * LANES
         for k in range(nl):
-            dth = speed[fj + k] / lane[_at(R.radius, k)] * lane[_at(R.h, k)]
-            lane[_at(R.force, k)] = force[fj + k]
-            lane[_at(R.speed, k)] = speed[fj + k]
-            lane[_at(R.dtheta, k)] = dth
-            lane[_at(R.cd, k)], lane[_at(R.sd, k)] = rotation_series(dth)
+            ku = np.uint64(k)
+            dth = speed[fj + k] / lane[RB.radius + ku] * lane[RB.h + ku]
+            lane[RB.force + ku] = force[fj + k]
+            lane[RB.speed + ku] = speed[fj + k]
+            lane[RB.dtheta + ku] = dth
+            lane[RB.cd + ku], lane[RB.sd + ku] = rotation_series(dth)
         n_big = 0.0
         n_new = 0.0
         for k in range(nl):
-            d_k = lane[_at(R.dtheta, k)]
+            ku = np.uint64(k)
+            d_k = lane[RB.dtheta + ku]
             n_big += 1.0 if abs(d_k) >= SERIES_TURN else 0.0
-            n_new += 0.0 if d_k == lane[_at(R.last_dtheta, k)] else 1.0
-            lane[_at(R.last_dtheta, k)] = d_k
+            n_new += 0.0 if d_k == lane[RB.last_dtheta + ku] else 1.0
+            lane[RB.last_dtheta + ku] = d_k
         if n_big > 0.0:
             for k in range(nl):
-                d_big = lane[_at(R.dtheta, k)]
+                ku = np.uint64(k)
+                d_big = lane[RB.dtheta + ku]
                 if abs(d_big) >= SERIES_TURN:
-                    lane[_at(R.cd, k)], lane[_at(R.sd, k)] = rotation(d_big)
+                    lane[RB.cd + ku], lane[RB.sd + ku] = rotation(d_big)
         if n_new > 0.0:
             # by angle addition, the scalar kernel's recurrence order by order (from one
             # pair's n to the next one's; lanes whose gap is shorter wait): the same values
             for k in range(nl):
-                lane[_at(R.cdn, k)] = 1.0
-                lane[_at(R.sdn, k)] = 0.0
+                ku = np.uint64(k)
+                lane[RB.cdn + ku] = 1.0
+                lane[RB.sdn + ku] = 0.0
             for i in range(n):
+                mb = np.uint64(i * N_MODE_FIELDS * LANES)
+                kb = np.uint64(i * N_MODE_CONSTS * LANES)
                 gap_max = 0.0
                 for k in range(nl):
-                    gap_max = max(gap_max, consts[_const(i, K.gap, k)])
+                    ku = np.uint64(k)
+                    gap_max = max(gap_max, consts[kb + KB.gap + ku])
                 for step in range(int(gap_max)):
                     for k in range(nl):
-                        c_r = lane[_at(R.cdn, k)]
-                        s_r = lane[_at(R.sdn, k)]
-                        cd_r = lane[_at(R.cd, k)]
-                        sd_r = lane[_at(R.sd, k)]
-                        turn = step < consts[_const(i, K.gap, k)]
-                        lane[_at(R.cdn, k)] = turned(c_r, s_r, cd_r, sd_r)[0] if turn else c_r
-                        lane[_at(R.sdn, k)] = turned(c_r, s_r, cd_r, sd_r)[1] if turn else s_r
+                        ku = np.uint64(k)
+                        c_r = lane[RB.cdn + ku]
+                        s_r = lane[RB.sdn + ku]
+                        cd_r = lane[RB.cd + ku]
+                        sd_r = lane[RB.sd + ku]
+                        turn = step < consts[kb + KB.gap + ku]
+                        lane[RB.cdn + ku] = turned(c_r, s_r, cd_r, sd_r)[0] if turn else c_r
+                        lane[RB.sdn + ku] = turned(c_r, s_r, cd_r, sd_r)[1] if turn else s_r
                 for k in range(nl):
-                    modes[_mode(i, M.cd, k)] = lane[_at(R.cdn, k)]
-                    modes[_mode(i, M.sd, k)] = lane[_at(R.sdn, k)]
+                    ku = np.uint64(k)
+                    modes[mb + MB.cd + ku] = lane[RB.cdn + ku]
+                    modes[mb + MB.sd + ku] = lane[RB.sdn + ku]
         for _ in range(m_sub):
             # 1. the rim at the contact before the step, the free step at the end angle, the
             #    start state at the end angle (without the convective terms), the compliances
             for k in range(nl):
-                lane[_at(R.yr0, k)] = 0.0
-                lane[_at(R.yt0, k)] = 0.0
-                lane[_at(R.hyr1, k)] = 0.0
-                lane[_at(R.hyt1, k)] = 0.0
-                lane[_at(R.yr0p, k)] = 0.0
-                lane[_at(R.yt0p, k)] = 0.0
-                lane[_at(R.srr, k)] = 0.0
-                lane[_at(R.stt, k)] = 0.0
-                lane[_at(R.srt, k)] = 0.0
+                ku = np.uint64(k)
+                lane[RB.yr0 + ku] = 0.0
+                lane[RB.yt0 + ku] = 0.0
+                lane[RB.hyr1 + ku] = 0.0
+                lane[RB.hyt1 + ku] = 0.0
+                lane[RB.yr0p + ku] = 0.0
+                lane[RB.yt0p + ku] = 0.0
+                lane[RB.srr + ku] = 0.0
+                lane[RB.stt + ku] = 0.0
+                lane[RB.srt + ku] = 0.0
             for i in range(n):
+                mb = np.uint64(i * N_MODE_FIELDS * LANES)
+                kb = np.uint64(i * N_MODE_CONSTS * LANES)
                 for k in range(nl):
-                    qa = modes[_mode(i, M.qa, k)]
-                    va = modes[_mode(i, M.va, k)]
-                    qb = modes[_mode(i, M.qb, k)]
-                    vb = modes[_mode(i, M.vb, k)]
-                    c0 = modes[_mode(i, M.cn, k)]
-                    s0 = modes[_mode(i, M.sn, k)]
-                    c1, s1 = turned(c0, s0, modes[_mode(i, M.cd, k)], modes[_mode(i, M.sd, k)])
-                    inv = consts[_const(i, K.inv_n, k)]
-                    hqa = free_step(qa, va, consts[_const(i, K.a_a, k)], consts[_const(i, K.a_b, k)])
-                    hqb = free_step(qb, vb, consts[_const(i, K.b_a, k)], consts[_const(i, K.b_b, k)])
-                    lane[_at(R.yr0, k)] += rim_radial(qa, qb, c0, s0)
-                    lane[_at(R.yt0, k)] += rim_tangential(qa, qb, c0, s0, inv)
-                    lane[_at(R.hyr1, k)] += rim_radial(hqa, hqb, c1, s1)
-                    lane[_at(R.hyt1, k)] += rim_tangential(hqa, hqb, c1, s1, inv)
+                    ku = np.uint64(k)
+                    qa = modes[mb + MB.qa + ku]
+                    va = modes[mb + MB.va + ku]
+                    qb = modes[mb + MB.qb + ku]
+                    vb = modes[mb + MB.vb + ku]
+                    c0 = modes[mb + MB.cn + ku]
+                    s0 = modes[mb + MB.sn + ku]
+                    c1, s1 = turned(c0, s0, modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
+                    inv = consts[kb + KB.inv_n + ku]
+                    hqa = free_step(qa, va, consts[kb + KB.a_a + ku], consts[kb + KB.a_b + ku])
+                    hqb = free_step(qb, vb, consts[kb + KB.b_a + ku], consts[kb + KB.b_b + ku])
+                    lane[RB.yr0 + ku] += rim_radial(qa, qb, c0, s0)
+                    lane[RB.yt0 + ku] += rim_tangential(qa, qb, c0, s0, inv)
+                    lane[RB.hyr1 + ku] += rim_radial(hqa, hqb, c1, s1)
+                    lane[RB.hyt1 + ku] += rim_tangential(hqa, hqb, c1, s1, inv)
                 if need_fixed:
                     for k in range(nl):
-                        qa_f = modes[_mode(i, M.qa, k)]
-                        qb_f = modes[_mode(i, M.qb, k)]
-                        c0_f = modes[_mode(i, M.cn, k)]
-                        s0_f = modes[_mode(i, M.sn, k)]
-                        c1_f, s1_f = turned(c0_f, s0_f, modes[_mode(i, M.cd, k)], modes[_mode(i, M.sd, k)])
-                        lane[_at(R.yr0p, k)] += rim_radial(qa_f, qb_f, c1_f, s1_f)
-                        lane[_at(R.yt0p, k)] += rim_tangential(qa_f, qb_f, c1_f, s1_f, consts[_const(i, K.inv_n, k)])
+                        ku = np.uint64(k)
+                        qa_f = modes[mb + MB.qa + ku]
+                        qb_f = modes[mb + MB.qb + ku]
+                        c0_f = modes[mb + MB.cn + ku]
+                        s0_f = modes[mb + MB.sn + ku]
+                        c1_f, s1_f = turned(c0_f, s0_f, modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
+                        lane[RB.yr0p + ku] += rim_radial(qa_f, qb_f, c1_f, s1_f)
+                        lane[RB.yt0p + ku] += rim_tangential(qa_f, qb_f, c1_f, s1_f, consts[kb + KB.inv_n + ku])
                 if split:
                     for k in range(nl):
-                        c0_s = modes[_mode(i, M.cn, k)]
-                        s0_s = modes[_mode(i, M.sn, k)]
-                        c1_s, s1_s = turned(c0_s, s0_s, modes[_mode(i, M.cd, k)], modes[_mode(i, M.sd, k)])
-                        inv_s = consts[_const(i, K.inv_n, k)]
-                        ga = consts[_const(i, K.a_g, k)]
-                        gb = consts[_const(i, K.b_g, k)]
-                        lane[_at(R.srr, k)] += compliance_rr(ga, gb, c1_s, s1_s)
-                        lane[_at(R.stt, k)] += compliance_tt(ga, gb, c1_s, s1_s, inv_s)
-                        lane[_at(R.srt, k)] += compliance_rt(ga, gb, c1_s, s1_s, inv_s)
+                        ku = np.uint64(k)
+                        c0_s = modes[mb + MB.cn + ku]
+                        s0_s = modes[mb + MB.sn + ku]
+                        c1_s, s1_s = turned(c0_s, s0_s, modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
+                        inv_s = consts[kb + KB.inv_n + ku]
+                        ga = consts[kb + KB.a_g + ku]
+                        gb = consts[kb + KB.b_g + ku]
+                        lane[RB.srr + ku] += compliance_rr(ga, gb, c1_s, s1_s)
+                        lane[RB.stt + ku] += compliance_tt(ga, gb, c1_s, s1_s, inv_s)
+                        lane[RB.srt + ku] += compliance_rt(ga, gb, c1_s, s1_s, inv_s)
             # 2. the contact reduced to the friction solve's coefficients (every load
             #    unconditional: a conditional load keeps a loop scalar), the exponential at
             #    the no-friction slip
             for k in range(nl):
+                ku = np.uint64(k)
                 zhat1, _delta0, touches, alpha, beta, a_w, b_w, _w_hat = implicit_contact(
-                    lane[_at(R.side, k)], lane[_at(R.inv_h, k)], lane[_at(R.hh2m, k)], lane[_at(R.kappa, k)],
-                    lane[_at(R.z, k)], lane[_at(R.h, k)], lane[_at(R.zdot, k)], lane[_at(R.force, k)],
-                    lane[_at(R.yr0, k)], lane[_at(R.conv, k)], lane[_at(R.yr0p, k)], lane[_at(R.yt0, k)],
-                    lane[_at(R.yt0p, k)], lane[_at(R.hyr1, k)], lane[_at(R.speed, k)], lane[_at(R.hyt1, k)],
-                    lane[_at(R.split, k)], lane[_at(R.srr, k)], lane[_at(R.stt, k)], lane[_at(R.srt, k)],
-                    lane[_at(R.srr_c, k)], lane[_at(R.stt_c, k)], lane[_at(R.kc, k)], lane[_at(R.cc, k)])
-                lane[_at(R.zhat, k)] = zhat1
-                lane[_at(R.alpha, k)] = alpha if touches else 0.0  # apart: no force
-                lane[_at(R.beta, k)] = beta
-                lane[_at(R.a_w, k)] = a_w
-                lane[_at(R.b_w, k)] = b_w
-                lane[_at(R.exp, k)] = -((1.0 if a_w > 0.0 else -1.0) * a_w) * lane[_at(R.inv_v0, k)]
+                    lane[RB.side + ku], lane[RB.inv_h + ku], lane[RB.hh2m + ku], lane[RB.kappa + ku],
+                    lane[RB.z + ku], lane[RB.h + ku], lane[RB.zdot + ku], lane[RB.force + ku],
+                    lane[RB.yr0 + ku], lane[RB.conv + ku], lane[RB.yr0p + ku], lane[RB.yt0 + ku],
+                    lane[RB.yt0p + ku], lane[RB.hyr1 + ku], lane[RB.speed + ku], lane[RB.hyt1 + ku],
+                    lane[RB.split + ku], lane[RB.srr + ku], lane[RB.stt + ku], lane[RB.srt + ku],
+                    lane[RB.srr_c + ku], lane[RB.stt_c + ku], lane[RB.kc + ku], lane[RB.cc + ku])
+                lane[RB.zhat + ku] = zhat1
+                lane[RB.alpha + ku] = alpha if touches else 0.0  # apart: no force
+                lane[RB.beta + ku] = beta
+                lane[RB.a_w + ku] = a_w
+                lane[RB.b_w + ku] = b_w
+                lane[RB.exp + ku] = -((1.0 if a_w > 0.0 else -1.0) * a_w) * lane[RB.inv_v0 + ku]
             for k in range(nl):
-                lane[_at(R.exp, k)] = math.exp(lane[_at(R.exp, k)])
+                ku = np.uint64(k)
+                lane[RB.exp + ku] = math.exp(lane[RB.exp + ku])
             # 3. the friction solve's sliding branch, its first two Newton steps from the
             #    no-friction slip (what settles it nearly always), every lane at once; a lane
             #    they do not settle (pseudo-adherence, a slip reversing) through the scalar solve
             for k in range(nl):
-                alpha_k = lane[_at(R.alpha, k)]
-                beta_k = lane[_at(R.beta, k)]
-                a_wk = lane[_at(R.a_w, k)]
-                b_wk = lane[_at(R.b_w, k)]
-                mu_a = lane[_at(R.mu_a, k)]
-                mu_s = lane[_at(R.mu_s, k)]
-                mu_d = lane[_at(R.mu_d, k)]
-                eps = lane[_at(R.eps, k)]
-                inv_v0 = lane[_at(R.inv_v0, k)]
-                e_t = lane[_at(R.exp, k)]
+                ku = np.uint64(k)
+                alpha_k = lane[RB.alpha + ku]
+                beta_k = lane[RB.beta + ku]
+                a_wk = lane[RB.a_w + ku]
+                b_wk = lane[RB.b_w + ku]
+                mu_a = lane[RB.mu_a + ku]
+                mu_s = lane[RB.mu_s + ku]
+                mu_d = lane[RB.mu_d + ku]
+                eps = lane[RB.eps + ku]
+                inv_v0 = lane[RB.inv_v0 + ku]
+                e_t = lane[RB.exp + ku]
                 sliding, sgn, beta_s = slides(a_wk, b_wk, alpha_k, beta_k, mu_a, eps)
                 target = sgn * a_wk
                 dmu = (mu_s - mu_d) * inv_v0
@@ -479,106 +505,123 @@ def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status)
                 ft_k, fc_k = forces_from_coefficient(m_k, alpha_k, beta_k)
                 pushes = alpha_k > 0.0
                 keep = pushes & (not fc_k <= 0.0)  # a NaN goes on, as in the scalar solve
-                lane[_at(R.fr, k)] = -lane[_at(R.side, k)] * fc_k if keep else 0.0
-                lane[_at(R.ft, k)] = ft_k if keep else 0.0
-                lane[_at(R.slow, k)] = 1.0 if pushes & (not (sliding & (settled_1 | settled_2))) else 0.0
+                lane[RB.fr + ku] = -lane[RB.side + ku] * fc_k if keep else 0.0
+                lane[RB.ft + ku] = ft_k if keep else 0.0
+                lane[RB.slow + ku] = 1.0 if pushes & (not (sliding & (settled_1 | settled_2))) else 0.0
             for k in range(nl):
-                if lane[_at(R.slow, k)] != 0.0:
+                ku = np.uint64(k)
+                if lane[RB.slow + ku] != 0.0:
                     _w, ft_s, fc_s = solve_contact_friction(
-                        lane[_at(R.a_w, k)], lane[_at(R.b_w, k)], lane[_at(R.alpha, k)], lane[_at(R.beta, k)],
-                        lane[_at(R.mu_a, k)], lane[_at(R.mu_s, k)], lane[_at(R.mu_d, k)], lane[_at(R.inv_v0, k)],
-                        lane[_at(R.eps, k)])
-                    lane[_at(R.fr, k)] = -lane[_at(R.side, k)] * fc_s
-                    lane[_at(R.ft, k)] = ft_s
+                        lane[RB.a_w + ku], lane[RB.b_w + ku], lane[RB.alpha + ku], lane[RB.beta + ku],
+                        lane[RB.mu_a + ku], lane[RB.mu_s + ku], lane[RB.mu_d + ku], lane[RB.inv_v0 + ku],
+                        lane[RB.eps + ku])
+                    lane[RB.fr + ku] = -lane[RB.side + ku] * fc_s
+                    lane[RB.ft + ku] = ft_s
             # 4. one exact modal step with the forces held, projected at the end angle; the
             #    phasors turn
             for i in range(n):
+                mb = np.uint64(i * N_MODE_FIELDS * LANES)
+                kb = np.uint64(i * N_MODE_CONSTS * LANES)
                 for k in range(nl):
-                    c1_t, s1_t = turned(modes[_mode(i, M.cn, k)], modes[_mode(i, M.sn, k)],
-                                        modes[_mode(i, M.cd, k)], modes[_mode(i, M.sd, k)])
-                    modes[_mode(i, M.cn, k)] = c1_t
-                    modes[_mode(i, M.sn, k)] = s1_t
-                    inv_t = consts[_const(i, K.inv_n, k)]
-                    fa, fb = modal_forces(lane[_at(R.fr, k)], lane[_at(R.ft, k)], c1_t, s1_t, inv_t)
-                    qa_t = modes[_mode(i, M.qa, k)]
-                    va_t = modes[_mode(i, M.va, k)]
-                    qb_t = modes[_mode(i, M.qb, k)]
-                    vb_t = modes[_mode(i, M.vb, k)]
-                    modes[_mode(i, M.qa, k)] = exact_row(qa_t, va_t, fa, consts[_const(i, K.a_a, k)],
-                                                         consts[_const(i, K.a_b, k)], consts[_const(i, K.a_g, k)])
-                    modes[_mode(i, M.qb, k)] = exact_row(qb_t, vb_t, fb, consts[_const(i, K.b_a, k)],
-                                                         consts[_const(i, K.b_b, k)], consts[_const(i, K.b_g, k)])
-                    modes[_mode(i, M.va, k)] = exact_row(qa_t, va_t, fa, consts[_const(i, K.a_ap, k)],
-                                                         consts[_const(i, K.a_bp, k)], consts[_const(i, K.a_gv, k)])
-                    modes[_mode(i, M.vb, k)] = exact_row(qb_t, vb_t, fb, consts[_const(i, K.b_ap, k)],
-                                                         consts[_const(i, K.b_bp, k)], consts[_const(i, K.b_gv, k)])
+                    ku = np.uint64(k)
+                    c1_t, s1_t = turned(modes[mb + MB.cn + ku], modes[mb + MB.sn + ku],
+                                        modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
+                    modes[mb + MB.cn + ku] = c1_t
+                    modes[mb + MB.sn + ku] = s1_t
+                    inv_t = consts[kb + KB.inv_n + ku]
+                    fa, fb = modal_forces(lane[RB.fr + ku], lane[RB.ft + ku], c1_t, s1_t, inv_t)
+                    qa_t = modes[mb + MB.qa + ku]
+                    va_t = modes[mb + MB.va + ku]
+                    qb_t = modes[mb + MB.qb + ku]
+                    vb_t = modes[mb + MB.vb + ku]
+                    modes[mb + MB.qa + ku] = exact_row(qa_t, va_t, fa, consts[kb + KB.a_a + ku],
+                                                         consts[kb + KB.a_b + ku], consts[kb + KB.a_g + ku])
+                    modes[mb + MB.qb + ku] = exact_row(qb_t, vb_t, fb, consts[kb + KB.b_a + ku],
+                                                         consts[kb + KB.b_b + ku], consts[kb + KB.b_g + ku])
+                    modes[mb + MB.va + ku] = exact_row(qa_t, va_t, fa, consts[kb + KB.a_ap + ku],
+                                                         consts[kb + KB.a_bp + ku], consts[kb + KB.a_gv + ku])
+                    modes[mb + MB.vb + ku] = exact_row(qb_t, vb_t, fb, consts[kb + KB.b_ap + ku],
+                                                         consts[kb + KB.b_bp + ku], consts[kb + KB.b_gv + ku])
             # 5. the puja under the push and the contact force; the contact point turns
             for k in range(nl):
-                fr_p = lane[_at(R.fr, k)]
-                zd0 = lane[_at(R.zdot, k)]
-                lane[_at(R.z, k)] = puja_position(lane[_at(R.zhat, k)], lane[_at(R.hh2m, k)], fr_p)
-                lane[_at(R.zdot, k)] = puja_velocity(zd0, lane[_at(R.h, k)], lane[_at(R.inv_mp, k)],
-                                                     lane[_at(R.side, k)], lane[_at(R.force, k)], fr_p)
-                ct = lane[_at(R.cos_c, k)]
-                st = lane[_at(R.sin_c, k)]
-                lane[_at(R.cos_c, k)], lane[_at(R.sin_c, k)] = turned(ct, st, lane[_at(R.cd, k)], lane[_at(R.sd, k)])
+                ku = np.uint64(k)
+                fr_p = lane[RB.fr + ku]
+                zd0 = lane[RB.zdot + ku]
+                lane[RB.z + ku] = puja_position(lane[RB.zhat + ku], lane[RB.hh2m + ku], fr_p)
+                lane[RB.zdot + ku] = puja_velocity(zd0, lane[RB.h + ku], lane[RB.inv_mp + ku],
+                                                     lane[RB.side + ku], lane[RB.force + ku], fr_p)
+                ct = lane[RB.cos_c + ku]
+                st = lane[RB.sin_c + ku]
+                lane[RB.cos_c + ku], lane[RB.sin_c + ku] = turned(ct, st, lane[RB.cd + ku], lane[RB.sd + ku])
         # 6. the sample's end: phasors back to unit length, the energy (row e) and the rim at
         #    the contact (row yr0), the listeners
         for k in range(nl):
-            lane[_at(R.cos_c, k)], lane[_at(R.sin_c, k)] = unit_phasor(lane[_at(R.cos_c, k)], lane[_at(R.sin_c, k)])
-            lane[_at(R.e, k)] = 0.0
-            lane[_at(R.yr0, k)] = 0.0
+            ku = np.uint64(k)
+            lane[RB.cos_c + ku], lane[RB.sin_c + ku] = unit_phasor(lane[RB.cos_c + ku], lane[RB.sin_c + ku])
+            lane[RB.e + ku] = 0.0
+            lane[RB.yr0 + ku] = 0.0
         for i in range(n):
+            mb = np.uint64(i * N_MODE_FIELDS * LANES)
+            kb = np.uint64(i * N_MODE_CONSTS * LANES)
             for k in range(nl):
-                c_e, s_e = nearer_unit_phasor(modes[_mode(i, M.cn, k)], modes[_mode(i, M.sn, k)])
-                modes[_mode(i, M.cn, k)] = c_e
-                modes[_mode(i, M.sn, k)] = s_e
-                qa_e = modes[_mode(i, M.qa, k)]
-                va_e = modes[_mode(i, M.va, k)]
-                qb_e = modes[_mode(i, M.qb, k)]
-                vb_e = modes[_mode(i, M.vb, k)]
-                lane[_at(R.e, k)] += with_strain2(
-                    kinetic2(va_e, vb_e, consts[_const(i, K.mass_a, k)], consts[_const(i, K.mass_b, k)]),
-                    qa_e, qb_e, consts[_const(i, K.stiff_a, k)], consts[_const(i, K.stiff_b, k)])
-                lane[_at(R.yr0, k)] += rim_radial(qa_e, qb_e, c_e, s_e)
+                ku = np.uint64(k)
+                c_e, s_e = nearer_unit_phasor(modes[mb + MB.cn + ku], modes[mb + MB.sn + ku])
+                modes[mb + MB.cn + ku] = c_e
+                modes[mb + MB.sn + ku] = s_e
+                qa_e = modes[mb + MB.qa + ku]
+                va_e = modes[mb + MB.va + ku]
+                qb_e = modes[mb + MB.qb + ku]
+                vb_e = modes[mb + MB.vb + ku]
+                lane[RB.e + ku] += with_strain2(
+                    kinetic2(va_e, vb_e, consts[kb + KB.mass_a + ku], consts[kb + KB.mass_b + ku]),
+                    qa_e, qb_e, consts[kb + KB.stiff_a + ku], consts[kb + KB.stiff_b + ku])
+                lane[RB.yr0 + ku] += rim_radial(qa_e, qb_e, c_e, s_e)
         for ch in range(n_ch):
             for k in range(nl):
-                lane[_at(R.acc, k)] = 0.0
+                ku = np.uint64(k)
+                lane[RB.acc + ku] = 0.0
             for i in range(n):
+                mb = np.uint64(i * N_MODE_FIELDS * LANES)
                 lb = (i * n_ch + ch) * 2 * LANES
                 for k in range(nl):
-                    lane[_at(R.acc, k)] += listen[lb + k] * modes[_mode(i, M.va, k)] \
-                        + listen[lb + LANES + k] * modes[_mode(i, M.vb, k)]
+                    ku = np.uint64(k)
+                    lane[RB.acc + ku] += listen[lb + k] * modes[mb + MB.va + ku] \
+                        + listen[lb + LANES + k] * modes[mb + MB.vb + ku]
             ob = (j * n_ch + ch) * LANES
             for k in range(nl):
-                out[ob + k] = lane[_at(R.acc, k)]
+                ku = np.uint64(k)
+                out[ob + k] = lane[RB.acc + ku]
         # 7. a ring decayed to nothing set at rest (layout.E_REST_J), the hand holding the
         #    puja near the rim, the energy of bowl and puja against the limit
         n_rest = 0.0
         for k in range(nl):
-            e_m = 0.5 * lane[_at(R.e, k)]
+            ku = np.uint64(k)
+            e_m = 0.5 * lane[RB.e + ku]
             n_rest += 1.0 if (e_m > 0.0) & (e_m < E_REST_J) else 0.0
         if n_rest > 0.0:
             for k in range(nl):
-                e_r = 0.5 * lane[_at(R.e, k)]
+                ku = np.uint64(k)
+                e_r = 0.5 * lane[RB.e + ku]
                 if 0.0 < e_r < E_REST_J:
                     _modes_at_rest(modes, n, k)
-                    lane[_at(R.e, k)] = 0.0
+                    lane[RB.e + ku] = 0.0
         n_bad = 0.0
         for k in range(nl):
-            z, zd, delta = hand_hold(lane[_at(R.yr0, k)], lane[_at(R.z, k)], lane[_at(R.zdot, k)],
-                                     lane[_at(R.side, k)], lane[_at(R.hand_gap, k)])
-            lane[_at(R.z, k)] = z
-            lane[_at(R.zdot, k)] = zd
-            e = 0.5 * lane[_at(R.e, k)] + puja_energy(lane[_at(R.mass, k)], lane[_at(R.kc, k)], zd, delta)
-            lane[_at(R.e, k)] = e
-            n_bad += 0.0 if e < lane[_at(R.max_energy, k)] else 1.0
+            ku = np.uint64(k)
+            z, zd, delta = hand_hold(lane[RB.yr0 + ku], lane[RB.z + ku], lane[RB.zdot + ku],
+                                     lane[RB.side + ku], lane[RB.hand_gap + ku])
+            lane[RB.z + ku] = z
+            lane[RB.zdot + ku] = zd
+            e = 0.5 * lane[RB.e + ku] + puja_energy(lane[RB.mass + ku], lane[RB.kc + ku], zd, delta)
+            lane[RB.e + ku] = e
+            n_bad += 0.0 if e < lane[RB.max_energy + ku] else 1.0
         if n_bad > 0.0 or any_dead:
             for k in range(nl):
-                if lane[_at(R.dead, k)] != 0.0 or not (lane[_at(R.e, k)] < lane[_at(R.max_energy, k)]):
+                ku = np.uint64(k)
+                if lane[RB.dead + ku] != 0.0 or not (lane[RB.e + ku] < lane[RB.max_energy + ku]):
                     # unstable or not finite: mute, and hold at rest for the rest of the block
                     _reset_lane(modes, lane, n, k)
-                    lane[_at(R.dead, k)] = 1.0
+                    lane[RB.dead + ku] = 1.0
                     status[k] = STATUS_RESET
                     any_dead = True
                     for ch in range(n_ch):
