@@ -154,6 +154,44 @@ def line_spacing(x, sample_rate, f_lo, f_hi, floor_db=-20.0):
     return float(min(near)) if near else float("nan")
 
 
+def held_pitch(channels, sample_rate, f_lo, f_hi, speaks_db=6.0):
+    """The pitch of a held note, second by second, as a listener hears it (the two lines of a turning
+    pattern together).
+
+    Parameters
+    ----------
+    channels : np.ndarray [shape=(channels, n)]
+        The note's signals, from its start.
+    sample_rate : float
+        Hz.
+    f_lo, f_hi : float
+        The band of the note's pitch, Hz.
+    speaks_db : float
+        The note *speaks* at the first 1 s window within this many dB of its steady level (the
+        mean power of its last 5 windows).
+
+    Returns
+    -------
+    dict
+        ``plain_hz``: :func:`windowed_pitch` in plain 1 s windows; ``beats_hz``: in windows of 1 s
+        stretched to a whole number of beats (the lines' spacing, :func:`line_spacing`, over the second
+        half of the first channel), one a second: a window that cuts a beat short weighs one line more
+        than the other and swings by up to half their spacing, which is the beat, not the tuning;
+        ``level_db``: power per 1 s window, dB; ``speaks``: the window it speaks in; ``beat_hz``;
+        ``window_s``.
+    """
+    channels = np.atleast_2d(np.asarray(channels, dtype=np.float64))
+    plain, power = windowed_pitch(channels, sample_rate, f_lo, f_hi, 1.0)
+    level = 10 * np.log10(np.maximum(power, 1e-300))
+    steady = 10 * np.log10(np.mean(power[-5:]))
+    speaks = int(np.argmax(level >= steady - speaks_db))
+    beat = line_spacing(channels[0, channels.shape[1] // 2:], sample_rate, f_lo, f_hi)
+    window = np.ceil(beat * 1.0 - 1e-9) / beat if np.isfinite(beat) and beat > 0 else 1.0
+    whole, _ = windowed_pitch(channels, sample_rate, f_lo, f_hi, window, hop_s=1.0)
+    return {"plain_hz": plain, "beats_hz": whole, "level_db": level, "speaks": speaks, "beat_hz": beat,
+            "window_s": window}
+
+
 def band_power(x, sample_rate, f_lo, f_hi):
     """Mean power of the part of ``x`` between ``f_lo`` and ``f_hi`` (Hz), units of x squared."""
     x = np.asarray(x, dtype=np.float64)

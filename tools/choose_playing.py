@@ -11,7 +11,10 @@ chosen among the points all four of whose grid neighbours (one step in force or
 speed, same puja) also sing (2,0), so that the default sits inside the region,
 not on its edge or the grid's (where no point has that, the largest share of
 singing neighbours wins); then a press of 8 N at most that speaks (comes within
-6 dB of its steady level) within 2.5 s; then a steady song (the map's regime
+6 dB of its steady level) within 2.5 s; then a song in tune from the time it speaks (every second's
+pitch heard, :func:`singingbowl.analysis.held_pitch`, within ``GLIDE_CENTS`` of its steady pitch: the
+largest bowls' song at a paper puja starts up to 20 cents sharp and settles in seconds, while the pattern
+still grows; measured only where the criteria before it leave a choice); then a steady song (the map's regime
 "sings", not a wobbling "irregular" or "settling" one); then one of the paper's
 pujas (the suede-wrapped stick only where they give no steady song); then the
 loudest (the speed sets the level); then the lightest press and the quickest to
@@ -56,6 +59,8 @@ PUJAS = PAPER_PUJAS + ("suede-wrapped",)  # and the rubbing stick large bowls ar
 FS = 48000.0
 COMFORTABLE_N = 8.0  # a press a player keeps up for a minute
 QUICK_S = 2.5  # speaks (within 6 dB of steady) this soon: issue 8 asks 3 s of a MIDI note; a margin
+GLIDE_CENTS = 1.5  # in tune from the time it speaks: issue 17 asks 3 cents of a held note; half for transpositions
+GLIDE_SECONDS = 20.0
 
 
 def map_rows(name, puja, seconds, workers):
@@ -97,6 +102,21 @@ def measure_pitches(name, puja, force, speed, seconds=30.0):
     return heard_pitch(bowl, rub.listener, seconds - 10), heard_pitch(bowl, strike.listener)
 
 
+def onset_glide(name, puja, force, speed, seconds=GLIDE_SECONDS):
+    """How far (cents) a rub's pitch heard strays from its steady pitch (the mean of the last 5 s)
+    in any second from the time it speaks (singingbowl.analysis.held_pitch: windows of whole beats,
+    the (2,0) band, the default listeners) to ``seconds``."""
+    from singingbowl.analysis import held_pitch
+
+    bowl = sb.load_bowl(name)
+    run = sb.simulate(bowl, puja, force=force, speed=speed, duration=seconds, sample_rate=FS, diagnostics=False)
+    lo, hi = pair_bands(bowl)
+    h = held_pitch(run.listener, FS, lo[0], hi[0])
+    cents = 1200 * np.log2(h["beats_hz"] / np.mean(h["beats_hz"][-5:]))
+    held = cents[h["speaks"]:]
+    return float(np.nanmax(np.abs(held))) if np.isfinite(held).any() else float("inf")
+
+
 def rub_cents(name, shift):
     """How far (cents) the bowl, transposed by ``shift`` semitones and rubbed with its
     playing defaults, sings from its untransposed pitch heard times 2^(shift/12)."""
@@ -133,25 +153,40 @@ def sings_fundamental(row) -> bool:
             and row["contact_fraction"] > 0.999 and not row["unstable"])
 
 
-def choose(rows):
-    """The chosen point of one bowl's rows and its margin ``(good neighbours, neighbours)``."""
+def choose(rows, glide=None, workers=1):
+    """The chosen point of one bowl's rows and its margin ``(good neighbours, neighbours)``.
+
+    ``glide(row)`` (default :func:`onset_glide`) is measured only for the rows that the criteria
+    before it rank first (written into each row as ``glide_cents``)."""
     good = {(r["puja"], r["force_n"], r["speed_m_per_s"]): r for r in rows if sings_fundamental(r)}
-    best, best_key = None, None
+    ranked = []
     for (puja, f, v), row in good.items():
         i, j = FORCES.index(f), SPEEDS.index(v)
         near = [(puja, FORCES[a], SPEEDS[b]) for a, b in ((i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1))
                 if 0 <= a < len(FORCES) and 0 <= b < len(SPEEDS)]
         margin = sum(k in good for k in near), len(near)
         # inside the region first (every neighbour on the grid, each singing (2,0)); then a
-        # comfortable press (8 N at most) that speaks within 2.5 s; then a steady song (no
-        # wobble: the map's regime "sings"); then one of the paper's pujas (the suede-wrapped
-        # stick where they give no steady song); then the loudest (the speed sets the level),
-        # the lightest press, the quickest to speak
-        key = (margin[0] == 4, margin[0] / margin[1], f <= COMFORTABLE_N, row["speak_s"] <= QUICK_S,
-               row["regime"] == "sings", puja in PAPER_PUJAS, round(row["steady_db"]), -f, -row["speak_s"])
-        if best_key is None or key > best_key:
-            best, best_key = (row, margin), key
-    return best
+        # comfortable press (8 N at most) that speaks within 2.5 s; then in tune from the time it
+        # speaks; then a steady song (no wobble: the map's regime "sings"); then one of the paper's
+        # pujas (the suede-wrapped stick where they give no steady song or no song in tune); then
+        # the loudest (the speed sets the level), the lightest press, the quickest to speak
+        first = (margin[0] == 4, margin[0] / margin[1], f <= COMFORTABLE_N, row["speak_s"] <= QUICK_S)
+        rest = (row["regime"] == "sings", puja in PAPER_PUJAS, round(row["steady_db"]), -f, -row["speak_s"])
+        ranked.append((first, rest, row, margin))
+    if not ranked:
+        return None
+    top = max(r[0] for r in ranked)
+    tier = [r for r in ranked if r[0] == top]
+    if glide is None:
+        with ProcessPoolExecutor(workers) as pool:
+            cents = list(pool.map(onset_glide, *zip(*[(r[2]["bowl"], r[2]["puja"], r[2]["force_n"],
+                                                        r[2]["speed_m_per_s"]) for r in tier])))
+    else:
+        cents = [glide(r[2]) for r in tier]
+    for r, c in zip(tier, cents):
+        r[2]["glide_cents"] = c
+    first, rest, row, margin = max(tier, key=lambda r: (r[0], r[2]["glide_cents"] <= GLIDE_CENTS) + r[1])
+    return row, margin
 
 
 def _toml_numbers(values, digits=6):
@@ -160,7 +195,9 @@ def _toml_numbers(values, digits=6):
 
 def play_table(row, margin, n_good, n_points, sung_hz, strike_hz, tuning=None):
     chosen = (f"tools/choose_playing.py: (2,0) sings at {n_good} of {n_points} grid points; here "
-              f"{margin[0]} of {margin[1]} neighbours sing it too; speaks in {row['speak_s']:.1f} s; "
+              f"{margin[0]} of {margin[1]} neighbours sing it too; speaks in {row['speak_s']:.1f} s"
+              + (f", in tune from then within {row['glide_cents']:.1f} cents" if "glide_cents" in row else "")
+              + "; "
               f"steady {row['steady_db']:.0f} dB re 1 m/s")
     return (f'[play]\npuja = "{row["puja"]}"\nforce_n = {row["force_n"]:g}\n'
             f'speed_m_per_s = {row["speed_m_per_s"]:g}\nsung_hz = {sung_hz:.7g}\nstrike_hz = {strike_hz:.7g}\n'
@@ -272,7 +309,7 @@ def main(argv=None):
             json.dump(rows, fh, indent=1)
     for name in names:
         mine = [r for r in rows if r["bowl"] == name]
-        picked = choose(mine)
+        picked = choose(mine, workers=args.workers)
         n_good = sum(sings_fundamental(r) for r in mine)
         if picked is None:
             print(f"{name:18s} (2,0) sings nowhere on the grid: [play] left as it is")
@@ -280,7 +317,7 @@ def main(argv=None):
         row, margin = picked
         sung_hz, strike_hz = measure_pitches(name, row["puja"], row["force_n"], row["speed_m_per_s"])
         print(f"{name:18s} {row['puja']:5s} {row['force_n']:3g} N {row['speed_m_per_s']:4g} m/s  speaks "
-              f"{row['speak_s']:4.1f} s  {row['steady_db']:5.1f} dB  margin {margin[0]}/{margin[1]}  "
+              f"{row['speak_s']:4.1f} s  glide {row.get('glide_cents', float('nan')):4.1f} cents  {row['steady_db']:5.1f} dB  margin {margin[0]}/{margin[1]}  "
               f"(2,0) at {n_good}/{len(mine)} points; sung {sung_hz:.2f} Hz, struck {strike_hz:.2f} Hz")
         if args.write:
             path = os.path.join(ROOT, "presets", "bowls", f"{name}.toml")

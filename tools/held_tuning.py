@@ -16,7 +16,9 @@ lowest notes, whose lines are 40 cents apart), which is the beat, not the tuning
 at the first 1 s window within 6 dB of its steady level (the mean power of its last 5); from there
 to the end every window must be within 3 cents of the target.
 
-``--write`` writes docs/held_tuning.md (a table per note and the worst window).
+``--write`` writes docs/held_tuning.md (a table per note and the worst window); ``--figure PNG``
+draws the first two of ``--notes`` (default 31 and 36, the two largest bowls) held 20 s: spectrogram,
+envelope and the pitch heard per window (docs/sound/held-low-notes.png).
 """
 
 from __future__ import annotations
@@ -47,7 +49,18 @@ def held_note(note: int, seconds: float):
     """The held rub of ``note``: a dict of its pitch in cents from the key's target per window, in
     plain 1 s windows (``plain``) and in windows of a whole number of beats (``beats``, one a second),
     its level per 1 s window (dB), the window it speaks in and the beat (Hz)."""
-    from singingbowl.analysis import line_spacing, windowed_pitch
+    from singingbowl.analysis import held_pitch
+
+    audio, target = held_audio(note, seconds)
+    lo, hi = target * 2 ** (-BAND_CENTS / 1200), target * 2 ** (BAND_CENTS / 1200)
+    h = held_pitch(audio, FS, lo, hi, SPEAKS_DB)
+    cents = lambda hz: 1200 * np.log2(hz / target)  # noqa: E731
+    return {"plain": cents(h["plain_hz"]), "beats": cents(h["beats_hz"]), "level_db": h["level_db"],
+            "speaks": h["speaks"], "beat_hz": h["beat_hz"], "window_s": h["window_s"]}
+
+
+def held_audio(note: int, seconds: float):
+    """``(stereo signal, target Hz)`` of ``note`` held ``seconds`` at ``VELOCITY``, as render --midi plays it."""
     from singingbowl.synth.midi import MidiMapper
     from singingbowl.synth.processor import Processor
 
@@ -56,17 +69,41 @@ def held_note(note: int, seconds: float):
     mapper = MidiMapper(p)
     target = 440.0 * 2 ** ((note - 69) / 12)
     audio = p.render_messages([(0, mapper.feed, (0x90, note, VELOCITY))], int(seconds * FS)).astype(np.float64)
-    lo, hi = target * 2 ** (-BAND_CENTS / 1200), target * 2 ** (BAND_CENTS / 1200)
-    plain, power = windowed_pitch(audio, FS, lo, hi, 1.0)
-    level = 10 * np.log10(np.maximum(power, 1e-300))
-    steady = 10 * np.log10(np.mean(power[-5:]))
-    speaks = int(np.argmax(level >= steady - SPEAKS_DB))
-    beat = line_spacing(audio[0, int(seconds * FS / 2):], FS, lo, hi)
-    window = np.ceil(beat * 1.0 - 1e-9) / beat if np.isfinite(beat) and beat > 0 else 1.0
-    whole, _ = windowed_pitch(audio, FS, lo, hi, window, hop_s=1.0)
-    cents = lambda hz: 1200 * np.log2(hz / target)  # noqa: E731
-    return {"plain": cents(plain), "beats": cents(whole), "level_db": level, "speaks": speaks, "beat_hz": beat,
-            "window_s": window}
+    return audio, target
+
+
+def figure(notes, path, seconds=20.0):
+    """Spectrogram (left channel), envelope and pitch heard per window of two held notes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from singingbowl.analysis import held_pitch
+
+    fig, ax = plt.subplots(3, len(notes), figsize=(6 * len(notes), 9), squeeze=False)
+    for k, note in enumerate(notes):
+        audio, target = held_audio(note, seconds)
+        h = held_pitch(audio, FS, target * 2 ** (-BAND_CENTS / 1200), target * 2 ** (BAND_CENTS / 1200), SPEAKS_DB)
+        ax[0, k].specgram(audio[0], NFFT=2 ** 15, Fs=FS, noverlap=2 ** 14, cmap="magma", vmin=-160)
+        ax[0, k].set_ylim(0, 4 * target)
+        ax[0, k].set_ylabel("Hz")
+        ax[0, k].set_title(f"note {note} held {seconds:g} s (velocity {VELOCITY}): left channel")
+        m = int(0.1 * FS)
+        env = np.sqrt(np.convolve(audio[0] ** 2, np.ones(m) / m, "same"))
+        ax[1, k].plot(np.arange(len(env)) / FS, 20 * np.log10(env + 1e-12))
+        ax[1, k].set_ylim(-80, 0)
+        ax[1, k].set_ylabel("dBFS (0.1 s RMS)")
+        cents = 1200 * np.log2(h["beats_hz"] / target)
+        ax[2, k].plot(np.arange(len(cents)), cents, "o-", label="pitch heard (window of whole beats)")
+        ax[2, k].axvline(h["speaks"], color="k", ls=":", label="speaks (within 6 dB of steady)")
+        ax[2, k].axhspan(-TOLERANCE_CENTS, TOLERANCE_CENTS, alpha=0.2, label=f"+-{TOLERANCE_CENTS:g} cents")
+        ax[2, k].set_ylim(-25, 25)
+        ax[2, k].set_ylabel("cents from 12-TET")
+        ax[2, k].set_xlabel("window start (s)")
+        ax[2, k].legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
 
 
 def _row(args):
@@ -89,7 +126,11 @@ def main(argv=None):
     ap.add_argument("--notes", help="comma-separated MIDI notes (default: every note the default map rubs)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--write", action="store_true", help="write docs/held_tuning.md")
+    ap.add_argument("--figure", metavar="PNG", help="draw two held notes (default 31, 36) and stop")
     args = ap.parse_args(argv)
+    if args.figure:
+        figure([int(x) for x in args.notes.split(",")][:2] if args.notes else [31, 36], args.figure)
+        return 0
     notes = [int(x) for x in args.notes.split(",")] if args.notes else rubbed_notes()
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(_row, [(n, args.seconds) for n in notes]))
@@ -117,7 +158,10 @@ def main(argv=None):
                      "the two lines of the turning pattern together, power-weighted, within +-60 cents of the "
                      "key's 12-TET pitch at A4 = 440 Hz, once a second in windows of 1 s stretched to a whole "
                      "number of beats, both channels). Each note is held "
-                     f"{args.seconds:g} s at velocity {VELOCITY} through the default map.\n\n"
+                     f"{args.seconds:g} s at velocity {VELOCITY} through the default map. The two largest bowls "
+                     "play with the suede-wrapped stick: at a paper puja their song started up to 19 cents sharp "
+                     "and settled only 2-7 s after it spoke (docs/maps.md, the chooser's glide criterion). "
+                     "![Notes 31 and 36 held](sound/held-low-notes.png)\n\n"
                      + summary + ".\n\n" + "\n".join(lines) + "\n")
     return 1 if bad else 0
 
