@@ -272,6 +272,16 @@ class BowlEngine:
         arrays (or views of the same shapes, dtypes and layouts) through :meth:`run` before:
         :class:`singingbowl.simulate.Run` streams its blocks so (the checks cost 2 % of a
         4800-sample block)."""
+        if out.flags.c_contiguous and diag.flags.c_contiguous:
+            self.status = advance_bowl(self.state, self.coef, self.orders, self.params,
+                                       force, speed, self.lis_c, self.lis_s, out, diag, self.work)
+            return out, diag
+        # a view that is not contiguous (the columns of a longer buffer: a last, shorter block) runs
+        # through contiguous copies: the kernel has one compiled version, for contiguous arrays (the
+        # block calls it so too), not a second one compiled for strided views
+        o, d = np.ascontiguousarray(out), np.ascontiguousarray(diag)
         self.status = advance_bowl(self.state, self.coef, self.orders, self.params,
-                                   force, speed, self.lis_c, self.lis_s, out, diag, self.work)
+                                   force, speed, self.lis_c, self.lis_s, o, d, self.work)
+        out[...] = o
+        diag[...] = d
         return out, diag

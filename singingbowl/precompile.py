@@ -1,6 +1,6 @@
 """Compile every cached kernel ahead of time, so that a command's first run does not.
 
-Usage: python -m singingbowl.precompile [--part render|block|midi ...] [--jobs N]
+Usage: python -m singingbowl.precompile [--part render|lanes|phase|commands|table|block|midi ...] [--jobs N]
 
 ``pip install .`` runs this while it builds the wheel (``setup.py``'s ``build_py``), on the files it is
 about to install: Numba writes each compiled function beside its source (``__pycache__``, the in-tree
@@ -31,7 +31,6 @@ def compile_render() -> None:
     import numpy as np
 
     import singingbowl as sb
-    from singingbowl.regimes import map_sample_rate  # noqa: F401  (imported by the maps)
 
     for diagnostics in (False, True):
         sb.simulate("inacio-bowl2", "soft", force=8.0, speed=0.4, duration=0.002, sample_rate=48000.0,
@@ -40,6 +39,7 @@ def compile_render() -> None:
                 diagnostics=False)
     sb.simulate("inacio-bowl2", "soft", force=np.full(96, 3.0), speed=np.full(96, 0.3), duration=0.002,
                 sample_rate=48000.0, diagnostics=False)
+    _done("render")  # the scalar kernel, which the block calls
     from singingbowl.maps import playability_map
 
     playability_map("inacio-bowl2", "soft", "external", [3.0], [0.3], workers=1, time_domain=True, seconds=4.0)
@@ -53,12 +53,10 @@ def _scratch_pool(voices=8):
 
 
 def compile_lanes() -> None:
-    """The voices side by side (gather, step, scatter) and the scalar kernel for the signature the block
-    calls it with (its output a column slice), as the block calls them: compiled here while the other
-    process compiles the command code, so that the block's own compile loads them all."""
-    import numba
-
-    from singingbowl.kernel import advance_bowl
+    """The voices side by side (gather, step, scatter), as the block calls them: compiled here while the
+    other process compiles the scalar kernel and the command code, so that the block's own compile loads
+    them all. (The block calls the scalar kernel with contiguous arrays, as ``render`` does: one compiled
+    version serves both.)"""
     from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lanes_supported, scatter_lanes
 
     a = _scratch_pool().arrays
@@ -70,30 +68,46 @@ def compile_lanes() -> None:
     advance_lanes(a.lane_modes, a.lane_consts, a.lane_listen, a.lane_rows, 1, a.lane_force[:ns * LANES],
                   a.lane_speed[:ns * LANES], a.lane_out[:ns * n_ch * LANES], a.lane_status)
     scatter_lanes(a.lane_modes, a.lane_rows, a.states, 0, LANES)
-    v = 0
-    block_call = (a.states[v], a.coefs[v], a.orders[v], a.params[v], a.fbuf[v, 0:ns], a.sbuf[v, 0:ns], a.lis_c[v],
-                  a.lis_s[v], a.vout[:, 0:ns], a.no_diag, a.works[v])
-    advance_bowl.compile(tuple(numba.typeof(x) for x in block_call))
+
+
+def compile_table() -> None:
+    """The check of the real-time callback's table of array addresses (``play``, at every start): apart
+    from the callback, whose compile waits for the block's."""
+    from singingbowl.synth.table import address_table
+
+    address_table(_scratch_pool(voices=2))
 
 
 def compile_commands() -> None:
-    """The block's command code (preset loads, presses, strikes, bends: what the MIDI map calls too) and
-    its end of a phase, for the signatures the block calls them with."""
+    """The block's command code (preset loads, presses, strikes, bends: what the MIDI map calls too), for
+    the signature the block calls it with."""
     import numba
 
-    from singingbowl.synth.block import _apply_command, _end_phase
+    from singingbowl.synth.block import _apply_command
 
     a = _scratch_pool().arrays
     _apply_command.compile((numba.int64, numba.int64, numba.float64, numba.typeof(a)))
-    _end_phase.compile((numba.int64, numba.typeof(a)))
     _done("commands")
+
+
+def compile_phase() -> None:
+    """The block's end of a phase (a fade over: the pending load, reset, touch down or strike), for the
+    signature the block calls it with."""
+    import numba
+
+    from singingbowl.synth.block import _end_phase
+
+    a = _scratch_pool().arrays
+    _end_phase.compile((numba.int64, numba.typeof(a)))
 
 
 def compile_block() -> None:
     """The instrument's block and the real-time callback that calls it: once the other process has
-    cached the command code (the voices side by side and the kernel are cached by this one)."""
+    cached the scalar kernel and the command code (the voices side by side and the end of a phase are
+    cached by this one)."""
     from singingbowl.synth.processor import Processor
 
+    _wait("render")
     _wait("commands")
     for live in (False, True):
         p = Processor(voices=2)
@@ -101,9 +115,7 @@ def compile_block() -> None:
         p.render_messages([(0, p.send, ("/bowl/0/strike", 1.0)), (10, p.send, ("/bowl/1/press", ))], 64)
         p.get_state()
     _done("block")
-    from singingbowl.synth import stream  # the callback: a cached cfunc, compiled on import
-
-    stream.address_table(p.pool)  # the check of the callback's table (play, at every start)
+    from singingbowl.synth import stream  # noqa: F401  (the callback: a cached cfunc, compiled on import)
 
 
 def compile_midi() -> None:
@@ -147,14 +159,15 @@ def _wait(name, timeout_s=900.0):
 
 
 #: the parts, and which run one after the other in each of two processes. The block's chain is the
-#: critical path: its callees are compiled first, the voices side by side and the kernel in one process,
-#: the command code in the other, so that the block's own compile loads them (measured on 2 cores: 58.6 s
-#: for the block with its callees in one process against the scalar engine and the MIDI map in the other,
-#: 50.4 s for the callees split); the MIDI map, which calls the command code, waits for the block (compiled
-#: beside it, it would compile that a second time)
-PARTS = {"render": compile_render, "lanes": compile_lanes, "commands": compile_commands, "block": compile_block,
-         "midi": compile_midi}
-JOBS = (("lanes", "block"), ("render", "commands", "midi"))
+#: critical path: its callees are compiled first, the voices side by side and the end of a phase in one
+#: process, the scalar kernel and the command code in the other (about 17 s each on 2 cores), so that the
+#: block's own compile loads them; then the real-time callback, which links the block. The table's check
+#: and the MIDI map go beside the block. The MIDI map is
+#: compiled beside them; what posts its commands waits for the block, whose Processor it runs (a Processor
+#: run before the block is cached would compile the block a second time)
+PARTS = {"render": compile_render, "lanes": compile_lanes, "phase": compile_phase, "commands": compile_commands,
+         "table": compile_table, "block": compile_block, "midi": compile_midi}
+JOBS = (("lanes", "phase", "block"), ("render", "commands", "table", "midi"))
 
 
 def main(argv=None) -> int:

@@ -469,15 +469,18 @@ def _voice_idle(a, v, start, stop):
 @njit(cache=True, error_model="numpy", inline="always")
 def _advance_voice(a, v, start, stop):
     """Voice ``v`` over samples [start, stop) with the scalar kernel, into the mix."""
+    n_ch, ns = a.mix.shape[0], stop - start
+    # the voice's output as a contiguous channels x samples array at the start of vout: the kernel's
+    # one compiled version (render's), not a second one for a strided view
+    out = a.vout.reshape(-1)[:n_ch * ns].reshape((n_ch, ns))
     status = advance_bowl(a.states[v], a.coefs[v], a.orders[v], a.params[v], a.fbuf[v, start:stop],
-                          a.sbuf[v, start:stop], a.lis_c[v], a.lis_s[v], a.vout[:, start:stop], a.no_diag,
-                          a.works[v])
+                          a.sbuf[v, start:stop], a.lis_c[v], a.lis_s[v], out, a.no_diag, a.works[v])
     if status != STATUS_OK:
         a.stats[S_RESETS] += 1
         a.ctrl[v, K_RESETS] += 1
-    for c in range(a.mix.shape[0]):
-        for j in range(start, stop):
-            a.mix[c, j] += a.gbuf[v, j] * a.vout[c, j]
+    for c in range(n_ch):
+        for j in range(ns):
+            a.mix[c, start + j] += a.gbuf[v, start + j] * out[c, j]
 
 
 @njit(cache=True, error_model="numpy", inline="always")

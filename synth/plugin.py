@@ -166,7 +166,7 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
     from .arrays import BLOCK_ARRAYS, FIELD
     from .plugin_dsp import MAP_ARRAYS
     from .plugin_params import PLUGIN_PARAMETERS
-    from .stream import SLOTS, TABLE_LEN
+    from .table import SLOTS, TABLE_LEN
 
     folder = Path(folder)
     per_rate = [instrument_at(rate, voices, mapping) for rate in RATES]

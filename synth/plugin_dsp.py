@@ -32,7 +32,7 @@ from .block import render_block
 from .plugin_params import (  # noqa: F401  (PLUGIN_PARAMETERS: read from here by older callers)
     PARAM_ANGLE, PARAM_FORCE, PARAM_GAIN, PARAM_LISTENER_L, PARAM_LISTENER_R, PARAM_SIDE, PARAM_SPEED,
     PLUGIN_PARAMETERS)
-from .stream import N_ARRAYS, SLOTS, TABLE_LEN, _f1, _f2, _f3, _f4, _i2, unpack_table
+from .table import N_ARRAYS, SLOTS, TABLE_LEN, _f1, _f2, _f3, _f4, _i2, unpack_table
 
 #: the MIDI map's arrays in the order of the map table: name, dtype, number of dimensions
 MAP_ARRAYS = (

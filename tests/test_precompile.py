@@ -14,7 +14,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+import soundfile as sf
 
 from helpers import copy_package
 
@@ -99,4 +101,10 @@ def test_compiled_ahead_moved_nothing_compiles_and_an_edited_kernel_reaches_the_
     kernel.write_text(text.replace("            out[ch, j] = acc\n", "            out[ch, j] = 2.0 * acc\n"))
     edited, _ = _callback(moved)
     assert edited == pytest.approx(2 * first, rel=1e-6), "the live path runs the edited kernel, not a stale one"
-    assert "advance_bowl" in _compiled(moved, commands[0]), "and render compiles it again"
+    # render runs it too: the live path's process compiled it again (the block calls the kernel's one
+    # compiled version, render's), or render does
+    before = sf.read(out / "a.wav", dtype="float64")[0]
+    _compiled(moved, commands[0].replace("a.wav", "a2.wav"))
+    after = sf.read(out / "a2.wav", dtype="float64")[0]
+    peak = np.abs(before).max()
+    assert peak > 1e-3 and np.abs(after).max() == pytest.approx(2 * peak, rel=1e-3), "render runs the edited kernel"
