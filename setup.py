@@ -19,13 +19,16 @@ from setuptools.command.build_py import build_py
 class BuildPyPrecompiled(build_py):
     def run(self):
         super().run()
-        if getattr(self, "editable_mode", False) or os.environ.get("SINGINGBOWL_NO_PRECOMPILE"):
+        if getattr(self, "editable_mode", False):
             return
         build_lib = os.path.abspath(self.build_lib)
-        for folder, _, files in os.walk(build_lib):  # a build folder reused: no cache of older sources
+        # a build folder reused: no cache of an earlier build in this wheel (also when this one skips the compile)
+        for folder, _, files in os.walk(build_lib):
             for name in files:
-                if name.endswith((".nbi", ".nbc")):
+                if name.endswith((".nbi", ".nbc", "-sources.sha256")):
                     os.unlink(os.path.join(folder, name))
+        if os.environ.get("SINGINGBOWL_NO_PRECOMPILE"):
+            return
         env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
         # the build tree first; the rest of the path is where the build's own requirements are
         env["PYTHONPATH"] = os.pathsep.join([build_lib] + [p for p in [os.environ.get("PYTHONPATH")] if p])

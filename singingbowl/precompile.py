@@ -54,7 +54,7 @@ def _scratch_pool(voices=8):
 
 def compile_lanes() -> None:
     """The voices side by side (gather, step, scatter), as the block calls them: compiled here while the
-    other process compiles the scalar kernel and the command code, so that the block's own compile loads
+    other process compiles the scalar kernel and the command code, so that the block's compile loads
     them all. (The block calls the scalar kernel with contiguous arrays, as ``render`` does: one compiled
     version serves both.)"""
     from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lanes_supported, scatter_lanes
@@ -76,6 +76,7 @@ def compile_table() -> None:
     from singingbowl.synth.table import address_table
 
     address_table(_scratch_pool(voices=2))
+    _done("table")
 
 
 def compile_commands() -> None:
@@ -102,33 +103,46 @@ def compile_phase() -> None:
 
 
 def compile_block() -> None:
-    """The instrument's block and the real-time callback that calls it: once the other process has
-    cached the scalar kernel and the command code (the voices side by side and the end of a phase are
-    cached by this one)."""
-    from singingbowl.synth.processor import Processor
+    """The instrument's block, inlined into the compiled callback that renders it for the real-time stream
+    and offline alike: once the other process has cached the scalar kernel and the command code (the voices
+    side by side and the end of a phase are cached by this one); then an instrument run on it, offline and
+    live, which loads it (and the table's check, once the other process has cached it)."""
+    from singingbowl.synth.callback import compiled_callback
 
     _wait("render")
     _wait("commands")
+    compiled_callback()
+    _done("block")
+    _wait("table")
+    from singingbowl.synth.processor import Processor
+
     for live in (False, True):
         p = Processor(voices=2)
-        p.prepare(48000.0, 256, live=live)  # compiles (or loads) the block
+        p.prepare(48000.0, 256, live=live)
         p.render_messages([(0, p.send, ("/bowl/0/strike", 1.0)), (10, p.send, ("/bowl/1/press", ))], 64)
         p.get_state()
-    _done("block")
-    from singingbowl.synth import stream  # noqa: F401  (the callback: a cached cfunc, compiled on import)
+    from singingbowl.synth import stream  # noqa: F401  (the real-time stream: loads the callback)
 
 
 def compile_midi() -> None:
-    """The compiled MIDI map (for ``render --midi``, ``play``): the map itself at once, what posts its
-    commands once the block (whose command code it calls) is cached by the other process."""
+    """The compiled MIDI map (for ``render --midi``, ``play``): the map itself at once, what posts its commands
+    (which inlines the block's command code) once the command code is cached, both for the signatures the
+    instrument calls them with; then an instrument run through the map, offline and live, once the block is
+    cached by the other process, which loads them all."""
+    import numba
     import numpy as np
 
     from singingbowl.synth import midimap as M
+    from singingbowl.synth.midi import MidiBank
 
     st, vs, chan = M.new_state(2)
     out = np.zeros((M.out_rows(2), 3))
     M.map_event(np.zeros(M.N_CFG), st, vs, chan, np.zeros((2, 128), dtype=np.int64), np.zeros((1, 2)), 0x90, 60, 100,
                 out)
+    pool = _scratch_pool(voices=2)
+    *rows, _ = MidiBank(None, pool.listener.azimuths_deg).preset_rows(pool)
+    _wait("commands")
+    M.post_mapped.compile(tuple(numba.typeof(x) for x in (pool.arrays, *rows, out, 0, True)))
     _wait("block")
     from singingbowl.synth.midi import MidiMapper
     from singingbowl.synth.processor import Processor
@@ -161,10 +175,9 @@ def _wait(name, timeout_s=900.0):
 #: the parts, and which run one after the other in each of two processes. The block's chain is the
 #: critical path: its callees are compiled first, the voices side by side and the end of a phase in one
 #: process, the scalar kernel and the command code in the other (about 17 s each on 2 cores), so that the
-#: block's own compile loads them; then the real-time callback, which links the block. The table's check
-#: and the MIDI map go beside the block. The MIDI map is
-#: compiled beside them; what posts its commands waits for the block, whose Processor it runs (a Processor
-#: run before the block is cached would compile the block a second time)
+#: compile of the callback, which inlines the block, loads them. The table's check and the MIDI map are
+#: compiled beside it; what posts the map's commands waits for the block, whose instrument it runs (an
+#: instrument run before the callback is cached would compile it a second time)
 PARTS = {"render": compile_render, "lanes": compile_lanes, "phase": compile_phase, "commands": compile_commands,
          "table": compile_table, "block": compile_block, "midi": compile_midi}
 JOBS = (("lanes", "phase", "block"), ("render", "commands", "table", "midi"))

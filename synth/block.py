@@ -21,13 +21,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from numba import njit
+import numpy as np
+from numba import carray, njit
 
 from singingbowl.cache_guard import KERNEL_SOURCES, ensure_fresh_cache
 
 _HERE = Path(__file__).resolve().parent
 #: the files this module's compiled functions are built from (they inline the kernel)
-BLOCK_SOURCES = KERNEL_SOURCES + tuple(_HERE / f for f in ("arrays.py", "commands.py", "sync.py", "block.py"))
+BLOCK_SOURCES = KERNEL_SOURCES + tuple(_HERE / f for f in ("arrays.py", "commands.py", "sync.py", "table.py",
+                                                           "block.py"))
 ensure_fresh_cache(_HERE, ("block",), BLOCK_SOURCES, "synth-block")
 
 import math  # noqa: E402
@@ -99,6 +101,7 @@ from .commands import (  # noqa: E402
     S_RESETS,
 )
 from .sync import fence  # noqa: E402
+from .table import _address_as_pointer  # noqa: E402
 
 PHASE_PANIC = 3.0  # fading out before a reset without a load
 SILENT_J = 1e-12  # below this modal energy a voice is inaudible (rim velocity ~ 1e-5 m/s)
@@ -471,8 +474,9 @@ def _advance_voice(a, v, start, stop):
     """Voice ``v`` over samples [start, stop) with the scalar kernel, into the mix."""
     n_ch, ns = a.mix.shape[0], stop - start
     # the voice's output as a contiguous channels x samples array at the start of vout: the kernel's
-    # one compiled version (render's), not a second one for a strided view
-    out = a.vout.reshape(-1)[:n_ch * ns].reshape((n_ch, ns))
+    # one compiled version (render's), not a second one for a strided view (a view by address: a reshape
+    # would call Numba's runtime, which a plugin does not have)
+    out = carray(_address_as_pointer(a.vout.ctypes.data), (n_ch, ns), np.float64)
     status = advance_bowl(a.states[v], a.coefs[v], a.orders[v], a.params[v], a.fbuf[v, start:stop],
                           a.sbuf[v, start:stop], a.lis_c[v], a.lis_s[v], out, a.no_diag, a.works[v])
     if status != STATUS_OK:
@@ -526,7 +530,7 @@ def apply_commands(a):
         ring[1] += 1
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
 def render_block(a, out, frames):
     """Render ``frames`` samples of every voice into ``out`` (frames x channels, float32).
 

@@ -1,7 +1,8 @@
 """A pool of bowls in stacked arrays, and the thread-safe way to control them.
 
 :class:`VoicePool` holds every array that :func:`singingbowl.synth.block.render_block`
-needs. Bowls with fewer modes than the pool's width are padded with inert
+needs, and renders through the compiled callback (:mod:`singingbowl.synth.callback`), the same entry as
+the real-time stream's. Bowls with fewer modes than the pool's width are padded with inert
 modes (zero coefficients: they stay at rest). Control threads call
 :meth:`VoicePool.post`; only producers take the lock, the audio block never
 does.
@@ -24,7 +25,8 @@ from singingbowl.params import BY_ID, one_pole_coefficient
 
 from . import commands as C
 from .arrays import allocate, check_block_arrays, dimensions
-from .block import listener_weights, render_block
+from .block import listener_weights
+from .callback import OFFLINE, compiled_callback
 from .sync import claim_slot, publish_command
 
 FADE_S = 0.020  # a voice fades out over this time before a preset load or a panic reset
@@ -67,6 +69,8 @@ class VoicePool:
         self.n_channels = len(self.listener.azimuths_deg)
         self.dims = dimensions(self.n_voices, self.n_modes, self.n_channels, self.max_block)
         self.arrays = allocate(self.dims)
+        self._table = None  # the arrays' addresses for the compiled callback: made at the first render
+        self._render = None
         a = self.arrays
         self.lock = threading.Lock()  # producers only; the audio block never takes it
         self.drain_when_full = False  # True where the thread that posts also renders (offline)
@@ -163,7 +167,7 @@ class VoicePool:
             if slot >= 0:
                 return slot
             if self.drain_when_full:
-                render_block(self.arrays, self._no_out, 0)  # apply the posted loads: frees replaced slots
+                self.render(0, self._no_out)  # apply the posted loads: frees replaced slots
             elif time.monotonic() > deadline:
                 raise RuntimeError("every preset slot is waiting for the audio thread (is the stream running?)")
             else:
@@ -213,5 +217,13 @@ class VoicePool:
         check_array("out", out, (None, self.n_channels), np.float32, writable=True)
         if out.shape[0] < frames:
             raise ValueError(f"out: needs at least {frames} rows, got {out.shape[0]}")
-        render_block(self.arrays, out, frames)
+        if self._table is None:
+            from .table import address_table
+
+            self._table = address_table(self)  # checked: the compiled code's view of every array is the pool's
+            self._render = compiled_callback().ctypes
+        rows = out if out.flags.c_contiguous else np.empty((frames, self.n_channels), dtype=np.float32)
+        self._render(None, rows.ctypes.data, frames, None, OFFLINE, self._table.ctypes.data)
+        if rows is not out:
+            out[:frames] = rows[:frames]
         return out

@@ -3,7 +3,7 @@
 A Python audio callback needs the GIL, so another busy Python thread (a GUI,
 a flood of OSC messages, the garbage collector) makes it wait about a switch
 interval, and the audio drops out. Here the callback is a Numba ``cfunc``
-handed to PortAudio itself (through sounddevice's PortAudio binding): it
+(:mod:`singingbowl.synth.callback`, the instrument's one compiled entry) handed to PortAudio itself (through sounddevice's PortAudio binding): it
 finds the instrument's arrays through a table of addresses passed as
 PortAudio's ``userData``, runs :func:`singingbowl.synth.block.render_block`, and returns.
 It takes no lock, allocates nothing, and does not touch the interpreter.
@@ -13,36 +13,23 @@ Control threads talk to it only through the command ring
 
 from __future__ import annotations
 
-import numpy as np
-from numba import carray, cfunc, types
 import logging
 import os
 import time
-from pathlib import Path
 
-from singingbowl.cache_guard import ensure_fresh_cache
-
-from .block import BLOCK_SOURCES
-
-_HERE = Path(__file__).resolve().parent
-# the callback inlines the block, the kernel and the table's views: its cache must follow all their sources
-ensure_fresh_cache(_HERE, ("stream",), BLOCK_SOURCES + (_HERE / "table.py", _HERE / "stream.py"), "synth-stream")
-
-from .block import render_block  # noqa: E402
+from .callback import compiled_callback
+from .commands import S_CALLBACK_TID, S_XRUNS
 # the table of the arrays' addresses that the callback reads (address_table and check_unpacked re-exported)
-from .table import N_ARRAYS, SLOTS, TABLE_LEN, address_table, check_unpacked, unpack_table  # noqa: E402,F401
-from .commands import S_BLOCKS, S_CALLBACK_TID, S_XRUN_FLAGGED, S_XRUNS  # noqa: E402
+from .table import N_ARRAYS, SLOTS, TABLE_LEN, address_table, check_unpacked  # noqa: F401
 
 log = logging.getLogger("singingbowl.stream")
 
-# libc's gettid, resolved by name when the callback is linked (so it can be cached)
-_gettid = types.ExternalFunction("gettid", types.int32())
-
-PA_OUTPUT_UNDERFLOW = 0x4
-PA_OUTPUT_OVERFLOW = 0x8
 PA_FLOAT32 = 0x1
 PA_CLIP_OFF = 0x1
-PRIMING_BLOCKS = 4
+
+#: the compiled callback (:mod:`singingbowl.synth.callback`): PortAudio calls it, and the instrument's
+#: offline renders too (:meth:`singingbowl.synth.pool.VoicePool.render`)
+_callback = compiled_callback()
 
 
 class AudioUnavailable(RuntimeError):
@@ -83,35 +70,6 @@ def load_portaudio():
     except ImportError:
         raise AudioUnavailable("the sounddevice package is missing: pip install sounddevice") from None
     return sd, sd._ffi, sd._lib
-
-
-CALLBACK_SIG = types.int32(types.voidptr, types.voidptr, types.uint64, types.voidptr, types.uint64, types.voidptr)
-
-
-@cfunc(CALLBACK_SIG, cache=True, error_model="numpy")
-def _callback(inp, outp, frames, time_info, status_flags, user):
-    t = carray(user, (TABLE_LEN,), np.int64)
-    n_ch = t[N_ARRAYS * SLOTS]
-    max_block = t[N_ARRAYS * SLOTS + 1]
-    a = unpack_table(t)
-    stats = a.stats
-    if stats[S_CALLBACK_TID] == 0:
-        stats[S_CALLBACK_TID] = _gettid()  # so that the host can raise this thread's priority
-    # the first callbacks of a stream may report an underflow while PortAudio
-    # primes its buffers: not a dropout of the running stream
-    # an xrun of the device's period flags every callback in it (four at --blocksize 32 on a JACK period
-    # of 128): counted once, on the first flagged callback
-    flagged = (status_flags & (PA_OUTPUT_UNDERFLOW | PA_OUTPUT_OVERFLOW)) != 0
-    if flagged and stats[S_XRUN_FLAGGED] == 0 and stats[S_BLOCKS] >= PRIMING_BLOCKS:
-        stats[S_XRUNS] += 1
-    stats[S_XRUN_FLAGGED] = 1 if flagged else 0
-    out = carray(outp, (frames, n_ch), np.float32)
-    pos = 0
-    while pos < frames:
-        n = min(max_block, frames - pos)
-        render_block(a, out[pos:pos + n], n)
-        pos += n
-    return 0
 
 
 def output_devices():

@@ -196,5 +196,11 @@ def test_the_compile_notice_says_what_it_compiles_also_with_numba_cache_dir(tmp_
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     code = ("import sys; from singingbowl.synth.cli import _compile_notice; _compile_notice(True)")
     first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
-    want = "compiling the physics kernel, the voices side by side, the instrument's block, once: about 40 s"
+    want = ("compiling the physics kernel, the voices side by side, the block's commands, the instrument's "
+            "block, once: about 49 s")
     assert want in first.stderr, first.stderr
+    # the block is the compiled callback's: cached once it is compiled (or loaded) here
+    from singingbowl.synth import callback
+
+    callback.compiled_callback()
+    assert callback.is_cached()

@@ -105,8 +105,10 @@ def test_callback_rebuilds_the_pools_arrays_by_name():
 
 
 def test_callback_renders_what_the_offline_block_renders():
-    """The compiled callback, called as PortAudio would, gives the same samples
-    as the block called from Python on a twin instrument."""
+    """The compiled callback, called as PortAudio would, gives the same samples as an offline render of a
+    twin instrument (the same compiled entry, called through ctypes with the OFFLINE flag), and only the
+    device's calls are taken for the audio thread's (its thread id kept for the priority, xruns counted)."""
+    from singingbowl.synth.commands import S_CALLBACK_TID
     from singingbowl.synth.stream import _callback, address_table
 
     twins = []
@@ -125,6 +127,7 @@ def test_callback_renders_what_the_offline_block_renders():
     want = np.concatenate([offline.pool.render(256).copy() for _ in range(4)])
     assert np.array_equal(out, want[-256:]), "the last block of each"
     assert np.abs(want).max() > 0
+    assert live.pool.stats[S_CALLBACK_TID] > 0 and offline.pool.stats[S_CALLBACK_TID] == 0
 
 
 def _preset_rows(pool, bowl, puja):

@@ -1,6 +1,6 @@
 """First sound after install: how long each command's first run takes in a fresh venv, and warm.
 
-Usage: python tools/bench_startup.py [--out docs/bench_startup.md] [--skip-baseline]
+Usage: python tools/bench_startup.py [--out docs/bench_startup.md] [--skip-baseline] [--install-rounds K]
 
 Installs the package (``pip install .[tools]``, from the local package cache) into a fresh venv (Numba then
 caches beside the installed sources: nothing is cached there but what the install put), and times, each from a cold process: the first ``render`` (the default bowl),
@@ -8,7 +8,9 @@ caches beside the installed sources: nothing is cached there but what the instal
 time domain, and ``play`` on a private JACK dummy server until it plays (the stream running, the block
 loaded; an OSC strike sent then is recorded to check that it sounds); then each again, warm. The same
 in a second venv installed with ``SINGINGBOWL_NO_PRECOMPILE=1`` (the kernels compiled on first use, as
-before) for comparison, in the same run (``--skip-baseline`` leaves it out). Writes a Markdown report.
+before) for comparison, in the same run (``--skip-baseline`` leaves it out). ``--install-rounds K`` installs
+both ways K - 1 times more, alternating, and reports every pair: one install's time swings by 10-20 s on this
+shared machine, so the difference of one pair says little. Writes a Markdown report.
 """
 
 from __future__ import annotations
@@ -145,8 +147,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=str(ROOT / "docs" / "bench_startup.md"))
     ap.add_argument("--skip-baseline", action="store_true", help="do not measure an install without the build's compile")
+    ap.add_argument("--install-rounds", type=int, default=1, help="pairs of installs to time, alternating (default 1)")
     args = ap.parse_args(argv)
     results = {}
+    pairs = []
     with tempfile.TemporaryDirectory() as tmp:
         for label, precompile in (("compiled at install", True), ("compiled on first use", False)):
             if not precompile and args.skip_baseline:
@@ -159,6 +163,12 @@ def main(argv=None):
             results[label] = (install, rows)
             print(label, f"install {install:.1f} s", {k: v for k, v in rows.items() if not k.startswith("_")},
                   flush=True)
+        if not args.skip_baseline:
+            pairs.append((results["compiled at install"][0], results["compiled on first use"][0]))
+            for k in range(1, args.install_rounds):
+                pair = tuple(_install(Path(tmp) / f"round-{k}-{int(p)}" / "venv", p) for p in (True, False))
+                print(f"round {k + 1}: install {pair[0]:.1f} s compiled, {pair[1]:.1f} s not", flush=True)
+                pairs.append(pair)
     lines = ["# First sound after install", "",
              "Written by `python tools/bench_startup.py`: a fresh venv, `pip install .[tools]` from the local package "
              "cache (matplotlib for the map's picture), no `NUMBA_CACHE_DIR`, each command timed from a cold "
@@ -177,6 +187,14 @@ def main(argv=None):
         if "_play_error" in rows:
             lines.append(f"\n`play` could not be timed here: {rows['_play_error']}")
         lines.append("")
+    if len(pairs) > 1:
+        extra = [a - b for a, b in pairs]
+        lines += ["## The install's cost, alternating", "",
+                  f"{len(pairs)} pairs of fresh installs, one after the other (the first pair is the one above):", "",
+                  "| pair | compiled at install (s) | not compiled (s) | difference (s) |", "|---|---|---|---|"]
+        lines += [f"| {k + 1} | {a:.1f} | {b:.1f} | {a - b:+.1f} |" for k, (a, b) in enumerate(pairs)]
+        lines += ["", f"Mean difference {sum(extra) / len(extra):+.1f} s (from {min(extra):+.1f} to "
+                  f"{max(extra):+.1f} s).", ""]
     Path(args.out).write_text("\n".join(lines))
     print("wrote", args.out)
     return 0

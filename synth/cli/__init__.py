@@ -36,18 +36,22 @@ def _compile_notice(instrument: bool, midi: bool = False) -> None:
     to the sources, where ``pip install .`` puts them compiled, or under ``NUMBA_CACHE_DIR`` when it is set)."""
     from singingbowl.kernel import advance_bowl
 
-    # measured on a 2-core machine: the kernel 7 s; the instrument's block and its voices side by side 30 s more
-    parts = [("the physics kernel", advance_bowl, 10)]
+    # measured on a 2-core machine (docs/performance.md): the kernel 10 s; the voices side by side 14 s; the
+    # block's command code 10 s and the block with the callback that inlines it 15 s; the MIDI map 12 s
+    parts = [("the physics kernel", lambda: _cached(advance_bowl), 10)]
     if instrument:
         from singingbowl.lanes import advance_lanes
-        from singingbowl.synth.block import render_block
+        from singingbowl.synth import callback
+        from singingbowl.synth.block import _apply_command
 
-        parts += [("the voices side by side", advance_lanes, 6), ("the instrument's block", render_block, 24)]
+        parts += [("the voices side by side", lambda: _cached(advance_lanes), 14),
+                  ("the block's commands", lambda: _cached(_apply_command), 10),
+                  ("the instrument's block", callback.is_cached, 15)]
     if midi:
         from singingbowl.synth.midimap import map_event
 
-        parts += [("the MIDI map", map_event, 11)]
-    missing = [(name, seconds) for name, dispatcher, seconds in parts if not _cached(dispatcher)]
+        parts += [("the MIDI map", lambda: _cached(map_event), 12)]
+    missing = [(name, seconds) for name, cached, seconds in parts if not cached()]
     if missing:
         what = ", ".join(name for name, _ in missing)
         seconds = sum(s for _, s in missing)
