@@ -27,9 +27,9 @@ from singingbowl.cache_guard import ensure_fresh_cache
 from .block import BLOCK_SOURCES
 
 _HERE = Path(__file__).resolve().parent
-# the callback inlines the block, the kernel and the table's views: its cache must follow all their sources
-ensure_fresh_cache(_HERE, ("callback",), BLOCK_SOURCES + (_HERE / "table.py", _HERE / "callback.py"),
-                   "synth-callback")
+# the callback inlines the block, the kernel and the table's views (BLOCK_SOURCES holds table.py, which the
+# block reads too): its cache must follow all their sources
+ensure_fresh_cache(_HERE, ("callback",), BLOCK_SOURCES + (_HERE / "callback.py",), "synth-callback")
 
 from .block import render_block  # noqa: E402
 from .commands import S_BLOCKS, S_CALLBACK_TID, S_XRUN_FLAGGED, S_XRUNS  # noqa: E402
