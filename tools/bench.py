@@ -9,11 +9,16 @@ as seconds of wall time per simulated second, the speed-up over real time and
 nanoseconds per sub-step; and the start-up time of a fresh process (import and
 first call: compile, or load from Numba's cache).
 
-``--against GITREF`` compares with another commit in the same run: the kernel
-timings of this tree and of a worktree of GITREF run in alternating child
-processes, ``--rounds`` times each (this shared machine's speed drifts by
-several per cent within minutes), and the report gives each setting's best
-time for both and their ratio.
+``--against GITREF`` compares with another commit in the same run: a child process for this tree
+and one for a worktree of GITREF stay up side by side and take turns, one short chunk each (20,000
+sub-steps, 1-4 ms of wall time) for every setting, ``--rounds`` pairs of turns, the order swapped
+every round. This shared machine has slow spells of a tenth of a second to seconds (the
+explicit step then takes 75 instead of 50 ns, in whichever process runs), so whole-process rounds
+compare one tree's quiet spell with the other's slow one; chunks a few milliseconds apart see the
+same machine. The report gives each setting's best chunk for both, the ratio of the bests, and the
+median of the ratios of the two chunks of each pair. It also times the voices side by side
+(:func:`singingbowl.lanes.advance_lanes`, eight voices of the default bowl singing, 48 kHz, one
+128-sample block a chunk) in ns per voice-sample.
 """
 
 from __future__ import annotations
@@ -113,33 +118,128 @@ def kernel_rows(seconds):
     return [time_setting(name, fs, m, scheme, seconds, diag) for name, fs, m, scheme, diag in SETTINGS]
 
 
-def _child_rows(tree, seconds):
-    code = (f"import json, sys; sys.path.insert(0, {tree!r}); sys.argv = ['bench'];"
+LANES_SETTING = "lanes, 8 voices (ns/voice-sample)"
+#: sub-steps of one chunk of ``--against`` (the lanes: 20 blocks of 128 samples of 8 voices)
+CHUNK_SUBSTEPS = 20000
+
+
+class _Chunks:
+    """The settings of one tree, set up once, each run for one chunk on request (the ``--against``
+    child process's side). Only the kernel's public entries are used, so that an older tree runs it."""
+
+    def __init__(self):
+        self.runs = {}
+        for name, fs, m, scheme, diagnostics in SETTINGS:
+            engine = BowlEngine(load_bowl(), load_puja(), fs, substeps=m, scheme=scheme)
+            n = CHUNK_SUBSTEPS // m
+            force, speed = np.full(n, 3.0), np.full(n, 0.3)
+            out = np.empty((engine.n_channels, n))
+            diag = np.empty((N_DIAG, n if diagnostics else 0))
+            for _ in range(int(0.5 * fs) // n):  # compile or load, and settle into the rub (0.5 s)
+                engine.run(force, speed, out, diag)
+            self.runs[name] = (self._kernel_chunk(engine, force, speed, out, diag), n * m)
+        self.runs[LANES_SETTING] = self._lanes_chunk()
+
+    @staticmethod
+    def _kernel_chunk(engine, force, speed, out, diag):
+        from singingbowl.kernel import advance_bowl
+
+        start = engine.state.copy()
+
+        def chunk():
+            engine.state[:] = start  # every chunk the same stretch of the rub
+            advance_bowl(engine.state, engine.coef, engine.orders, engine.params, force, speed, engine.lis_c,
+                         engine.lis_s, out, diag, engine.work)
+        return chunk
+
+    @staticmethod
+    def _lanes_chunk(blocksize=128, blocks=20):
+        from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lane_sizes, scatter_lanes
+
+        engines = [BowlEngine(load_bowl(), load_puja(), 48000.0, substeps=DEFAULT_SUBSTEPS, scheme="implicit")
+                   for _ in range(LANES)]
+        for k, e in enumerate(engines):  # each voice singing, each a little differently played
+            e.run(np.full(24000, 2.5 + 0.1 * k), np.full(24000, 0.25 + 0.01 * k))
+        stack = lambda name: np.ascontiguousarray(np.stack([getattr(e, name) for e in engines]))  # noqa: E731
+        states, coefs, orders, params, works = (stack(k) for k in ("state", "coef", "orders", "params", "work"))
+        lis_c, lis_s = stack("lis_c"), stack("lis_s")
+        sizes = lane_sizes(orders.shape[1], lis_c.shape[1])
+        modes, consts, listen, rows = (np.zeros(sizes[k]) for k in ("modes", "consts", "listen", "rows"))
+        status = np.zeros(LANES, dtype=np.int64)
+        force = np.repeat(np.linspace(2.5, 3.2, LANES)[None, :], blocksize, axis=0).ravel()
+        speed = np.repeat(np.linspace(0.25, 0.32, LANES)[None, :], blocksize, axis=0).ravel()
+        out = np.zeros(blocksize * lis_c.shape[1] * LANES)
+        start = states.copy()
+
+        def chunk():
+            states[:] = start
+            for _ in range(blocks):
+                gather_lanes(states, coefs, orders, params, works, lis_c, lis_s, 0, LANES, modes, consts, listen,
+                             rows)
+                advance_lanes(modes, consts, listen, rows, DEFAULT_SUBSTEPS, force, speed, out, status)
+                scatter_lanes(modes, rows, states, 0, LANES)
+        chunk()
+        return chunk, blocks * blocksize * LANES
+
+    def serve(self, lines, reply):
+        """Run the named setting's chunk for each line read; reply with its ns per sub-step."""
+        reply("ready")
+        for line in lines:
+            chunk, steps = self.runs[line.strip()]
+            t0 = time.perf_counter()
+            chunk()
+            reply(repr(1e9 * (time.perf_counter() - t0) / steps))
+
+
+def _child(tree):
+    code = (f"import sys; sys.path.insert(0, {tree!r}); sys.argv = ['bench'];"
             f"import importlib.util as u; s = u.spec_from_file_location('b', {os.path.abspath(__file__)!r});"
-            f"b = u.module_from_spec(s); s.loader.exec_module(b); print(json.dumps(b.kernel_rows({seconds})))")
+            f"b = u.module_from_spec(s); s.loader.exec_module(b);"
+            f"b._Chunks().serve(sys.stdin, lambda t: print(t, flush=True))")
     env = dict(os.environ, PYTHONPATH=tree)
-    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=tree, capture_output=True, text=True, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    child = subprocess.Popen([sys.executable, "-c", code], env=env, cwd=tree, stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, text=True)
+    if child.stdout.readline().strip() != "ready":
+        raise SystemExit(f"bench: the child for {tree} did not start (exit {child.wait()})")
+    return child
 
 
-def compare(ref, rounds, seconds):
-    """Best ns per sub-step per setting for this tree and a worktree of ``ref``, alternating."""
+def _turn(child, name):
+    child.stdin.write(name + "\n")
+    child.stdin.flush()
+    return float(child.stdout.readline())
+
+
+def compare(ref, rounds):
+    """Best and paired ns per sub-step per setting for this tree and a worktree of ``ref``,
+    in chunks that take turns (see the module's docstring)."""
+    import statistics
     import tempfile
 
     root = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
     base = tempfile.mkdtemp(prefix="sb-bench-base-")
     subprocess.run(["git", "-C", root, "worktree", "add", "--detach", base, ref], check=True, capture_output=True)
+    children = []
     try:
-        best = {"this": {}, ref: {}}
-        for _ in range(rounds):
-            for label, tree in (("this", root), (ref, base)):
-                for row in _child_rows(tree, seconds):
-                    old = best[label].get(row["setting"], float("inf"))
-                    best[label][row["setting"]] = min(old, row["ns_per_substep"])
-        rows = [{"setting": name, "ns_per_substep_this": best["this"][name], f"ns_per_substep_{ref}": best[ref][name],
-                 "ratio_this_over_ref": best["this"][name] / best[ref][name]} for name, *_ in SETTINGS]
-        return {"against": ref, "rounds": rounds, "rows": rows}
+        children = [_child(root), _child(base)]
+        names = [name for name, *_ in SETTINGS] + [LANES_SETTING]
+        times = {name: ([], []) for name in names}
+        for r in range(rounds):
+            for name in names:
+                order = (0, 1) if r % 2 == 0 else (1, 0)
+                for i in order:
+                    times[name][i].append(_turn(children[i], name))
+        rows = []
+        for name in names:
+            this, other = times[name]
+            rows.append({"setting": name, "ns_per_substep_this": min(this), f"ns_per_substep_{ref}": min(other),
+                         "ratio_this_over_ref": min(this) / min(other),
+                         "median_pair_ratio": statistics.median(a / b for a, b in zip(this, other))})
+        return {"against": ref, "rounds": rounds, "chunk_substeps": CHUNK_SUBSTEPS, "rows": rows}
     finally:
+        for child in children:
+            child.stdin.close()
+            child.wait()
         subprocess.run(["git", "-C", root, "worktree", "remove", "--force", base], capture_output=True)
 
 
@@ -148,13 +248,15 @@ def main(argv=None):
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per timing")
     parser.add_argument("--out", default="bench.json", help="JSON report path")
     parser.add_argument("--against", metavar="GITREF", help="also time this commit, alternating, and give ratios")
-    parser.add_argument("--rounds", type=int, default=4, help="alternations with --against (default 4)")
+    parser.add_argument("--rounds", type=int, default=100,
+                        help="pairs of turns with --against, each setting (default 100)")
     args = parser.parse_args(argv)
     if args.against:
-        report = compare(args.against, args.rounds, args.seconds)
+        report = compare(args.against, args.rounds)
         for r in report["rows"]:
-            print(f"{r['setting']:28s} this {r['ns_per_substep_this']:6.1f} ns  {args.against} "
-                  f"{r[f'ns_per_substep_{args.against}']:6.1f} ns  ratio {r['ratio_this_over_ref']:.3f}")
+            print(f"{r['setting']:34s} best: this {r['ns_per_substep_this']:6.1f} ns  {args.against} "
+                  f"{r[f'ns_per_substep_{args.against}']:6.1f} ns  ratio {r['ratio_this_over_ref']:.3f};  "
+                  f"median of pairs {r['median_pair_ratio']:.3f}")
         with open(args.out, "w") as fh:
             json.dump(report, fh, indent=2)
         print(f"wrote {args.out}")
