@@ -35,12 +35,13 @@ the slip, which use the change of the rim displacement *at the moving contact*
 
 Code layout: every equation is a helper of :mod:`singingbowl.substep` (and
 :mod:`singingbowl.friction`) that takes and returns scalars, the same helpers
-that the lanes (:mod:`singingbowl.lanes`) call, one equation a line. The loops
-over the modes that sum them stay written out in :func:`advance_bowl`: moved
-into helpers that take the arrays, the same arithmetic ran 5 % slower
-(``tools/bench.py --against``), so the steps of a sub-step are its numbered
-comments, and the force solves and a mode's step are helpers
-(:func:`_implicit_forces`, :func:`_explicit_forces`, :func:`_turn_and_step`).
+that the lanes (:mod:`singingbowl.lanes`) call, one equation a line; each step
+of a sample (the sums over the modes, the force solve, the modal step, the
+energy balance, the sample's end) is an inlined helper below, and
+:func:`advance_bowl` is the loop over them. It is compiled without Numba's
+reference counts (``_nrt=False``: it allocates nothing): each inlined helper
+that takes an array would otherwise count it in and out around its loop, an
+atomic add a helper a sub-step (7 % of the explicit step, measured).
 """
 
 from __future__ import annotations
@@ -201,6 +202,125 @@ def contact_scalars(par, split, srr_c, stt_c):
 
 
 @_inline
+def _silence(out, diag, j, want_diag):
+    """Column ``j`` of the output (and of the diagnostics) silent."""
+    for ch in range(out.shape[0]):
+        out[ch, j] = 0.0
+    if want_diag:
+        for r in range(diag.shape[0]):
+            diag[r, j] = 0.0
+
+
+# --- the steps of a sample, in their order ------------------------------------------------------------------
+
+@_inline
+def _mode_turns(work, orders, n, cd, sd):
+    """Each pair's turn per sub-step ``cos/sin(n Omega h)`` into ``work`` rows ``W_CD``/``W_SD``, by angle
+    addition from the sub-step's turn ``(cd, sd)`` order by order (the same values whenever the
+    speed returns: blocks stay identical)."""
+    cdn, sdn = 1.0, 0.0
+    idx = 0
+    order = 0
+    while idx < n:
+        order += 1
+        cdn, sdn = turned(cdn, sdn, cd, sd)
+        if order == orders[idx]:
+            work[W_CD, idx] = cdn
+            work[W_SD, idx] = sdn
+            idx += 1
+
+
+@_inline
+def _damping_power2(state, coef, L, n):
+    """Twice the power the modes' dampers take, ``sum c v^2`` (W)."""
+    pd = 0.0
+    for i in range(n):
+        va = state[L.va + i]
+        vb = state[L.vb + i]
+        pd += coef[0, C_DAMP, i] * va * va + coef[1, C_DAMP, i] * vb * vb
+    return pd
+
+
+@_inline
+def _implicit_sums(state, coef, work, L, n, need_fixed, split):
+    """The implicit step's sums over the modes (read only, so that they vectorise):
+    ``(Y^R, Y^T)`` at the start, the start state at the end angle (``need_fixed``: without the
+    convective terms or with diagnostics), the free step at the end angle, and the compliances
+    at the end angle (``split``: families A and B differ), m and m/N.
+
+    Returns
+    -------
+    (yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt)
+    """
+    yr0 = 0.0  # Y^R(theta_0, q_0)
+    yt0 = 0.0
+    yr0p = 0.0  # Y^R(theta_1, q_0)
+    yt0p = 0.0
+    hyr1 = 0.0  # Y^R(theta_1, free step)
+    hyt1 = 0.0
+    srr = 0.0  # compliances at theta_1, m/N
+    stt = 0.0
+    srt = 0.0
+    for i in range(n):
+        qa = state[L.qa + i]
+        va = state[L.va + i]
+        qb = state[L.qb + i]
+        vb = state[L.vb + i]
+        c0 = state[L.cos_n + i]
+        s0 = state[L.sin_n + i]
+        c1, s1 = turned(c0, s0, work[W_CD, i], work[W_SD, i])
+        inv = work[W_INV_N, i]
+        hqa = free_step(qa, va, coef[0, C_A, i], coef[0, C_B, i])
+        hqb = free_step(qb, vb, coef[1, C_A, i], coef[1, C_B, i])
+        yr0 += rim_radial(qa, qb, c0, s0)
+        yt0 += rim_tangential(qa, qb, c0, s0, inv)
+        hyr1 += rim_radial(hqa, hqb, c1, s1)
+        hyt1 += rim_tangential(hqa, hqb, c1, s1, inv)
+        if need_fixed:
+            yr0p += rim_radial(qa, qb, c1, s1)
+            yt0p += rim_tangential(qa, qb, c1, s1, inv)
+        if split:
+            ga = coef[0, C_G, i]
+            gb = coef[1, C_G, i]
+            srr += compliance_rr(ga, gb, c1, s1)
+            stt += compliance_tt(ga, gb, c1, s1, inv)
+            srt += compliance_rt(ga, gb, c1, s1, inv)
+    return yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt
+
+
+@_inline
+def _explicit_sums(state, work, L, n):
+    """The explicit step's sums over the modes at the start (read only): the rim's displacement,
+    velocity and slope at the contact, radial and tangential (m, m/s, m/rad).
+
+    Returns
+    -------
+    (yr0, yt0, yr0v, yt0v, yr0th, yt0th)
+    """
+    yr0 = 0.0
+    yt0 = 0.0
+    yr0v = 0.0
+    yt0v = 0.0
+    yr0th = 0.0
+    yt0th = 0.0
+    for i in range(n):
+        qa = state[L.qa + i]
+        va = state[L.va + i]
+        qb = state[L.qb + i]
+        vb = state[L.vb + i]
+        c0 = state[L.cos_n + i]
+        s0 = state[L.sin_n + i]
+        inv = work[W_INV_N, i]
+        yr0 += rim_radial(qa, qb, c0, s0)
+        yt0 += rim_tangential(qa, qb, c0, s0, inv)
+        yr0v += rim_radial(va, vb, c0, s0)
+        yt0v += rim_tangential(va, vb, c0, s0, inv)
+        yr0th += rim_slope(qa, qb, c0, s0, work[W_N, i])
+        yt0th -= rim_radial(qa, qb, c0, s0)  # dY^T/dtheta = -Y^R
+    return yr0, yt0, yr0v, yt0v, yr0th, yt0th
+
+
+@_inline
 def _implicit_forces(yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, force_n, v_t, pk):
     """Contact and friction forces solved together with the step
     (:func:`singingbowl.substep.implicit_contact`, then the friction law).
@@ -273,16 +393,143 @@ def _turn_and_step(state, coef, work, L, i, fr, ft, at_end, want_diag):
 
 
 @_inline
-def _silence(out, diag, j, want_diag):
-    """Column ``j`` of the output (and of the diagnostics) silent."""
+def _step_modes(state, coef, work, L, n, fr, ft, at_end, want_diag):
+    """Every pair over one exact modal step with the forces ``fr, ft`` (N) held, projected on the
+    mode shapes at the end angle (``at_end``, implicit) or the start angle (explicit); the phasors
+    turn. ``at_end`` is a literal at each call, so that the projection is chosen at compile time
+    (a select inside the loop costs 7 % of the explicit step). Returns the sums of
+    :func:`_turn_and_step`'s diagnostics ``(yr1, yt1, yr1p, yt1p, pd1)``."""
+    yr1 = 0.0  # Y^R(theta_1, q_1)
+    yt1 = 0.0
+    yr1p = 0.0  # Y^R(theta_0, q_1)
+    yt1p = 0.0
+    pd1 = 0.0
+    for i in range(n):
+        d = _turn_and_step(state, coef, work, L, i, fr, ft, at_end, want_diag)
+        yr1 += d[0]
+        yt1 += d[1]
+        yr1p += d[2]
+        yt1p += d[3]
+        pd1 += d[4]
+    return yr1, yt1, yr1p, yt1p, pd1
+
+
+#: the energy balance of a sample, summed over its sub-steps: sum f^R, sum f^T, sum w (N, N, m/s), the
+#: work of friction, of the modal dampers, of the contact's damper, of the push, of the moving load (J),
+#: and the sub-steps in contact
+_NO_BALANCE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+@_inline
+def _balance(bal, implicit, fr, ft, w, fc, delta0, force_n, z0, z1, yr0, yt0, yr0p, yt0p, yr1, yt1, yr1p, yt1p,
+             pd0, pd1, side, kc, h):
+    """``bal`` (:data:`_NO_BALANCE`'s rows) with one sub-step's terms added: the forces, the slip,
+    and the work each force did over the step in the scheme's own terms (implicit: the contact
+    spring at the step's midpoint, the forces at the end angle; explicit: at the start)."""
+    sum_fr, sum_ft, sum_w, w_f, w_md, w_cd, w_push, w_ml, n_contact = bal
+    delta1 = side * (yr1 - z1)
+    if implicit:
+        w_f += ft * (yt1 - yt0p)
+        w_ml += -fr * (yr0p - yr0)
+        w_cd += _contact_loss(fc, 0.5 * (delta0 + delta1), delta0, delta1, kc)
+    else:
+        w_f += ft * (yt1p - yt0)
+        w_ml += -fr * (yr1 - yr1p)
+        w_cd += _contact_loss(fc, delta0, delta0, delta1, kc)
+    sum_fr += fr
+    sum_ft += ft
+    sum_w += w
+    w_push += -side * force_n * (z1 - z0)
+    w_md += 0.5 * h * (pd0 + pd1)
+    if fr != 0.0:
+        n_contact += 1.0
+    return sum_fr, sum_ft, sum_w, w_f, w_md, w_cd, w_push, w_ml, n_contact
+
+
+@_inline
+def _renormalise(state, L, n, ct, st):
+    """The contact phasor ``(ct, st)`` and every pair's phasor back to unit length."""
+    state[L.cos_c], state[L.sin_c] = unit_phasor(ct, st)
+    for i in range(n):
+        state[L.cos_n + i], state[L.sin_n + i] = nearer_unit_phasor(state[L.cos_n + i], state[L.sin_n + i])
+
+
+@_inline
+def _listen(state, lis_c, lis_s, L, n, out, j):
+    """The listeners' signals (m/s) into column ``j`` of ``out``."""
     for ch in range(out.shape[0]):
-        out[ch, j] = 0.0
-    if want_diag:
-        for r in range(diag.shape[0]):
-            diag[r, j] = 0.0
+        acc = 0.0
+        for i in range(n):
+            acc += lis_c[ch, i] * state[L.va + i] + lis_s[ch, i] * state[L.vb + i]
+        out[ch, j] = acc
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", nogil=True)
+@_inline
+def _sample_end_sums(state, coef, work, L, n, want_diag):
+    """The sample's end in one pass over the modes (separate passes cost 3-5 % of the live step):
+    twice the modal energy and twice the kinetic part (J), the rim's displacement at the contact
+    (m), and with ``want_diag`` its velocities and slopes there (m/s, m/rad).
+
+    Returns
+    -------
+    (e_modal2, e_kin2, yr, vr, vt, vr_th, vt_th)
+    """
+    e_modal = 0.0
+    e_kin = 0.0
+    yr = 0.0
+    vr = 0.0
+    vt = 0.0
+    vr_th = 0.0
+    vt_th = 0.0
+    for i in range(n):
+        qa = state[L.qa + i]
+        va = state[L.va + i]
+        qb = state[L.qb + i]
+        vb = state[L.vb + i]
+        kin = kinetic2(va, vb, coef[0, C_MASS, i], coef[1, C_MASS, i])
+        e_kin += kin
+        e_modal += with_strain2(kin, qa, qb, coef[0, C_STIFF, i], coef[1, C_STIFF, i])
+        c = state[L.cos_n + i]
+        s = state[L.sin_n + i]
+        yr += rim_radial(qa, qb, c, s)
+        if want_diag:
+            inv = work[W_INV_N, i]
+            vr += rim_radial(va, vb, c, s)
+            vt += rim_tangential(va, vb, c, s, inv)
+            vr_th += rim_slope(qa, qb, c, s, work[W_N, i])
+            vt_th -= rim_radial(qa, qb, c, s)
+    return e_modal, e_kin, yr, vr, vt, vr_th, vt_th
+
+
+@_inline
+def _write_diag(diag, j, bal, m_sub, h, conv, omega, vr, vt, vr_th, vt_th, e_modal, e_kin2, e_puja, z, delta):
+    """Column ``j`` of the diagnostics (rows ``D_*``): the rim's velocities at the contact, the
+    sample's mean forces and slip, the powers of its energy balance ``bal`` (W), the energies."""
+    sum_fr, sum_ft, sum_w, w_f, w_md, w_cd, w_push, w_ml, n_contact = bal
+    inv_t = 1.0 / (m_sub * h)
+    diag[D_VR, j] = vr + conv * omega * vr_th
+    diag[D_VT, j] = vt + conv * omega * vt_th
+    diag[D_VR_CONV, j] = omega * vr_th
+    diag[D_VT_CONV, j] = omega * vt_th
+    diag[D_FR, j] = sum_fr / m_sub
+    diag[D_FT, j] = sum_ft / m_sub
+    diag[D_PF, j] = w_f * inv_t
+    diag[D_PMD, j] = w_md * inv_t
+    diag[D_PCD, j] = w_cd * inv_t
+    diag[D_PPUSH, j] = w_push * inv_t
+    diag[D_PML, j] = w_ml * inv_t
+    diag[D_EMODAL, j] = e_modal
+    diag[D_EPUJA, j] = e_puja
+    diag[D_Z, j] = z
+    diag[D_DELTA, j] = delta
+    diag[D_SLIP, j] = sum_w / m_sub
+    diag[D_CONTACT, j] = n_contact / m_sub
+    diag[D_EKIN, j] = 0.5 * e_kin2
+
+
+#: without Numba's reference counts (its option ``_nrt``, one of its CPU target's options): the
+#: steps are inlined helpers that take the arrays (the module's docstring)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", nogil=True, _nrt=False)
 def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag, work):
     """Advance one bowl over ``force.shape[0]`` output samples.
 
@@ -324,7 +571,6 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
 
     n = orders.shape[0]
     n_samples = force.shape[0]
-    n_ch = out.shape[0]
     want_diag = diag.shape[1] > 0
     L = state_layout_jit(n)
     m_sub = int(par[P_SUBSTEPS])
@@ -350,6 +596,7 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         if status != STATUS_OK:
             _silence(out, diag, j, want_diag)
             continue
+        # 0. the sample's push and speed, the turn per sub-step, each pair's when the speed changed
         force_n = force[j]
         v_t = speed[j]
         omega = v_t / radius
@@ -358,221 +605,66 @@ def advance_bowl(state, coef, orders, par, force, speed, lis_c, lis_s, out, diag
         ct = state[L.cos_c]
         st = state[L.sin_c]
         if dtheta != last_dtheta:
-            # per-mode rotation cos/sin(n Omega h) by angle addition, only when
-            # the speed changes (same values either way: blocks stay identical)
             last_dtheta = dtheta
-            cdn, sdn = 1.0, 0.0
-            idx = 0
-            order = 0
-            while idx < n:
-                order += 1
-                cdn, sdn = turned(cdn, sdn, cd, sd)
-                if order == orders[idx]:
-                    work[W_CD, idx] = cdn
-                    work[W_SD, idx] = sdn
-                    idx += 1
-        pd0 = 0.0
-        if want_diag:
-            for i in range(n):
-                va = state[L.va + i]
-                vb = state[L.vb + i]
-                pd0 += coef[0, C_DAMP, i] * va * va + coef[1, C_DAMP, i] * vb * vb
-        sum_fr = 0.0
-        sum_ft = 0.0
-        sum_w = 0.0
-        w_f = 0.0
-        w_md = 0.0
-        w_cd = 0.0
-        w_push = 0.0
-        w_ml = 0.0
-        n_contact = 0
+            _mode_turns(work, orders, n, cd, sd)
+        pd0 = _damping_power2(state, coef, L, n) if want_diag else 0.0
+        bal = _NO_BALANCE
         for _ in range(m_sub):
             z0 = state[L.z]
             zd0 = state[L.zdot]
-            yr0 = 0.0  # Y^R(theta_0, q_0)
-            yt0 = 0.0
-            yr0p = 0.0  # Y^R(theta_1, q_0)
-            yt0p = 0.0
-            # 1. the contact and friction forces of this sub-step. The sums over the modes read
-            #    only, so that they vectorise; they are written here, not in helpers that take
-            #    the arrays (measured: 5 % of the step), one equation a line
+            # 1. the contact and friction forces of this sub-step
             if implicit:
-                hyr1 = 0.0  # Y^R(theta_1, free step)
-                hyt1 = 0.0
-                srr = 0.0  # compliances at theta_1, m/N
-                stt = 0.0
-                srt = 0.0
-                for i in range(n):
-                    qa = state[L.qa + i]
-                    va = state[L.va + i]
-                    qb = state[L.qb + i]
-                    vb = state[L.vb + i]
-                    c0 = state[L.cos_n + i]
-                    s0 = state[L.sin_n + i]
-                    c1, s1 = turned(c0, s0, work[W_CD, i], work[W_SD, i])
-                    inv = work[W_INV_N, i]
-                    hqa = free_step(qa, va, coef[0, C_A, i], coef[0, C_B, i])
-                    hqb = free_step(qb, vb, coef[1, C_A, i], coef[1, C_B, i])
-                    yr0 += rim_radial(qa, qb, c0, s0)
-                    yt0 += rim_tangential(qa, qb, c0, s0, inv)
-                    hyr1 += rim_radial(hqa, hqb, c1, s1)
-                    hyt1 += rim_tangential(hqa, hqb, c1, s1, inv)
-                    if need_fixed:
-                        yr0p += rim_radial(qa, qb, c1, s1)
-                        yt0p += rim_tangential(qa, qb, c1, s1, inv)
-                    if split:
-                        ga = coef[0, C_G, i]
-                        gb = coef[1, C_G, i]
-                        srr += compliance_rr(ga, gb, c1, s1)
-                        stt += compliance_tt(ga, gb, c1, s1, inv)
-                        srt += compliance_rt(ga, gb, c1, s1, inv)
+                yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt = _implicit_sums(state, coef, work, L, n,
+                                                                                 need_fixed, split)
                 fr, ft, w, fc, delta0, zhat1 = _implicit_forces(
                     yr0, yt0, yr0p, yt0p, hyr1, hyt1, srr, stt, srt, z0, zd0, force_n, v_t, pk)
             else:
-                yr0v = 0.0
-                yt0v = 0.0
-                yr0th = 0.0
-                yt0th = 0.0
-                for i in range(n):
-                    qa = state[L.qa + i]
-                    va = state[L.va + i]
-                    qb = state[L.qb + i]
-                    vb = state[L.vb + i]
-                    c0 = state[L.cos_n + i]
-                    s0 = state[L.sin_n + i]
-                    inv = work[W_INV_N, i]
-                    yr0 += rim_radial(qa, qb, c0, s0)
-                    yt0 += rim_tangential(qa, qb, c0, s0, inv)
-                    yr0v += rim_radial(va, vb, c0, s0)
-                    yt0v += rim_tangential(va, vb, c0, s0, inv)
-                    yr0th += rim_slope(qa, qb, c0, s0, work[W_N, i])
-                    yt0th -= rim_radial(qa, qb, c0, s0)  # dY^T/dtheta = -Y^R
+                yr0, yt0, yr0v, yt0v, yr0th, yt0th = _explicit_sums(state, work, L, n)
+                yr0p = 0.0
+                yt0p = 0.0
                 fr, ft, w, fc, delta0 = _explicit_forces(yr0, yr0v, yr0th, yt0v, yt0th, z0, zd0, omega, v_t, pk)
                 zhat1 = free_puja_position(z0, zd0, force_n, side, h, pk.hh2m)
-            # 2. one exact modal step with the forces held, projected on the mode
-            #    shapes where the scheme evaluates them (end angle for implicit,
-            #    start angle for explicit); the phasors turn. Two loops that differ
-            #    only in the literal `implicit` handed to the inlined helper, so
-            #    that the projection is chosen at compile time (a select inside
-            #    one loop costs 7 % of the explicit step).
-            yr1 = 0.0  # Y^R(theta_1, q_1)
-            yt1 = 0.0
-            yr1p = 0.0  # Y^R(theta_0, q_1)
-            yt1p = 0.0
-            pd1 = 0.0
+            # 2. one exact modal step with the forces held (two calls with a literal: the projection
+            #    chosen at compile time)
             if implicit:
-                for i in range(n):
-                    d = _turn_and_step(state, coef, work, L, i, fr, ft, True, want_diag)
-                    yr1 += d[0]
-                    yt1 += d[1]
-                    yr1p += d[2]
-                    yt1p += d[3]
-                    pd1 += d[4]
+                yr1, yt1, yr1p, yt1p, pd1 = _step_modes(state, coef, work, L, n, fr, ft, True, want_diag)
             else:
-                for i in range(n):
-                    d = _turn_and_step(state, coef, work, L, i, fr, ft, False, want_diag)
-                    yr1 += d[0]
-                    yt1 += d[1]
-                    yr1p += d[2]
-                    yt1p += d[3]
-                    pd1 += d[4]
+                yr1, yt1, yr1p, yt1p, pd1 = _step_modes(state, coef, work, L, n, fr, ft, False, want_diag)
             # 3. the puja: the player's push and the contact force
             z1 = puja_position(zhat1, pk.hh2m, fr)
             state[L.z] = z1
             state[L.zdot] = puja_velocity(zd0, h, pk.inv_mp, side, force_n, fr)
             if want_diag:
-                delta1 = side * (yr1 - z1)
-                if implicit:
-                    w_f += ft * (yt1 - yt0p)
-                    w_ml += -fr * (yr0p - yr0)
-                    w_cd += _contact_loss(fc, 0.5 * (delta0 + delta1), delta0, delta1, kc)
-                else:
-                    w_f += ft * (yt1p - yt0)
-                    w_ml += -fr * (yr1 - yr1p)
-                    w_cd += _contact_loss(fc, delta0, delta0, delta1, kc)
-                sum_fr += fr
-                sum_ft += ft
-                sum_w += w
-                w_push += -side * force_n * (z1 - z0)
-                w_md += 0.5 * h * (pd0 + pd1)
+                bal = _balance(bal, implicit, fr, ft, w, fc, delta0, force_n, z0, z1, yr0, yt0, yr0p, yt0p, yr1, yt1,
+                               yr1p, yt1p, pd0, pd1, side, kc, h)
                 pd0 = pd1
-                if fr != 0.0:
-                    n_contact += 1
-            # the contact point turns, each component taken on its own (unpacking the pair
-            # carried round the loop rounds the phasor differently from the lanes)
+            # 4. the contact point turns, each component taken on its own (unpacking the pair
+            #    carried round the loop rounds the phasor differently from the lanes)
             ct, st = turned(ct, st, cd, sd)[0], turned(ct, st, cd, sd)[1]
-        state[L.cos_c], state[L.sin_c] = unit_phasor(ct, st)
-        for i in range(n):
-            state[L.cos_n + i], state[L.sin_n + i] = nearer_unit_phasor(state[L.cos_n + i], state[L.sin_n + i])
-        # the sample's end, in one pass over the modes (separate passes cost 3-5 % of the live
-        # step): the listeners, then the modal energy, the rim displacement at the contact and
-        # the diagnostics' velocities together
-        for ch in range(n_ch):
-            acc = 0.0
-            for i in range(n):
-                acc += lis_c[ch, i] * state[L.va + i] + lis_s[ch, i] * state[L.vb + i]
-            out[ch, j] = acc
-        e_modal = 0.0
-        e_kin = 0.0
-        yr = 0.0
-        vr = 0.0
-        vt = 0.0
-        vr_th = 0.0
-        vt_th = 0.0
-        for i in range(n):
-            qa = state[L.qa + i]
-            va = state[L.va + i]
-            qb = state[L.qb + i]
-            vb = state[L.vb + i]
-            kin = kinetic2(va, vb, coef[0, C_MASS, i], coef[1, C_MASS, i])
-            e_kin += kin
-            e_modal += with_strain2(kin, qa, qb, coef[0, C_STIFF, i], coef[1, C_STIFF, i])
-            c = state[L.cos_n + i]
-            s = state[L.sin_n + i]
-            yr += rim_radial(qa, qb, c, s)
-            if want_diag:
-                inv = work[W_INV_N, i]
-                vr += rim_radial(va, vb, c, s)
-                vt += rim_tangential(va, vb, c, s, inv)
-                vr_th += rim_slope(qa, qb, c, s, work[W_N, i])
-                vt_th -= rim_radial(qa, qb, c, s)
-        e_modal *= 0.5
+        # 5. the sample's end: the phasors back to unit length, the listeners, the energies
+        _renormalise(state, L, n, ct, st)
+        _listen(state, lis_c, lis_s, L, n, out, j)
+        e_modal2, e_kin2, yr, vr, vt, vr_th, vt_th = _sample_end_sums(state, coef, work, L, n, want_diag)
+        e_modal = 0.5 * e_modal2
         if 0.0 < e_modal < E_REST_J:
             _come_to_rest(state, n)  # a ring decayed to nothing (layout.E_REST_J)
             e_modal = 0.0
-            e_kin = 0.0
-        # the hand holding the puja stops it this far off the rim: a free puja flung off a
-        # loud rim under a light push would drift away for good and come back from afar at
-        # speed (energy leaves with it: not in the balance)
+            e_kin2 = 0.0
+        # 6. the hand holding the puja stops it this far off the rim: a free puja flung off a
+        #    loud rim under a light push would drift away for good and come back from afar at
+        #    speed (energy leaves with it: not in the balance)
         z, zd, delta = hand_hold(yr, state[L.z], state[L.zdot], side, hand_gap)
         state[L.z] = z
         state[L.zdot] = zd
+        # 7. the energy against the limit: unstable or not finite, mute and reset to rest at
+        #    contact angle 0
         e_puja = puja_energy(mp, kc, zd, delta)
         if not (e_modal + e_puja < max_energy):
-            # unstable or not finite: mute, and reset to rest at contact angle 0
             reset_state(state, n)
             status = STATUS_RESET
             _silence(out, diag, j, want_diag)
             continue
         if want_diag:
-            inv_t = 1.0 / (m_sub * h)
-            conv = pk.conv
-            diag[D_VR, j] = vr + conv * omega * vr_th
-            diag[D_VT, j] = vt + conv * omega * vt_th
-            diag[D_VR_CONV, j] = omega * vr_th
-            diag[D_VT_CONV, j] = omega * vt_th
-            diag[D_FR, j] = sum_fr / m_sub
-            diag[D_FT, j] = sum_ft / m_sub
-            diag[D_PF, j] = w_f * inv_t
-            diag[D_PMD, j] = w_md * inv_t
-            diag[D_PCD, j] = w_cd * inv_t
-            diag[D_PPUSH, j] = w_push * inv_t
-            diag[D_PML, j] = w_ml * inv_t
-            diag[D_EMODAL, j] = e_modal
-            diag[D_EPUJA, j] = e_puja
-            diag[D_Z, j] = z
-            diag[D_DELTA, j] = delta
-            diag[D_SLIP, j] = sum_w / m_sub
-            diag[D_CONTACT, j] = n_contact / m_sub
-            diag[D_EKIN, j] = 0.5 * e_kin
+            _write_diag(diag, j, bal, m_sub, h, pk.conv, omega, vr, vt, vr_th, vt_th, e_modal, e_kin2, e_puja, z,
+                        delta)
     return status

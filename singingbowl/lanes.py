@@ -309,7 +309,332 @@ def _reset_lane(modes, lane, n, k):
     lane[_at(R.sin_c, k)] = 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", nogil=True)
+# --- the steps of a sample, in their order: each a loop over the lanes (innermost) ----------------------------
+
+@_inline
+def _take_sample(lane, force, speed, j, nl):
+    """Step 0: the sample's push and speed into the lanes' rows, the turn per sub-step by the
+    series. Returns how many lanes turn by more than ``SERIES_TURN`` a sub-step and how many
+    changed speed (floats: a sum that vectorises)."""
+    fj = j * LANES
+    for k in range(nl):
+        ku = np.uint64(k)
+        dth = speed[fj + k] / lane[RB.radius + ku] * lane[RB.h + ku]
+        lane[RB.force + ku] = force[fj + k]
+        lane[RB.speed + ku] = speed[fj + k]
+        lane[RB.dtheta + ku] = dth
+        lane[RB.cd + ku], lane[RB.sd + ku] = rotation_series(dth)
+    n_big = 0.0
+    n_new = 0.0
+    for k in range(nl):
+        ku = np.uint64(k)
+        d_k = lane[RB.dtheta + ku]
+        n_big += 1.0 if abs(d_k) >= SERIES_TURN else 0.0
+        n_new += 0.0 if d_k == lane[RB.last_dtheta + ku] else 1.0
+        lane[RB.last_dtheta + ku] = d_k
+    return n_big, n_new
+
+
+@_inline
+def _big_turns(lane, nl):
+    """Step 0, rarely: the turn of a lane over ``SERIES_TURN`` a sub-step through the library."""
+    for k in range(nl):
+        ku = np.uint64(k)
+        d_big = lane[RB.dtheta + ku]
+        if abs(d_big) >= SERIES_TURN:
+            lane[RB.cd + ku], lane[RB.sd + ku] = rotation(d_big)
+
+
+@_inline
+def _pair_turns(modes, consts, lane, n, nl):
+    """Step 0, when a speed changed: each pair's turn per sub-step, by angle addition, the scalar
+    kernel's recurrence order by order (from one pair's n to the next one's; lanes whose gap is
+    shorter wait): the same values."""
+    for k in range(nl):
+        ku = np.uint64(k)
+        lane[RB.cdn + ku] = 1.0
+        lane[RB.sdn + ku] = 0.0
+    for i in range(n):
+        mb = np.uint64(i * N_MODE_FIELDS * LANES)
+        kb = np.uint64(i * N_MODE_CONSTS * LANES)
+        gap_max = 0.0
+        for k in range(nl):
+            ku = np.uint64(k)
+            gap_max = max(gap_max, consts[kb + KB.gap + ku])
+        for step in range(int(gap_max)):
+            for k in range(nl):
+                ku = np.uint64(k)
+                c_r = lane[RB.cdn + ku]
+                s_r = lane[RB.sdn + ku]
+                cd_r = lane[RB.cd + ku]
+                sd_r = lane[RB.sd + ku]
+                turn = step < consts[kb + KB.gap + ku]
+                lane[RB.cdn + ku] = turned(c_r, s_r, cd_r, sd_r)[0] if turn else c_r
+                lane[RB.sdn + ku] = turned(c_r, s_r, cd_r, sd_r)[1] if turn else s_r
+        for k in range(nl):
+            ku = np.uint64(k)
+            modes[mb + MB.cd + ku] = lane[RB.cdn + ku]
+            modes[mb + MB.sd + ku] = lane[RB.sdn + ku]
+
+
+@_inline
+def _rim_sums(modes, consts, lane, n, nl, need_fixed, split):
+    """Step 1: the rim at the contact before the step, the free step at the end angle, the start
+    state at the end angle (without the convective terms), the compliances (rows ``yr0`` ..
+    ``srt``)."""
+    for k in range(nl):
+        ku = np.uint64(k)
+        lane[RB.yr0 + ku] = 0.0
+        lane[RB.yt0 + ku] = 0.0
+        lane[RB.hyr1 + ku] = 0.0
+        lane[RB.hyt1 + ku] = 0.0
+        lane[RB.yr0p + ku] = 0.0
+        lane[RB.yt0p + ku] = 0.0
+        lane[RB.srr + ku] = 0.0
+        lane[RB.stt + ku] = 0.0
+        lane[RB.srt + ku] = 0.0
+    for i in range(n):
+        mb = np.uint64(i * N_MODE_FIELDS * LANES)
+        kb = np.uint64(i * N_MODE_CONSTS * LANES)
+        for k in range(nl):
+            ku = np.uint64(k)
+            qa = modes[mb + MB.qa + ku]
+            va = modes[mb + MB.va + ku]
+            qb = modes[mb + MB.qb + ku]
+            vb = modes[mb + MB.vb + ku]
+            c0 = modes[mb + MB.cn + ku]
+            s0 = modes[mb + MB.sn + ku]
+            c1, s1 = turned(c0, s0, modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
+            inv = consts[kb + KB.inv_n + ku]
+            hqa = free_step(qa, va, consts[kb + KB.a_a + ku], consts[kb + KB.a_b + ku])
+            hqb = free_step(qb, vb, consts[kb + KB.b_a + ku], consts[kb + KB.b_b + ku])
+            lane[RB.yr0 + ku] += rim_radial(qa, qb, c0, s0)
+            lane[RB.yt0 + ku] += rim_tangential(qa, qb, c0, s0, inv)
+            lane[RB.hyr1 + ku] += rim_radial(hqa, hqb, c1, s1)
+            lane[RB.hyt1 + ku] += rim_tangential(hqa, hqb, c1, s1, inv)
+        if need_fixed:
+            for k in range(nl):
+                ku = np.uint64(k)
+                qa_f = modes[mb + MB.qa + ku]
+                qb_f = modes[mb + MB.qb + ku]
+                c0_f = modes[mb + MB.cn + ku]
+                s0_f = modes[mb + MB.sn + ku]
+                c1_f, s1_f = turned(c0_f, s0_f, modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
+                lane[RB.yr0p + ku] += rim_radial(qa_f, qb_f, c1_f, s1_f)
+                lane[RB.yt0p + ku] += rim_tangential(qa_f, qb_f, c1_f, s1_f, consts[kb + KB.inv_n + ku])
+        if split:
+            for k in range(nl):
+                ku = np.uint64(k)
+                c0_s = modes[mb + MB.cn + ku]
+                s0_s = modes[mb + MB.sn + ku]
+                c1_s, s1_s = turned(c0_s, s0_s, modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
+                inv_s = consts[kb + KB.inv_n + ku]
+                ga = consts[kb + KB.a_g + ku]
+                gb = consts[kb + KB.b_g + ku]
+                lane[RB.srr + ku] += compliance_rr(ga, gb, c1_s, s1_s)
+                lane[RB.stt + ku] += compliance_tt(ga, gb, c1_s, s1_s, inv_s)
+                lane[RB.srt + ku] += compliance_rt(ga, gb, c1_s, s1_s, inv_s)
+
+
+@_inline
+def _contact(lane, nl):
+    """Step 2: the contact reduced to the friction solve's coefficients (every load unconditional:
+    a conditional load keeps a loop scalar), the exponential at the no-friction slip."""
+    for k in range(nl):
+        ku = np.uint64(k)
+        zhat1, _delta0, touches, alpha, beta, a_w, b_w, _w_hat = implicit_contact(
+            lane[RB.side + ku], lane[RB.inv_h + ku], lane[RB.hh2m + ku], lane[RB.kappa + ku],
+            lane[RB.z + ku], lane[RB.h + ku], lane[RB.zdot + ku], lane[RB.force + ku],
+            lane[RB.yr0 + ku], lane[RB.conv + ku], lane[RB.yr0p + ku], lane[RB.yt0 + ku],
+            lane[RB.yt0p + ku], lane[RB.hyr1 + ku], lane[RB.speed + ku], lane[RB.hyt1 + ku],
+            lane[RB.split + ku], lane[RB.srr + ku], lane[RB.stt + ku], lane[RB.srt + ku],
+            lane[RB.srr_c + ku], lane[RB.stt_c + ku], lane[RB.kc + ku], lane[RB.cc + ku])
+        lane[RB.zhat + ku] = zhat1
+        lane[RB.alpha + ku] = alpha if touches else 0.0  # apart: no force
+        lane[RB.beta + ku] = beta
+        lane[RB.a_w + ku] = a_w
+        lane[RB.b_w + ku] = b_w
+        lane[RB.exp + ku] = -((1.0 if a_w > 0.0 else -1.0) * a_w) * lane[RB.inv_v0 + ku]
+    for k in range(nl):
+        ku = np.uint64(k)
+        lane[RB.exp + ku] = math.exp(lane[RB.exp + ku])
+
+
+@_inline
+def _friction(lane, nl):
+    """Step 3: the friction solve's sliding branch, its first two Newton steps from the
+    no-friction slip (what settles it nearly always), every lane at once; a lane they do not
+    settle (pseudo-adherence, a slip reversing) through the scalar solve. Rows ``fr``, ``ft``."""
+    for k in range(nl):
+        ku = np.uint64(k)
+        alpha_k = lane[RB.alpha + ku]
+        beta_k = lane[RB.beta + ku]
+        a_wk = lane[RB.a_w + ku]
+        b_wk = lane[RB.b_w + ku]
+        mu_a = lane[RB.mu_a + ku]
+        mu_s = lane[RB.mu_s + ku]
+        mu_d = lane[RB.mu_d + ku]
+        eps = lane[RB.eps + ku]
+        inv_v0 = lane[RB.inv_v0 + ku]
+        e_t = lane[RB.exp + ku]
+        sliding, sgn, beta_s = slides(a_wk, b_wk, alpha_k, beta_k, mu_a, eps)
+        target = sgn * a_wk
+        dmu = (mu_s - mu_d) * inv_v0
+        b_alpha = b_wk * alpha_k
+        # step 1 from u = target (the series there is e_t itself), step 2 from u_1
+        u_1, du_1, mu_1, dm_1, settled_1 = sliding_newton(target, target, e_t, b_alpha, beta_s, mu_s, mu_d,
+                                                          dmu, inv_v0, eps)
+        ex_2, series = sliding_exp(u_1, target, e_t, inv_v0)
+        _u_2, du_2, mu_2, dm_2, settled_2 = sliding_newton(u_1, target, ex_2, b_alpha, beta_s, mu_s, mu_d,
+                                                           dmu, inv_v0, eps)
+        settled_2 = series & settled_2
+        m_k = sgn * (mu_1 - dm_1 * du_1 if settled_1 else mu_2 - dm_2 * du_2)
+        ft_k, fc_k = forces_from_coefficient(m_k, alpha_k, beta_k)
+        pushes = alpha_k > 0.0
+        keep = pushes & (not fc_k <= 0.0)  # a NaN goes on, as in the scalar solve
+        lane[RB.fr + ku] = -lane[RB.side + ku] * fc_k if keep else 0.0
+        lane[RB.ft + ku] = ft_k if keep else 0.0
+        lane[RB.slow + ku] = 1.0 if pushes & (not (sliding & (settled_1 | settled_2))) else 0.0
+    for k in range(nl):
+        ku = np.uint64(k)
+        if lane[RB.slow + ku] != 0.0:
+            _w, ft_s, fc_s = solve_contact_friction(
+                lane[RB.a_w + ku], lane[RB.b_w + ku], lane[RB.alpha + ku], lane[RB.beta + ku],
+                lane[RB.mu_a + ku], lane[RB.mu_s + ku], lane[RB.mu_d + ku], lane[RB.inv_v0 + ku],
+                lane[RB.eps + ku])
+            lane[RB.fr + ku] = -lane[RB.side + ku] * fc_s
+            lane[RB.ft + ku] = ft_s
+
+
+@_inline
+def _step_modes(modes, consts, lane, n, nl):
+    """Step 4: one exact modal step with the forces held, projected at the end angle; the
+    phasors turn."""
+    for i in range(n):
+        mb = np.uint64(i * N_MODE_FIELDS * LANES)
+        kb = np.uint64(i * N_MODE_CONSTS * LANES)
+        for k in range(nl):
+            ku = np.uint64(k)
+            c1_t, s1_t = turned(modes[mb + MB.cn + ku], modes[mb + MB.sn + ku],
+                                modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
+            modes[mb + MB.cn + ku] = c1_t
+            modes[mb + MB.sn + ku] = s1_t
+            inv_t = consts[kb + KB.inv_n + ku]
+            fa, fb = modal_forces(lane[RB.fr + ku], lane[RB.ft + ku], c1_t, s1_t, inv_t)
+            qa_t = modes[mb + MB.qa + ku]
+            va_t = modes[mb + MB.va + ku]
+            qb_t = modes[mb + MB.qb + ku]
+            vb_t = modes[mb + MB.vb + ku]
+            modes[mb + MB.qa + ku] = exact_row(qa_t, va_t, fa, consts[kb + KB.a_a + ku],
+                                                 consts[kb + KB.a_b + ku], consts[kb + KB.a_g + ku])
+            modes[mb + MB.qb + ku] = exact_row(qb_t, vb_t, fb, consts[kb + KB.b_a + ku],
+                                                 consts[kb + KB.b_b + ku], consts[kb + KB.b_g + ku])
+            modes[mb + MB.va + ku] = exact_row(qa_t, va_t, fa, consts[kb + KB.a_ap + ku],
+                                                 consts[kb + KB.a_bp + ku], consts[kb + KB.a_gv + ku])
+            modes[mb + MB.vb + ku] = exact_row(qb_t, vb_t, fb, consts[kb + KB.b_ap + ku],
+                                                 consts[kb + KB.b_bp + ku], consts[kb + KB.b_gv + ku])
+
+
+@_inline
+def _move_puja(lane, nl):
+    """Step 5: the puja under the push and the contact force; the contact point turns."""
+    for k in range(nl):
+        ku = np.uint64(k)
+        fr_p = lane[RB.fr + ku]
+        zd0 = lane[RB.zdot + ku]
+        lane[RB.z + ku] = puja_position(lane[RB.zhat + ku], lane[RB.hh2m + ku], fr_p)
+        lane[RB.zdot + ku] = puja_velocity(zd0, lane[RB.h + ku], lane[RB.inv_mp + ku],
+                                             lane[RB.side + ku], lane[RB.force + ku], fr_p)
+        ct = lane[RB.cos_c + ku]
+        st = lane[RB.sin_c + ku]
+        lane[RB.cos_c + ku], lane[RB.sin_c + ku] = turned(ct, st, lane[RB.cd + ku], lane[RB.sd + ku])
+
+
+@_inline
+def _sample_end(modes, consts, listen, lane, out, j, n, n_ch, nl):
+    """Step 6: the phasors back to unit length, twice the modal energy (row ``e``) and the rim at
+    the contact (row ``yr0``), the listeners into sample ``j`` of ``out``."""
+    for k in range(nl):
+        ku = np.uint64(k)
+        lane[RB.cos_c + ku], lane[RB.sin_c + ku] = unit_phasor(lane[RB.cos_c + ku], lane[RB.sin_c + ku])
+        lane[RB.e + ku] = 0.0
+        lane[RB.yr0 + ku] = 0.0
+    for i in range(n):
+        mb = np.uint64(i * N_MODE_FIELDS * LANES)
+        kb = np.uint64(i * N_MODE_CONSTS * LANES)
+        for k in range(nl):
+            ku = np.uint64(k)
+            c_e, s_e = nearer_unit_phasor(modes[mb + MB.cn + ku], modes[mb + MB.sn + ku])
+            modes[mb + MB.cn + ku] = c_e
+            modes[mb + MB.sn + ku] = s_e
+            qa_e = modes[mb + MB.qa + ku]
+            va_e = modes[mb + MB.va + ku]
+            qb_e = modes[mb + MB.qb + ku]
+            vb_e = modes[mb + MB.vb + ku]
+            lane[RB.e + ku] += with_strain2(
+                kinetic2(va_e, vb_e, consts[kb + KB.mass_a + ku], consts[kb + KB.mass_b + ku]),
+                qa_e, qb_e, consts[kb + KB.stiff_a + ku], consts[kb + KB.stiff_b + ku])
+            lane[RB.yr0 + ku] += rim_radial(qa_e, qb_e, c_e, s_e)
+    for ch in range(n_ch):
+        for k in range(nl):
+            ku = np.uint64(k)
+            lane[RB.acc + ku] = 0.0
+        for i in range(n):
+            mb = np.uint64(i * N_MODE_FIELDS * LANES)
+            lb = (i * n_ch + ch) * 2 * LANES
+            for k in range(nl):
+                ku = np.uint64(k)
+                lane[RB.acc + ku] += listen[lb + k] * modes[mb + MB.va + ku] \
+                    + listen[lb + LANES + k] * modes[mb + MB.vb + ku]
+        ob = (j * n_ch + ch) * LANES
+        for k in range(nl):
+            ku = np.uint64(k)
+            out[ob + k] = lane[RB.acc + ku]
+
+
+@_inline
+def _rest_and_limits(modes, lane, status, out, j, n, n_ch, nl, any_dead):
+    """Step 7: a ring decayed to nothing set at rest (layout.E_REST_J), the hand holding the puja
+    near the rim, the energy of bowl and puja (row ``e``) against the limit: a lane unstable or
+    not finite is muted and held at rest for the rest of the block. Returns ``any_dead``."""
+    n_rest = 0.0
+    for k in range(nl):
+        ku = np.uint64(k)
+        e_m = 0.5 * lane[RB.e + ku]
+        n_rest += 1.0 if (e_m > 0.0) & (e_m < E_REST_J) else 0.0
+    if n_rest > 0.0:
+        for k in range(nl):
+            ku = np.uint64(k)
+            e_r = 0.5 * lane[RB.e + ku]
+            if 0.0 < e_r < E_REST_J:
+                _modes_at_rest(modes, n, k)
+                lane[RB.e + ku] = 0.0
+    n_bad = 0.0
+    for k in range(nl):
+        ku = np.uint64(k)
+        z, zd, delta = hand_hold(lane[RB.yr0 + ku], lane[RB.z + ku], lane[RB.zdot + ku],
+                                 lane[RB.side + ku], lane[RB.hand_gap + ku])
+        lane[RB.z + ku] = z
+        lane[RB.zdot + ku] = zd
+        e = 0.5 * lane[RB.e + ku] + puja_energy(lane[RB.mass + ku], lane[RB.kc + ku], zd, delta)
+        lane[RB.e + ku] = e
+        n_bad += 0.0 if e < lane[RB.max_energy + ku] else 1.0
+    if n_bad > 0.0 or any_dead:
+        for k in range(nl):
+            ku = np.uint64(k)
+            if lane[RB.dead + ku] != 0.0 or not (lane[RB.e + ku] < lane[RB.max_energy + ku]):
+                _reset_lane(modes, lane, n, k)
+                lane[RB.dead + ku] = 1.0
+                status[k] = STATUS_RESET
+                any_dead = True
+                for ch in range(n_ch):
+                    out[(j * n_ch + ch) * LANES + k] = 0.0
+    return any_dead
+
+
+#: without Numba's reference counts: the steps are inlined helpers that take the arrays, and each
+#: would count its arrays in and out around its loops, an atomic add a step a sub-step
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", nogil=True, _nrt=False)
 def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status):
     """Advance a group of :data:`LANES` bowls over ``force.shape[0] // LANES`` samples.
 
@@ -347,282 +672,16 @@ def advance_lanes(modes, consts, listen, lane, m_sub, force, speed, out, status)
         need_fixed = need_fixed or lane[RB.conv + ku] == 0.0
     any_dead = False
     for j in range(n_samples):
-        # 0. the sample's push, speed and turn per sub-step (the series; the library for
-        #    the rare turn above SERIES_TURN), and each pair's turn when a speed changed
-        fj = j * LANES
-        for k in range(nl):
-            ku = np.uint64(k)
-            dth = speed[fj + k] / lane[RB.radius + ku] * lane[RB.h + ku]
-            lane[RB.force + ku] = force[fj + k]
-            lane[RB.speed + ku] = speed[fj + k]
-            lane[RB.dtheta + ku] = dth
-            lane[RB.cd + ku], lane[RB.sd + ku] = rotation_series(dth)
-        n_big = 0.0
-        n_new = 0.0
-        for k in range(nl):
-            ku = np.uint64(k)
-            d_k = lane[RB.dtheta + ku]
-            n_big += 1.0 if abs(d_k) >= SERIES_TURN else 0.0
-            n_new += 0.0 if d_k == lane[RB.last_dtheta + ku] else 1.0
-            lane[RB.last_dtheta + ku] = d_k
+        n_big, n_new = _take_sample(lane, force, speed, j, nl)
         if n_big > 0.0:
-            for k in range(nl):
-                ku = np.uint64(k)
-                d_big = lane[RB.dtheta + ku]
-                if abs(d_big) >= SERIES_TURN:
-                    lane[RB.cd + ku], lane[RB.sd + ku] = rotation(d_big)
+            _big_turns(lane, nl)
         if n_new > 0.0:
-            # by angle addition, the scalar kernel's recurrence order by order (from one
-            # pair's n to the next one's; lanes whose gap is shorter wait): the same values
-            for k in range(nl):
-                ku = np.uint64(k)
-                lane[RB.cdn + ku] = 1.0
-                lane[RB.sdn + ku] = 0.0
-            for i in range(n):
-                mb = np.uint64(i * N_MODE_FIELDS * LANES)
-                kb = np.uint64(i * N_MODE_CONSTS * LANES)
-                gap_max = 0.0
-                for k in range(nl):
-                    ku = np.uint64(k)
-                    gap_max = max(gap_max, consts[kb + KB.gap + ku])
-                for step in range(int(gap_max)):
-                    for k in range(nl):
-                        ku = np.uint64(k)
-                        c_r = lane[RB.cdn + ku]
-                        s_r = lane[RB.sdn + ku]
-                        cd_r = lane[RB.cd + ku]
-                        sd_r = lane[RB.sd + ku]
-                        turn = step < consts[kb + KB.gap + ku]
-                        lane[RB.cdn + ku] = turned(c_r, s_r, cd_r, sd_r)[0] if turn else c_r
-                        lane[RB.sdn + ku] = turned(c_r, s_r, cd_r, sd_r)[1] if turn else s_r
-                for k in range(nl):
-                    ku = np.uint64(k)
-                    modes[mb + MB.cd + ku] = lane[RB.cdn + ku]
-                    modes[mb + MB.sd + ku] = lane[RB.sdn + ku]
+            _pair_turns(modes, consts, lane, n, nl)
         for _ in range(m_sub):
-            # 1. the rim at the contact before the step, the free step at the end angle, the
-            #    start state at the end angle (without the convective terms), the compliances
-            for k in range(nl):
-                ku = np.uint64(k)
-                lane[RB.yr0 + ku] = 0.0
-                lane[RB.yt0 + ku] = 0.0
-                lane[RB.hyr1 + ku] = 0.0
-                lane[RB.hyt1 + ku] = 0.0
-                lane[RB.yr0p + ku] = 0.0
-                lane[RB.yt0p + ku] = 0.0
-                lane[RB.srr + ku] = 0.0
-                lane[RB.stt + ku] = 0.0
-                lane[RB.srt + ku] = 0.0
-            for i in range(n):
-                mb = np.uint64(i * N_MODE_FIELDS * LANES)
-                kb = np.uint64(i * N_MODE_CONSTS * LANES)
-                for k in range(nl):
-                    ku = np.uint64(k)
-                    qa = modes[mb + MB.qa + ku]
-                    va = modes[mb + MB.va + ku]
-                    qb = modes[mb + MB.qb + ku]
-                    vb = modes[mb + MB.vb + ku]
-                    c0 = modes[mb + MB.cn + ku]
-                    s0 = modes[mb + MB.sn + ku]
-                    c1, s1 = turned(c0, s0, modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
-                    inv = consts[kb + KB.inv_n + ku]
-                    hqa = free_step(qa, va, consts[kb + KB.a_a + ku], consts[kb + KB.a_b + ku])
-                    hqb = free_step(qb, vb, consts[kb + KB.b_a + ku], consts[kb + KB.b_b + ku])
-                    lane[RB.yr0 + ku] += rim_radial(qa, qb, c0, s0)
-                    lane[RB.yt0 + ku] += rim_tangential(qa, qb, c0, s0, inv)
-                    lane[RB.hyr1 + ku] += rim_radial(hqa, hqb, c1, s1)
-                    lane[RB.hyt1 + ku] += rim_tangential(hqa, hqb, c1, s1, inv)
-                if need_fixed:
-                    for k in range(nl):
-                        ku = np.uint64(k)
-                        qa_f = modes[mb + MB.qa + ku]
-                        qb_f = modes[mb + MB.qb + ku]
-                        c0_f = modes[mb + MB.cn + ku]
-                        s0_f = modes[mb + MB.sn + ku]
-                        c1_f, s1_f = turned(c0_f, s0_f, modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
-                        lane[RB.yr0p + ku] += rim_radial(qa_f, qb_f, c1_f, s1_f)
-                        lane[RB.yt0p + ku] += rim_tangential(qa_f, qb_f, c1_f, s1_f, consts[kb + KB.inv_n + ku])
-                if split:
-                    for k in range(nl):
-                        ku = np.uint64(k)
-                        c0_s = modes[mb + MB.cn + ku]
-                        s0_s = modes[mb + MB.sn + ku]
-                        c1_s, s1_s = turned(c0_s, s0_s, modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
-                        inv_s = consts[kb + KB.inv_n + ku]
-                        ga = consts[kb + KB.a_g + ku]
-                        gb = consts[kb + KB.b_g + ku]
-                        lane[RB.srr + ku] += compliance_rr(ga, gb, c1_s, s1_s)
-                        lane[RB.stt + ku] += compliance_tt(ga, gb, c1_s, s1_s, inv_s)
-                        lane[RB.srt + ku] += compliance_rt(ga, gb, c1_s, s1_s, inv_s)
-            # 2. the contact reduced to the friction solve's coefficients (every load
-            #    unconditional: a conditional load keeps a loop scalar), the exponential at
-            #    the no-friction slip
-            for k in range(nl):
-                ku = np.uint64(k)
-                zhat1, _delta0, touches, alpha, beta, a_w, b_w, _w_hat = implicit_contact(
-                    lane[RB.side + ku], lane[RB.inv_h + ku], lane[RB.hh2m + ku], lane[RB.kappa + ku],
-                    lane[RB.z + ku], lane[RB.h + ku], lane[RB.zdot + ku], lane[RB.force + ku],
-                    lane[RB.yr0 + ku], lane[RB.conv + ku], lane[RB.yr0p + ku], lane[RB.yt0 + ku],
-                    lane[RB.yt0p + ku], lane[RB.hyr1 + ku], lane[RB.speed + ku], lane[RB.hyt1 + ku],
-                    lane[RB.split + ku], lane[RB.srr + ku], lane[RB.stt + ku], lane[RB.srt + ku],
-                    lane[RB.srr_c + ku], lane[RB.stt_c + ku], lane[RB.kc + ku], lane[RB.cc + ku])
-                lane[RB.zhat + ku] = zhat1
-                lane[RB.alpha + ku] = alpha if touches else 0.0  # apart: no force
-                lane[RB.beta + ku] = beta
-                lane[RB.a_w + ku] = a_w
-                lane[RB.b_w + ku] = b_w
-                lane[RB.exp + ku] = -((1.0 if a_w > 0.0 else -1.0) * a_w) * lane[RB.inv_v0 + ku]
-            for k in range(nl):
-                ku = np.uint64(k)
-                lane[RB.exp + ku] = math.exp(lane[RB.exp + ku])
-            # 3. the friction solve's sliding branch, its first two Newton steps from the
-            #    no-friction slip (what settles it nearly always), every lane at once; a lane
-            #    they do not settle (pseudo-adherence, a slip reversing) through the scalar solve
-            for k in range(nl):
-                ku = np.uint64(k)
-                alpha_k = lane[RB.alpha + ku]
-                beta_k = lane[RB.beta + ku]
-                a_wk = lane[RB.a_w + ku]
-                b_wk = lane[RB.b_w + ku]
-                mu_a = lane[RB.mu_a + ku]
-                mu_s = lane[RB.mu_s + ku]
-                mu_d = lane[RB.mu_d + ku]
-                eps = lane[RB.eps + ku]
-                inv_v0 = lane[RB.inv_v0 + ku]
-                e_t = lane[RB.exp + ku]
-                sliding, sgn, beta_s = slides(a_wk, b_wk, alpha_k, beta_k, mu_a, eps)
-                target = sgn * a_wk
-                dmu = (mu_s - mu_d) * inv_v0
-                b_alpha = b_wk * alpha_k
-                # step 1 from u = target (the series there is e_t itself), step 2 from u_1
-                u_1, du_1, mu_1, dm_1, settled_1 = sliding_newton(target, target, e_t, b_alpha, beta_s, mu_s, mu_d,
-                                                                  dmu, inv_v0, eps)
-                ex_2, series = sliding_exp(u_1, target, e_t, inv_v0)
-                _u_2, du_2, mu_2, dm_2, settled_2 = sliding_newton(u_1, target, ex_2, b_alpha, beta_s, mu_s, mu_d,
-                                                                   dmu, inv_v0, eps)
-                settled_2 = series & settled_2
-                m_k = sgn * (mu_1 - dm_1 * du_1 if settled_1 else mu_2 - dm_2 * du_2)
-                ft_k, fc_k = forces_from_coefficient(m_k, alpha_k, beta_k)
-                pushes = alpha_k > 0.0
-                keep = pushes & (not fc_k <= 0.0)  # a NaN goes on, as in the scalar solve
-                lane[RB.fr + ku] = -lane[RB.side + ku] * fc_k if keep else 0.0
-                lane[RB.ft + ku] = ft_k if keep else 0.0
-                lane[RB.slow + ku] = 1.0 if pushes & (not (sliding & (settled_1 | settled_2))) else 0.0
-            for k in range(nl):
-                ku = np.uint64(k)
-                if lane[RB.slow + ku] != 0.0:
-                    _w, ft_s, fc_s = solve_contact_friction(
-                        lane[RB.a_w + ku], lane[RB.b_w + ku], lane[RB.alpha + ku], lane[RB.beta + ku],
-                        lane[RB.mu_a + ku], lane[RB.mu_s + ku], lane[RB.mu_d + ku], lane[RB.inv_v0 + ku],
-                        lane[RB.eps + ku])
-                    lane[RB.fr + ku] = -lane[RB.side + ku] * fc_s
-                    lane[RB.ft + ku] = ft_s
-            # 4. one exact modal step with the forces held, projected at the end angle; the
-            #    phasors turn
-            for i in range(n):
-                mb = np.uint64(i * N_MODE_FIELDS * LANES)
-                kb = np.uint64(i * N_MODE_CONSTS * LANES)
-                for k in range(nl):
-                    ku = np.uint64(k)
-                    c1_t, s1_t = turned(modes[mb + MB.cn + ku], modes[mb + MB.sn + ku],
-                                        modes[mb + MB.cd + ku], modes[mb + MB.sd + ku])
-                    modes[mb + MB.cn + ku] = c1_t
-                    modes[mb + MB.sn + ku] = s1_t
-                    inv_t = consts[kb + KB.inv_n + ku]
-                    fa, fb = modal_forces(lane[RB.fr + ku], lane[RB.ft + ku], c1_t, s1_t, inv_t)
-                    qa_t = modes[mb + MB.qa + ku]
-                    va_t = modes[mb + MB.va + ku]
-                    qb_t = modes[mb + MB.qb + ku]
-                    vb_t = modes[mb + MB.vb + ku]
-                    modes[mb + MB.qa + ku] = exact_row(qa_t, va_t, fa, consts[kb + KB.a_a + ku],
-                                                         consts[kb + KB.a_b + ku], consts[kb + KB.a_g + ku])
-                    modes[mb + MB.qb + ku] = exact_row(qb_t, vb_t, fb, consts[kb + KB.b_a + ku],
-                                                         consts[kb + KB.b_b + ku], consts[kb + KB.b_g + ku])
-                    modes[mb + MB.va + ku] = exact_row(qa_t, va_t, fa, consts[kb + KB.a_ap + ku],
-                                                         consts[kb + KB.a_bp + ku], consts[kb + KB.a_gv + ku])
-                    modes[mb + MB.vb + ku] = exact_row(qb_t, vb_t, fb, consts[kb + KB.b_ap + ku],
-                                                         consts[kb + KB.b_bp + ku], consts[kb + KB.b_gv + ku])
-            # 5. the puja under the push and the contact force; the contact point turns
-            for k in range(nl):
-                ku = np.uint64(k)
-                fr_p = lane[RB.fr + ku]
-                zd0 = lane[RB.zdot + ku]
-                lane[RB.z + ku] = puja_position(lane[RB.zhat + ku], lane[RB.hh2m + ku], fr_p)
-                lane[RB.zdot + ku] = puja_velocity(zd0, lane[RB.h + ku], lane[RB.inv_mp + ku],
-                                                     lane[RB.side + ku], lane[RB.force + ku], fr_p)
-                ct = lane[RB.cos_c + ku]
-                st = lane[RB.sin_c + ku]
-                lane[RB.cos_c + ku], lane[RB.sin_c + ku] = turned(ct, st, lane[RB.cd + ku], lane[RB.sd + ku])
-        # 6. the sample's end: phasors back to unit length, the energy (row e) and the rim at
-        #    the contact (row yr0), the listeners
-        for k in range(nl):
-            ku = np.uint64(k)
-            lane[RB.cos_c + ku], lane[RB.sin_c + ku] = unit_phasor(lane[RB.cos_c + ku], lane[RB.sin_c + ku])
-            lane[RB.e + ku] = 0.0
-            lane[RB.yr0 + ku] = 0.0
-        for i in range(n):
-            mb = np.uint64(i * N_MODE_FIELDS * LANES)
-            kb = np.uint64(i * N_MODE_CONSTS * LANES)
-            for k in range(nl):
-                ku = np.uint64(k)
-                c_e, s_e = nearer_unit_phasor(modes[mb + MB.cn + ku], modes[mb + MB.sn + ku])
-                modes[mb + MB.cn + ku] = c_e
-                modes[mb + MB.sn + ku] = s_e
-                qa_e = modes[mb + MB.qa + ku]
-                va_e = modes[mb + MB.va + ku]
-                qb_e = modes[mb + MB.qb + ku]
-                vb_e = modes[mb + MB.vb + ku]
-                lane[RB.e + ku] += with_strain2(
-                    kinetic2(va_e, vb_e, consts[kb + KB.mass_a + ku], consts[kb + KB.mass_b + ku]),
-                    qa_e, qb_e, consts[kb + KB.stiff_a + ku], consts[kb + KB.stiff_b + ku])
-                lane[RB.yr0 + ku] += rim_radial(qa_e, qb_e, c_e, s_e)
-        for ch in range(n_ch):
-            for k in range(nl):
-                ku = np.uint64(k)
-                lane[RB.acc + ku] = 0.0
-            for i in range(n):
-                mb = np.uint64(i * N_MODE_FIELDS * LANES)
-                lb = (i * n_ch + ch) * 2 * LANES
-                for k in range(nl):
-                    ku = np.uint64(k)
-                    lane[RB.acc + ku] += listen[lb + k] * modes[mb + MB.va + ku] \
-                        + listen[lb + LANES + k] * modes[mb + MB.vb + ku]
-            ob = (j * n_ch + ch) * LANES
-            for k in range(nl):
-                ku = np.uint64(k)
-                out[ob + k] = lane[RB.acc + ku]
-        # 7. a ring decayed to nothing set at rest (layout.E_REST_J), the hand holding the
-        #    puja near the rim, the energy of bowl and puja against the limit
-        n_rest = 0.0
-        for k in range(nl):
-            ku = np.uint64(k)
-            e_m = 0.5 * lane[RB.e + ku]
-            n_rest += 1.0 if (e_m > 0.0) & (e_m < E_REST_J) else 0.0
-        if n_rest > 0.0:
-            for k in range(nl):
-                ku = np.uint64(k)
-                e_r = 0.5 * lane[RB.e + ku]
-                if 0.0 < e_r < E_REST_J:
-                    _modes_at_rest(modes, n, k)
-                    lane[RB.e + ku] = 0.0
-        n_bad = 0.0
-        for k in range(nl):
-            ku = np.uint64(k)
-            z, zd, delta = hand_hold(lane[RB.yr0 + ku], lane[RB.z + ku], lane[RB.zdot + ku],
-                                     lane[RB.side + ku], lane[RB.hand_gap + ku])
-            lane[RB.z + ku] = z
-            lane[RB.zdot + ku] = zd
-            e = 0.5 * lane[RB.e + ku] + puja_energy(lane[RB.mass + ku], lane[RB.kc + ku], zd, delta)
-            lane[RB.e + ku] = e
-            n_bad += 0.0 if e < lane[RB.max_energy + ku] else 1.0
-        if n_bad > 0.0 or any_dead:
-            for k in range(nl):
-                ku = np.uint64(k)
-                if lane[RB.dead + ku] != 0.0 or not (lane[RB.e + ku] < lane[RB.max_energy + ku]):
-                    # unstable or not finite: mute, and hold at rest for the rest of the block
-                    _reset_lane(modes, lane, n, k)
-                    lane[RB.dead + ku] = 1.0
-                    status[k] = STATUS_RESET
-                    any_dead = True
-                    for ch in range(n_ch):
-                        out[(j * n_ch + ch) * LANES + k] = 0.0
+            _rim_sums(modes, consts, lane, n, nl, need_fixed, split)
+            _contact(lane, nl)
+            _friction(lane, nl)
+            _step_modes(modes, consts, lane, n, nl)
+            _move_puja(lane, nl)
+        _sample_end(modes, consts, listen, lane, out, j, n, n_ch, nl)
+        any_dead = _rest_and_limits(modes, lane, status, out, j, n, n_ch, nl, any_dead)

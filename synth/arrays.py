@@ -93,9 +93,26 @@ def _shape(dims, symbolic):
     return tuple(d if isinstance(d, int) else dims[d] for d in symbolic)
 
 
+#: bytes every array starts on: a cache line. A group's lane rows are 8 float64 (64 bytes): read
+#: from a row that starts 16 bytes into a line, every vector load straddles two lines, and the voices
+#: side by side ran 27 % slower (86-90 against 69-71 ns a voice-sample, offsets 16 and 48 against 0
+#: and 32, one process); NumPy's own alignment is 16 bytes, so that was down to chance
+ALIGN_BYTES = 64
+
+
+def aligned_zeros(shape, dtype, align: int = ALIGN_BYTES) -> np.ndarray:
+    """A zeroed, C-contiguous array whose data starts on an ``align``-byte boundary."""
+    dtype = np.dtype(dtype)
+    count = int(np.prod(shape, dtype=np.int64))
+    raw = np.zeros(count * dtype.itemsize + align, dtype=np.uint8)
+    start = -raw.ctypes.data % align
+    return raw[start:start + count * dtype.itemsize].view(dtype).reshape(shape)
+
+
 def allocate(dims: dict) -> BlockArrays:
-    """Zeroed, C-contiguous arrays for the dimensions ``dims``."""
-    return BlockArrays(*(np.zeros(_shape(dims, shape), dtype=dtype) for _, dtype, shape, _ in BLOCK_ARRAYS))
+    """Zeroed, C-contiguous arrays for the dimensions ``dims``, each on a cache line
+    (:data:`ALIGN_BYTES`)."""
+    return BlockArrays(*(aligned_zeros(_shape(dims, shape), dtype) for _, dtype, shape, _ in BLOCK_ARRAYS))
 
 
 def check_block_arrays(arrays: BlockArrays, dims: dict) -> None:

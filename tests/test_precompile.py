@@ -97,8 +97,8 @@ def test_compiled_ahead_moved_nothing_compiles_and_an_edited_kernel_reaches_the_
     assert first > 0 and hits > 0, "the live callback loads from the cache"
     kernel = moved / "singingbowl" / "kernel.py"
     text = kernel.read_text()
-    assert text.count("            out[ch, j] = acc\n") == 1
-    kernel.write_text(text.replace("            out[ch, j] = acc\n", "            out[ch, j] = 2.0 * acc\n"))
+    assert text.count("        out[ch, j] = acc\n") == 1
+    kernel.write_text(text.replace("        out[ch, j] = acc\n", "        out[ch, j] = 2.0 * acc\n"))
     edited, _ = _callback(moved)
     assert edited == pytest.approx(2 * first, rel=1e-6), "the live path runs the edited kernel, not a stale one"
     # render runs it too: the live path's process compiled it again (the block calls the kernel's one

@@ -1,6 +1,6 @@
 """Kernel speed: wall time per simulated second, and compile/cache start-up time.
 
-Usage: python tools/bench.py [--seconds S] [--out bench.json] [--against GITREF [--rounds K]]
+Usage: python tools/bench.py [--seconds S] [--out bench.json] [--against GITREF [--rounds K] [--processes P]]
 
 Reports, in one run, for one bowl (inacio-bowl2, soft puja, external rub):
 - the reference step (explicit, dt = 1e-6 s, output at 50 kHz, 20 sub-steps),
@@ -15,10 +15,13 @@ sub-steps, 1-4 ms of wall time) for every setting, ``--rounds`` pairs of turns, 
 every round. This shared machine has slow spells of a tenth of a second to seconds (the
 explicit step then takes 75 instead of 50 ns, in whichever process runs), so whole-process rounds
 compare one tree's quiet spell with the other's slow one; chunks a few milliseconds apart see the
-same machine. The report gives each setting's best chunk for both, the ratio of the bests, and the
-median of the ratios of the two chunks of each pair. It also times the voices side by side
-(:func:`singingbowl.lanes.advance_lanes`, eight voices of the default bowl singing, 48 kHz, one
-128-sample block a chunk) in ns per voice-sample.
+same machine. ``--processes`` such pairs of processes run one after the other (a process's memory
+layout shifts its speed by a few per cent: two processes of the same tree differ by up to 5 % in
+their best chunk, 1.5 % in the median of pairs). The report gives each setting's best chunk for
+both, the ratio of the bests, and the median of the ratios of the two chunks of each pair (the
+steadier of the two). It also times the voices side by side (:func:`singingbowl.lanes.advance_lanes`,
+eight voices of the default bowl singing, 48 kHz, 20 blocks of 128 samples a chunk, the arrays on
+cache lines as the instrument's) in ns per voice-sample.
 """
 
 from __future__ import annotations
@@ -123,6 +126,13 @@ LANES_SETTING = "lanes, 8 voices (ns/voice-sample)"
 CHUNK_SUBSTEPS = 20000
 
 
+def _line_aligned(count):
+    """``count`` zeroed float64 starting on a 64-byte line (written here: an older tree has no helper)."""
+    raw = np.zeros(count + 8)
+    start = (-raw.ctypes.data % 64) // 8
+    return raw[start:start + count]
+
+
 class _Chunks:
     """The settings of one tree, set up once, each run for one chunk on request (the ``--against``
     child process's side). Only the kernel's public entries are used, so that an older tree runs it."""
@@ -164,11 +174,15 @@ class _Chunks:
         states, coefs, orders, params, works = (stack(k) for k in ("state", "coef", "orders", "params", "work"))
         lis_c, lis_s = stack("lis_c"), stack("lis_s")
         sizes = lane_sizes(orders.shape[1], lis_c.shape[1])
-        modes, consts, listen, rows = (np.zeros(sizes[k]) for k in ("modes", "consts", "listen", "rows"))
+        # on cache lines, as the instrument's are (synth/arrays.py; NumPy's 16 bytes would make each
+        # process's speed a coin flip: 27 % apart)
+        modes, consts, listen, rows = (_line_aligned(sizes[k]) for k in ("modes", "consts", "listen", "rows"))
         status = np.zeros(LANES, dtype=np.int64)
-        force = np.repeat(np.linspace(2.5, 3.2, LANES)[None, :], blocksize, axis=0).ravel()
-        speed = np.repeat(np.linspace(0.25, 0.32, LANES)[None, :], blocksize, axis=0).ravel()
-        out = np.zeros(blocksize * lis_c.shape[1] * LANES)
+        force = _line_aligned(blocksize * LANES)
+        speed = _line_aligned(blocksize * LANES)
+        force[:] = np.repeat(np.linspace(2.5, 3.2, LANES)[None, :], blocksize, axis=0).ravel()
+        speed[:] = np.repeat(np.linspace(0.25, 0.32, LANES)[None, :], blocksize, axis=0).ravel()
+        out = _line_aligned(blocksize * lis_c.shape[1] * LANES)
         start = states.copy()
 
         def chunk():
@@ -210,36 +224,42 @@ def _turn(child, name):
     return float(child.stdout.readline())
 
 
-def compare(ref, rounds):
+def compare(ref, rounds, processes=3):
     """Best and paired ns per sub-step per setting for this tree and a worktree of ``ref``,
-    in chunks that take turns (see the module's docstring)."""
+    in chunks that take turns (see the module's docstring), over ``processes`` pairs of child
+    processes one after the other (a process's own memory layout shifts its speed a little:
+    several pairs sample it)."""
     import statistics
     import tempfile
 
     root = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
     base = tempfile.mkdtemp(prefix="sb-bench-base-")
     subprocess.run(["git", "-C", root, "worktree", "add", "--detach", base, ref], check=True, capture_output=True)
-    children = []
+    names = [name for name, *_ in SETTINGS] + [LANES_SETTING]
+    times = {name: ([], []) for name in names}
     try:
-        children = [_child(root), _child(base)]
-        names = [name for name, *_ in SETTINGS] + [LANES_SETTING]
-        times = {name: ([], []) for name in names}
-        for r in range(rounds):
-            for name in names:
-                order = (0, 1) if r % 2 == 0 else (1, 0)
-                for i in order:
-                    times[name][i].append(_turn(children[i], name))
+        for p in range(processes):
+            children = []
+            try:
+                children = [_child(root), _child(base)]
+                for r in range(p * rounds // processes, (p + 1) * rounds // processes):
+                    for name in names:
+                        order = (0, 1) if r % 2 == 0 else (1, 0)
+                        for i in order:
+                            times[name][i].append(_turn(children[i], name))
+            finally:
+                for child in children:
+                    child.stdin.close()
+                    child.wait()
         rows = []
         for name in names:
             this, other = times[name]
             rows.append({"setting": name, "ns_per_substep_this": min(this), f"ns_per_substep_{ref}": min(other),
                          "ratio_this_over_ref": min(this) / min(other),
                          "median_pair_ratio": statistics.median(a / b for a, b in zip(this, other))})
-        return {"against": ref, "rounds": rounds, "chunk_substeps": CHUNK_SUBSTEPS, "rows": rows}
+        return {"against": ref, "rounds": rounds, "processes": processes, "chunk_substeps": CHUNK_SUBSTEPS,
+                "rows": rows}
     finally:
-        for child in children:
-            child.stdin.close()
-            child.wait()
         subprocess.run(["git", "-C", root, "worktree", "remove", "--force", base], capture_output=True)
 
 
@@ -248,11 +268,13 @@ def main(argv=None):
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per timing")
     parser.add_argument("--out", default="bench.json", help="JSON report path")
     parser.add_argument("--against", metavar="GITREF", help="also time this commit, alternating, and give ratios")
-    parser.add_argument("--rounds", type=int, default=100,
-                        help="pairs of turns with --against, each setting (default 100)")
+    parser.add_argument("--rounds", type=int, default=150,
+                        help="pairs of turns with --against, each setting (default 150)")
+    parser.add_argument("--processes", type=int, default=3,
+                        help="pairs of child processes with --against, one after the other (default 3)")
     args = parser.parse_args(argv)
     if args.against:
-        report = compare(args.against, args.rounds)
+        report = compare(args.against, args.rounds, args.processes)
         for r in report["rows"]:
             print(f"{r['setting']:34s} best: this {r['ns_per_substep_this']:6.1f} ns  {args.against} "
                   f"{r[f'ns_per_substep_{args.against}']:6.1f} ns  ratio {r['ratio_this_over_ref']:.3f};  "
