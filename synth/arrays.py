@@ -101,7 +101,8 @@ ALIGN_BYTES = 64
 
 
 def aligned_zeros(shape, dtype, align: int = ALIGN_BYTES) -> np.ndarray:
-    """A zeroed, C-contiguous array whose data starts on an ``align``-byte boundary."""
+    """A zeroed, C-contiguous array whose data starts on an ``align``-byte boundary (an empty one
+    holds no data: its address is NumPy's)."""
     dtype = np.dtype(dtype)
     count = int(np.prod(shape, dtype=np.int64))
     raw = np.zeros(count * dtype.itemsize + align, dtype=np.uint8)

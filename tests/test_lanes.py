@@ -213,3 +213,21 @@ def test_a_silent_group_wakes_as_it_would():
     assert not np.any(one_by_one[:delay]) and peak > 1e-3
     np.testing.assert_allclose(woken, one_by_one, rtol=0, atol=1e-6 * peak)
     assert np.array_equal(_play(16, 37, seconds=0.9, first=8, delay=delay), woken[:int(0.9 * FS)])
+
+
+@pytest.mark.parametrize("voices", [1, 8, 13])
+def test_every_array_of_the_block_starts_on_a_cache_line(voices):
+    """A group's lane rows are 8 float64, one 64-byte line: a row starting 16 bytes into a line makes
+    every vector load straddle two lines (the lanes 27 % slower, synth/arrays.py). NumPy aligns to
+    16 bytes only, so the pool allocates on lines itself."""
+    from singingbowl.synth.arrays import ALIGN_BYTES, aligned_zeros
+
+    pool = VoicePool(FS, voices=voices, max_block=37)
+    a = pool.arrays
+    off = {name: getattr(a, name).ctypes.data % ALIGN_BYTES for name in a._fields if getattr(a, name).size}
+    assert len(off) == len(a._fields) - 1  # all but the empty diagnostics, which hold no data
+    assert ALIGN_BYTES == 64 and not any(off.values()), off
+    for shape, dtype in (((3, 5), np.float64), ((7,), np.int64), ((4, 0), np.float64), ((2, 3, 9), np.float32)):
+        z = aligned_zeros(shape, dtype)
+        assert z.shape == shape and z.dtype == dtype and z.flags.c_contiguous and z.flags.writeable
+        assert (z.ctypes.data % 64 == 0 or z.size == 0) and not z.any()
