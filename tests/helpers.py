@@ -52,3 +52,25 @@ def copy_package(tree):
     shutil.copytree(root / "synth", package / "synth", ignore=skip)
     shutil.copytree(root / "presets", package / "bank", ignore=skip)
     return Path(tree)
+
+
+def xruns_beyond_floor(xruns, seconds, floor, floor_seconds, margin=3, p_value=1e-3):
+    """Whether ``xruns`` dropped periods in a window of ``seconds`` are more than the machine's own
+    floor explains, ``floor`` of them measured in ``floor_seconds`` with the same stream idle.
+
+    They are when they exceed the floor scaled to the window plus ``margin``, *and* they would be
+    unlikely if both windows dropped periods at one rate: given the two counts' total, the window's
+    share is then binomial with the window's share of the time, and its upper tail at ``xruns`` is
+    below ``p_value``. The first rule alone failed at random on this shared machine when its floor
+    was not zero (12 in 20 s against a floor of 2 in 5 s: a tail of 0.45; 7 in 3 s against 1 in
+    3 s: 0.035); what the tests guard against, a callback that waits on Python, drops hundreds
+    (tools/bench_realtime.py: 622 in 10 s), far beyond either rule.
+    """
+    import math
+
+    if xruns <= floor * seconds / floor_seconds + margin:
+        return False
+    n = xruns + floor
+    share = seconds / (seconds + floor_seconds)
+    tail = sum(math.comb(n, k) * share ** k * (1.0 - share) ** (n - k) for k in range(xruns, n + 1))
+    return tail < p_value

@@ -16,6 +16,7 @@ from singingbowl.synth import midimap as M
 from singingbowl.synth.cli import main
 from singingbowl.synth.midi import MidiMap, MidiMapper
 from singingbowl.synth.processor import Processor
+from helpers import xruns_beyond_floor
 
 FS = 48000
 
@@ -275,7 +276,8 @@ def test_eight_mpe_notes_bent_and_pressed_live_add_no_xruns(jack_server):
         keys.close_port()
         keys.delete()
     assert handled >= 0.95 * sent, (handled, sent)
-    assert xruns <= floor + margin, f"{xruns} xruns while 8 MPE notes were bent and pressed, floor {floor}"
+    assert not xruns_beyond_floor(xruns, phase_s, floor, phase_s, margin), (
+        f"{xruns} xruns while 8 MPE notes were bent and pressed, floor {floor}")
     bends = pool.ctrl[:8, C.K_BEND]
     assert len(np.unique(np.round(bends, 9))) == 8 and np.all(bends != 1.0), "each note bent by its own channel"
     forces = pool.ctrl[:8, C.K_FORCE_T]

@@ -14,6 +14,10 @@ import pytest
 from singingbowl.synth import commands as C
 from singingbowl.synth.panel import Panel, check_message, parse_listen
 from singingbowl.synth.processor import Processor
+from helpers import xruns_beyond_floor
+
+#: the stream's xruns with the page closed are counted over this long, s (the open page's over 20 s)
+FLOOR_S = 10.0
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -178,7 +182,7 @@ def test_the_panel_of_play_on_jack_shows_midi_refuses_other_origins_and_keeps_th
     try:
         time.sleep(0.5)
         x0 = stream.xruns
-        time.sleep(5.0)
+        time.sleep(FLOOR_S)
         floor = stream.xruns - x0
         with Panel(p, stream) as panel, sync_api.sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
@@ -218,6 +222,7 @@ def test_the_panel_of_play_on_jack_shows_midi_refuses_other_origins_and_keeps_th
         stream.stop()
         site.shutdown()
     assert frames > 20 * 20, f"the panel refreshed {frames} times in 20 s"
-    assert xruns <= floor * 4 + 3, f"{xruns} xruns in 20 s with the panel open, floor {floor} in 5 s"
+    assert not xruns_beyond_floor(xruns, 20.0, floor, FLOOR_S), (
+        f"{xruns} xruns in 20 s with the panel open, floor {floor} in {FLOOR_S:.0f} s")
     assert rss1 - rss0 < 20_000, f"the process grew by {rss1 - rss0} kB in 20 s"
     assert p.pool.stats[C.S_RESETS] == 0 and p.pool.stats[C.S_NONFINITE] == 0

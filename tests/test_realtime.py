@@ -30,6 +30,7 @@ from singingbowl import load_bowl
 from singingbowl.synth import commands as C
 from singingbowl.synth.osc import OscControl
 from singingbowl.synth.processor import Processor
+from helpers import xruns_beyond_floor
 
 XRUN_MARGIN = 3  # xruns the Python load may add to the measured floor
 PHASE_S = 3.0  # length of the floor and of the loaded measurement, s
@@ -125,8 +126,8 @@ def test_eight_bowls_stream_without_extra_xruns_under_python_load(jack_server, t
     audio, rate = sf.read(wav)
     assert rate == 48000 and audio.shape[0] >= 2 * PHASE_S * 48000
     assert np.abs(audio).max() > 0.01, "sound at the output"
-    assert xruns <= floor + XRUN_MARGIN, (f"{xruns} xruns while Python was busy against a floor of {floor} "
-                                          f"(thread priority: {stream.priority})")
+    assert not xruns_beyond_floor(xruns, PHASE_S, floor, PHASE_S, XRUN_MARGIN), (
+        f"{xruns} xruns while Python was busy against a floor of {floor} (thread priority: {stream.priority})")
     assert applied > 100 and ignored >= sent["bad"] > 0
     assert pool.stats[C.S_RESETS] == 0 and pool.stats[C.S_NONFINITE] == 0
 
