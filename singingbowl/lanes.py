@@ -286,6 +286,13 @@ def _inline(fn):
     return njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")(fn)
 
 
+#: the scalar friction solve as a call, for the lanes' rare path (a lane their two Newton steps do not
+#: settle): inlined there it was the larger part of compiling the lanes, for code that runs a few times a
+#: second (scalars in and out: no arrays, no reference counts)
+_solve_one_lane = njit(cache=True, fastmath=FASTMATH, error_model="numpy", _nrt=False)(
+    solve_contact_friction.py_func)
+
+
 @_inline
 def _modes_at_rest(modes, n, k):
     """Lane ``k``'s modes exactly at rest (q = v = 0), its phasors as they are."""
@@ -498,7 +505,7 @@ def _friction(lane, nl):
     for k in range(nl):
         ku = np.uint64(k)
         if lane[RB.slow + ku] != 0.0:
-            _w, ft_s, fc_s = solve_contact_friction(
+            _w, ft_s, fc_s = _solve_one_lane(
                 lane[RB.a_w + ku], lane[RB.b_w + ku], lane[RB.alpha + ku], lane[RB.beta + ku],
                 lane[RB.mu_a + ku], lane[RB.mu_s + ku], lane[RB.mu_d + ku], lane[RB.inv_v0 + ku],
                 lane[RB.eps + ku])
