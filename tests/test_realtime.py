@@ -9,10 +9,12 @@ real-time priority where the system allows (as under ``jackd -R``), and so
 does jack_rec, so that a late capture client does not count.
 
 A shared 2-core machine drops the odd period whatever the client does (the
-*floor*: measured 1-9 xruns per 20 s with only a recorder on JACK). So the
-test first measures the floor on this run, with the same stream and
-recorder but no Python load, and then asserts that the load adds at most
-:data:`XRUN_MARGIN` xruns to it. A callback that needs the GIL adds hundreds
+*floor*: measured 1-9 xruns per 20 s with only a recorder on JACK, and up
+to 17 in 3 s in its slow spells). So the test measures the floor on this run,
+with the same stream and recorder but no Python load, in turns with the load
+(:data:`TURNS`), and asserts that the load adds no more than
+:data:`XRUN_MARGIN` xruns to it, or no more than the floor's rate explains
+(``helpers.xruns_beyond_floor``). A callback that needs the GIL adds hundreds
 under this load (tools/bench_realtime.py: a Python callback, 622 xruns in
 10 s at 64 frames), so the test still fails for a callback that waits on
 Python. Blocks of 256 frames on the test server's JACK period of 256
@@ -34,6 +36,7 @@ from helpers import xruns_beyond_floor
 
 XRUN_MARGIN = 3  # xruns the Python load may add to the measured floor
 PHASE_S = 3.0  # length of the floor and of the loaded measurement, s
+TURNS = 4  # the two measured in this many alternating turns
 
 
 def burn_cpu(stop):
@@ -105,19 +108,26 @@ def test_eight_bowls_stream_without_extra_xruns_under_python_load(jack_server, t
             time.sleep(0.5)  # connected: its JACK thread exists now
             make_realtime(rec.pid, 65)
             time.sleep(0.2)
-            x0 = stream.xruns
-            time.sleep(PHASE_S)  # the floor: the same stream and recorder, Python idle
-            floor = stream.xruns - x0
-            workers = [threading.Thread(target=burn_cpu, args=(stop,)),
-                       threading.Thread(target=flood_osc, args=(osc.port, stop, sent))]
-            x1 = stream.xruns
-            for w in workers:
-                w.start()
-            time.sleep(PHASE_S)
-            stop.set()
-            for w in workers:
-                w.join()
-            xruns = stream.xruns - x1
+            # the floor (the same stream and recorder, Python idle) and the load in turns of
+            # PHASE_S / TURNS each: the machine's slow spells drop periods in bursts, which then fall
+            # on both sides alike rather than on one
+            floor = 0
+            xruns = 0
+            for _ in range(TURNS):
+                x0 = stream.xruns
+                time.sleep(PHASE_S / TURNS)
+                floor += stream.xruns - x0
+                stop.clear()
+                workers = [threading.Thread(target=burn_cpu, args=(stop,)),
+                           threading.Thread(target=flood_osc, args=(osc.port, stop, sent))]
+                x1 = stream.xruns
+                for w in workers:
+                    w.start()
+                time.sleep(PHASE_S / TURNS)
+                stop.set()
+                for w in workers:
+                    w.join()
+                xruns += stream.xruns - x1
             rec.wait(timeout=15)
             applied, ignored = osc.applied, osc.ignored
     finally:
