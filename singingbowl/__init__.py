@@ -6,11 +6,15 @@ contact and velocity-weakening friction travelling round the rim, an exact
 modal integrator and a Numba block kernel. No audio I/O, no threads.
 """
 
-from .engine import BowlEngine
-from .linear import steady_sliding_stability
-from .model import Bowl, Listener, Puja
-from .presets import PresetError, load_bowl, load_puja
-from .simulate import SimulationResult, simulate
+from . import checkout as _checkout
+
+_checkout.install()  # a source checkout: synth/ and presets/ are singingbowl.synth and singingbowl.bank
+
+from .engine import BowlEngine  # noqa: E402
+from .linear import steady_sliding_stability  # noqa: E402
+from .model import Bowl, Listener, Puja  # noqa: E402
+from .presets import PresetError, load_bowl, load_puja  # noqa: E402
+from .simulate import SimulationResult, simulate  # noqa: E402
 
 __all__ = [
     "Bowl", "BowlEngine", "Listener", "PresetError", "Puja", "SimulationResult",

@@ -121,7 +121,7 @@ def compile_block() -> None:
         p.prepare(48000.0, 256, live=live)
         p.render_messages([(0, p.send, ("/bowl/0/strike", 1.0)), (10, p.send, ("/bowl/1/press", ))], 64)
         p.get_state()
-    from singingbowl.synth import stream  # noqa: F401  (the real-time stream: loads the callback)
+    from singingbowl.synth.live import stream  # noqa: F401  (the real-time stream: loads the callback)
 
 
 def compile_midi() -> None:

@@ -5,7 +5,7 @@ reads or writes: its name, dtype and shape in symbolic dimensions. The voice
 pool allocates them from it, the block receives them as one
 :class:`BlockArrays` record (a named tuple: fields are read by name in compiled
 code, so their order cannot drift), and the real-time callback rebuilds the
-same record from a table of addresses (:mod:`singingbowl.synth.stream`). Shapes
+same record from a table of addresses (:mod:`singingbowl.synth.live.stream`). Shapes
 and dtypes are checked once against the table (:func:`check_block_arrays`).
 
 Dimensions: ``voices``; ``modes`` (the pool's width N); ``channels``;

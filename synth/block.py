@@ -2,7 +2,7 @@
 
 :func:`render_block` is called once per audio block, from Python (offline
 rendering, the :class:`singingbowl.synth.processor.Processor`) or from the compiled
-real-time callback (:mod:`singingbowl.synth.stream`). It takes only arrays, allocates
+real-time callback (:mod:`singingbowl.synth.live.stream`). It takes only arrays, allocates
 nothing and never waits: control threads post commands into a ring buffer
 (:mod:`singingbowl.synth.commands`) that the block drains at its start.
 

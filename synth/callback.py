@@ -4,7 +4,7 @@
 It finds the instrument's arrays through the table of their addresses passed as ``user``
 (:mod:`singingbowl.synth.table`) and renders ``frames`` samples into ``outp`` (frames x channels, float32,
 interleaved) with :func:`singingbowl.synth.block.render_block`, which it inlines: the block is compiled
-once, here, for the real-time stream (:mod:`singingbowl.synth.stream`) and the offline renders
+once, here, for the real-time stream (:mod:`singingbowl.synth.live.stream`) and the offline renders
 (:meth:`singingbowl.synth.pool.VoicePool.render`, which calls it through ctypes with ``OFFLINE`` in
 ``status_flags``) alike, so that offline renders run exactly the live path's code. (Compiled once: Numba
 links a callee's code into its caller and optimises the whole again, so a block compiled on its own and then

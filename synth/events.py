@@ -1,7 +1,7 @@
 """The one typed control event: a parameter id, a voice, a value and a frame, validated once.
 
 OSC messages and the browser panel's (:func:`singingbowl.synth.control.parse`, where the
-address strings end), scores (:mod:`singingbowl.synth.score`, parsed when the file is read),
+address strings end), scores (:mod:`singingbowl.synth.offline.score`, parsed when the file is read),
 :meth:`singingbowl.synth.processor.Processor.set_parameter` and a restored state all make
 :class:`Event` objects, and the instrument applies nothing else
 (:meth:`singingbowl.synth.processor.Processor.apply_events`). An event is checked when it is

@@ -1,4 +1,4 @@
-"""MIDI: a player's mapping, live input and MIDI files, through one compiled map.
+"""MIDI: a player's mapping and the bank it plays, through one compiled map.
 
 The mapping itself is compiled (:mod:`singingbowl.synth.midimap`): MIDI bytes
 in, the audio block's commands out, the same code for MIDI files rendered
@@ -6,7 +6,8 @@ offline (mido, tempo changes at sample accuracy), live input (python-rtmidi,
 any backend: ALSA, or JACK MIDI where there is no ALSA sequencer) and the
 plugin. This module computes what the map reads (:class:`MidiBank`: which bank
 bowl each note plays and its preset rows), binds it to an instrument
-(:class:`MidiMapper`) and reads files and ports.
+(:class:`MidiMapper`). MIDI files are read by :mod:`singingbowl.synth.offline.midifile`, ports by
+:mod:`singingbowl.synth.live.midiin`.
 
 Default map (``examples/midi-map.toml`` documents every key; a file given with
 ``--midi-map`` changes any of them):
@@ -30,10 +31,7 @@ from __future__ import annotations
 
 import logging
 import math
-import threading
-import time
 from dataclasses import dataclass, fields
-from pathlib import Path
 
 import numpy as np
 
@@ -54,10 +52,6 @@ ALL_NOTES_OFF = 123  # every held note released (sustained ones ring on until th
 #: the listener azimuths (deg) at which the presets' ``play.strike_hz`` was measured (the default pair's;
 #: ``tools/choose_playing.py --pitches`` measures them again after a change of the default)
 STRIKE_MEASURED_AT = (BY_ID["listener_left"].default, BY_ID["listener_right"].default)
-
-
-class MidiFileError(ValueError):
-    """A MIDI file that cannot be read; the message names it."""
 
 
 @dataclass(frozen=True)
@@ -457,190 +451,3 @@ class MidiMapper:
                                   f"{count} commands dropped")
                 return
             time.sleep(0.001)
-
-
-def render_midi_file(processor, path, tail_s=4.0, mapping=None, progress=None, total_s=None):
-    """Render a MIDI file offline through :class:`MidiMapper`.
-
-    Tempo changes are honoured (mido gives each message's delta in seconds);
-    every message acts at its sample ``round(t * sample_rate)``. The render
-    lasts to the last message plus ``tail_s`` seconds of ringing, or ``total_s`` seconds
-    when given (messages after it are left out).
-
-    Returns
-    -------
-    np.ndarray [shape=(channels, samples)]
-    """
-    timed, total = midi_file_messages(processor, path, tail_s, mapping, total_s)
-    return processor.render_messages(timed, total, progress)
-
-
-def midi_file_messages(processor, path, tail_s=4.0, mapping=None, total_s=None):
-    """The messages of a MIDI file as timed events for the processor, ``([(sample, event, args)],
-    total samples)``: each event feeds the message's bytes to the compiled map at its sample
-    (see :func:`render_midi_file`)."""
-    import mido
-
-    path = Path(path)
-    try:
-        size = path.stat().st_size
-    except OSError as exc:
-        raise MidiFileError(f"{path}: cannot read: {exc.strerror}") from None
-    if size == 0:
-        raise MidiFileError(f"{path}: the file is empty (expected a standard MIDI file)")
-    with open(path, "rb") as fh:
-        head = fh.read(4)
-    if head != b"MThd":
-        raise MidiFileError(f"{path}: not a standard MIDI file (it does not start with 'MThd')")
-    try:
-        midi = mido.MidiFile(path)
-    except EOFError:
-        raise MidiFileError(f"{path}: the MIDI file is truncated (it ends inside a track)") from None
-    except (OSError, ValueError, KeyError, IndexError) as exc:
-        raise MidiFileError(f"{path}: not a readable MIDI file: {exc or type(exc).__name__}") from None
-    mapper = MidiMapper(processor, mapping)
-    fs = processor.sample_rate
-    t = 0.0
-    timed = []
-    for msg in midi:  # mido yields real-time deltas with tempo changes applied
-        t += msg.time
-        if msg.is_meta or msg.type == "sysex":
-            continue
-        raw = msg.bytes()
-        timed.append((int(round(t * fs)), mapper.feed, (raw[0], raw[1] if len(raw) > 1 else 0,
-                                                        raw[2] if len(raw) > 2 else 0)))
-    total = int(round((t + tail_s) * fs)) if total_s is None else int(round(total_s * fs))
-    return timed, total
-
-
-# -- live input ---------------------------------------------------------------
-_APIS = {"jack": "UNIX_JACK", "alsa": "LINUX_ALSA"}
-
-
-def _rtmidi(api):
-    try:
-        import rtmidi
-    except ImportError:
-        raise OSError("python-rtmidi is missing: pip install python-rtmidi") from None
-    if api == "auto":
-        apis = rtmidi.get_compiled_api()
-        for choice in (rtmidi.API_LINUX_ALSA, rtmidi.API_UNIX_JACK, rtmidi.API_MACOSX_CORE, rtmidi.API_WINDOWS_MM):
-            if choice in apis:
-                try:
-                    probe = rtmidi.MidiIn(rtapi=choice)
-                    probe.delete()
-                    return rtmidi, choice
-                except rtmidi.SystemError:
-                    continue
-        raise OSError("no MIDI backend works here (no ALSA sequencer, no JACK server): try --midi-api jack "
-                      "with a running JACK server")
-    return rtmidi, getattr(rtmidi, "API_" + _APIS[api])
-
-
-def input_port_names(api="auto") -> list:
-    rtmidi, rtapi = _rtmidi(api)
-    midi_in = rtmidi.MidiIn(rtapi=rtapi)
-    try:
-        return midi_in.get_ports()
-    finally:
-        midi_in.delete()
-
-
-#: messages rtmidi's own input queue holds (a burst of this many in one period arrives whole)
-RTMIDI_QUEUE = 16384
-POLL_S = 0.0005  # how long the MIDI thread sleeps when rtmidi's queue is empty
-
-
-class MidiInput:
-    """Live MIDI input (python-rtmidi) feeding a :class:`singingbowl.synth.processor.Processor`
-    through the compiled map (:class:`MidiMapper`).
-
-    No Python runs on rtmidi's thread (with the JACK backend, JACK's process
-    thread): rtmidi keeps what arrives in its own queue (:data:`RTMIDI_QUEUE`
-    messages) and the MIDI thread polls it, maps each message and posts its
-    commands. A queue overflow is counted (``dropped``, from rtmidi's error
-    report); malformed messages are ignored and counted, never raised.
-    """
-
-    def __init__(self, processor, mapping=None, port=None, virtual=None, api="auto"):
-        self.processor = processor
-        self.mapper = MidiMapper(processor, mapping, live=True)
-        self.malformed = 0
-        self.dropped = 0  # messages rtmidi's queue had no room for
-        self._stop = threading.Event()
-        self._thread = None
-        rtmidi, rtapi = _rtmidi(api)
-        try:
-            self.midi_in = rtmidi.MidiIn(rtapi=rtapi, name="singingbowl", queue_size_limit=RTMIDI_QUEUE)
-        except rtmidi.SystemError as exc:
-            raise OSError(f"MIDI: cannot open the {api} backend: {exc}") from None
-        self.midi_in.ignore_types(sysex=True, timing=True, active_sense=True)
-        self.midi_in.set_error_callback(self._error)
-        if virtual:
-            self.midi_in.open_virtual_port(virtual)
-            self.port_name = virtual
-        else:
-            ports = self.midi_in.get_ports()
-            match = [i for i, name in enumerate(ports) if port and port.lower() in name.lower()]
-            if not match:
-                raise OSError(f"MIDI: no input port matches {port!r} (ports: {', '.join(ports) or 'none'})")
-            self.midi_in.open_port(match[0])
-            self.port_name = ports[match[0]]
-
-    def _error(self, kind, text, data=None):
-        # rtmidi reports a full queue ("message queue limit reached") through here
-        if "limit" in str(text).lower():
-            self.dropped += 1
-        self.mapper._log.warning("input", f"rtmidi: {text}")
-
-    def summary(self) -> str:
-        """The counts a performer reads: mapped, ignored by kind, malformed, dropped."""
-        kinds = ", ".join(f"{n} {k}" for k, n in self.mapper.ignored_kinds.items())
-        text = f"midi {self.handled} ok / {self.ignored} ignored" + (f" ({kinds})" if kinds else "")
-        if self.malformed:
-            text += f", {self.malformed} malformed"
-        return text + (f", {self.dropped} dropped" if self.dropped else "")
-
-    @property
-    def handled(self) -> int:
-        """Messages mapped (not ignored)."""
-        return self.mapper.events - self.mapper.ignored
-
-    @property
-    def ignored(self) -> int:
-        return self.mapper.ignored + self.malformed
-
-    def _work(self):
-        get = self.midi_in.get_message
-        while not self._stop.is_set():
-            item = get()
-            if item is None:
-                time.sleep(POLL_S)
-                continue
-            self.handle_bytes(item[0])
-
-    def handle_bytes(self, raw) -> None:
-        """Map and post one message's bytes (the MIDI thread; tests call it too)."""
-        if not raw or not 0x80 <= raw[0] < 0xF0 or len(raw) > 3 or any(not 0 <= b < 128 for b in raw[1:]):
-            if raw and raw[0] >= 0xF0:
-                return  # system messages: nothing to map
-            self.malformed += 1
-            self.mapper._log.warning("malformed", f"message {list(raw)[:8]} ignored")
-            return
-        try:
-            self.mapper.feed(raw[0], raw[1] if len(raw) > 1 else 0, raw[2] if len(raw) > 2 else 0)
-        except Exception:  # never let a message stop the MIDI thread
-            self.malformed += 1
-            log.exception("MIDI %s ignored after an unexpected error", list(raw))
-
-    def start(self):
-        self._thread = threading.Thread(target=self._work, name="singingbowl-midi", daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self):
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2)
-        self.midi_in.close_port()
-        self.midi_in.delete()

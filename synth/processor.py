@@ -90,7 +90,7 @@ class Processor:
         """Allocate the voices for ``sample_rate`` (Hz) and blocks up to
         ``max_block`` samples, and compile and warm the block (once per process;
         later calls load it from the cache). ``live``: the audio thread of a
-        :class:`singingbowl.synth.stream.RealtimeStream` renders, not the caller."""
+        :class:`singingbowl.synth.live.stream.RealtimeStream` renders, not the caller."""
         self.sample_rate, self.max_block = float(sample_rate), int(max_block)
         self.pool = VoicePool(self.sample_rate, self.n_voices, self.max_block, self.max_modes, self.listener,
                               self.substeps, self.bowl, self.puja)
@@ -205,7 +205,7 @@ class Processor:
 
     def ring_blocks(self, frames=4800):
         """Every puja lifts; then blocks (frames x channels, float32, reused) of the instrument
-        ringing on, for as long as they are asked for (an ending: :mod:`singingbowl.synth.endings`)."""
+        ringing on, for as long as they are asked for (an ending: :mod:`singingbowl.synth.offline.endings`)."""
         self._require()
         self.send("/bowl/*/lift")
         buf = np.zeros((min(frames, self.max_block), self.n_channels), dtype=np.float32)

@@ -1,6 +1,6 @@
 """The table of array addresses through which compiled code with no Python objects finds the
-instrument's arrays: the real-time callback (:mod:`singingbowl.synth.stream`, PortAudio's ``userData``)
-and the plugin's entry points (:mod:`singingbowl.synth.plugin_dsp`).
+instrument's arrays: the real-time callback (:mod:`singingbowl.synth.live.stream`, PortAudio's ``userData``)
+and the plugin's entry points (:mod:`singingbowl.synth.plugin.dsp`).
 
 Per array of :data:`singingbowl.synth.arrays.BLOCK_ARRAYS`, in order, ``SLOTS`` int64: its address,
 then up to four dimensions; then the number of channels and the largest block. :func:`unpack_table`

@@ -23,7 +23,7 @@ def test_render_with_defaults_writes_a_stereo_wav(tmp_path, capsys):
 def test_a_render_ends_naturally_the_stick_lifts_and_the_bowl_rings_out(tmp_path, capsys):
     """At --seconds the stick lifts and the bowl rings on until 60 dB below the peak (at most
     60 s), then the last 10 ms fade to exact zero: no click at the end (it ended at full level)."""
-    from singingbowl.synth.endings import FADE_S, TAIL_CAP_S, fade_window
+    from singingbowl.synth.offline.endings import FADE_S, TAIL_CAP_S, fade_window
 
     out = tmp_path / "ring.wav"
     assert main(["render", str(out), "--strike", "1.0", "--puja", "rigid", "--seconds", "0.5"]) == 0

@@ -92,7 +92,7 @@ def test_processor_and_pool_check_their_output_arrays():
 def test_callback_rebuilds_the_pools_arrays_by_name():
     """address_table checks that the record the callback rebuilds is the pool's,
     field by field (address, shape, dtype); a swap of two fields is caught."""
-    from singingbowl.synth.stream import N_ARRAYS, address_table, check_unpacked
+    from singingbowl.synth.live.stream import N_ARRAYS, address_table, check_unpacked
 
     p = Processor(voices=2)
     p.prepare(FS, 128, live=True)
@@ -109,7 +109,7 @@ def test_callback_renders_what_the_offline_block_renders():
     twin instrument (the same compiled entry, called through ctypes with the OFFLINE flag), and only the
     device's calls are taken for the audio thread's (its thread id kept for the priority, xruns counted)."""
     from singingbowl.synth.commands import S_CALLBACK_TID
-    from singingbowl.synth.stream import _callback, address_table
+    from singingbowl.synth.live.stream import _callback, address_table
 
     twins = []
     for live in (True, False):

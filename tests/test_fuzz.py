@@ -19,10 +19,10 @@ from singingbowl.params import BY_ID
 from singingbowl.synth import commands as C
 from singingbowl.synth.control import ControlError, parse
 from singingbowl.synth.midi import MidiMapError, MidiMapper, load_midi_map
-from singingbowl.synth.osc import OscControl
-from singingbowl.synth.oscwire import OscParseError, parse_datagram
+from singingbowl.synth.live.osc import OscControl
+from singingbowl.synth.live.oscwire import OscParseError, parse_datagram
 from singingbowl.synth.processor import Processor
-from singingbowl.synth.score import ScoreError, load_score
+from singingbowl.synth.offline.score import ScoreError, load_score
 
 FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 

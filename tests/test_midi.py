@@ -8,8 +8,8 @@ import singingbowl as sb
 from singingbowl.synth import commands as C
 
 from singingbowl.synth.cli import main
-from singingbowl.synth.midi import (MidiFileError, MidiMap, MidiMapper, load_midi_map, render_midi_file,
-                                    strike_pitch)
+from singingbowl.synth.midi import MidiMap, MidiMapper, load_midi_map, strike_pitch
+from singingbowl.synth.offline.midifile import MidiFileError, render_midi_file
 from singingbowl.synth.processor import Processor
 
 FS = 48000.0
@@ -220,7 +220,7 @@ def test_live_midi_over_jack_virtual_ports(jack_server):
 
     import rtmidi
 
-    from singingbowl.synth.midi import MidiInput
+    from singingbowl.synth.live.midiin import MidiInput
     from singingbowl.synth.processor import Processor
 
     if rtmidi.API_UNIX_JACK not in rtmidi.get_compiled_api():
@@ -279,7 +279,7 @@ def test_midi_over_jack_beside_the_audio_stream_uses_one_libjack_or_says_how(jac
     import rtmidi
 
     from singingbowl.synth import cli
-    from singingbowl.synth.jack import libjack_copies, rtmidi_bundles_libjack
+    from singingbowl.synth.live.jack import libjack_copies, rtmidi_bundles_libjack
 
     if rtmidi.API_UNIX_JACK not in rtmidi.get_compiled_api():
         pytest.skip("python-rtmidi was built without JACK support")
@@ -303,7 +303,7 @@ def test_a_burst_of_1000_midi_events_in_one_jack_period_arrives_whole_and_in_ord
     import jack
     import rtmidi
 
-    from singingbowl.synth.midi import MidiInput
+    from singingbowl.synth.live.midiin import MidiInput
 
     if rtmidi.API_UNIX_JACK not in rtmidi.get_compiled_api():
         pytest.skip("python-rtmidi was built without JACK support")

@@ -227,8 +227,8 @@ def test_eight_mpe_notes_bent_and_pressed_live_add_no_xruns(jack_server):
 
     import rtmidi
 
-    from singingbowl.synth.midi import MidiInput
-    from singingbowl.synth.stream import RealtimeStream
+    from singingbowl.synth.live.midiin import MidiInput
+    from singingbowl.synth.live.stream import RealtimeStream
 
     if rtmidi.API_UNIX_JACK not in rtmidi.get_compiled_api():
         pytest.skip("python-rtmidi was built without JACK support")

@@ -11,8 +11,8 @@ import time
 
 import pytest
 
-from singingbowl.synth.oscwire import parse_datagram
-from singingbowl.synth.nsm import _message
+from singingbowl.synth.live.oscwire import parse_datagram
+from singingbowl.synth.live.nsm import _message
 
 pytestmark = pytest.mark.realtime
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from singingbowl.synth import commands as C
-from singingbowl.synth.osc import OscControl
-from singingbowl.synth.oscwire import OscParseError, parse_datagram
+from singingbowl.synth.live.osc import OscControl
+from singingbowl.synth.live.oscwire import OscParseError, parse_datagram
 from singingbowl.synth.processor import Processor
 
 
@@ -187,7 +187,7 @@ def test_a_flood_of_names_does_not_stall_control(tmp_path, monkeypatch):
     the loads of one voice coalesce (the newest wins)."""
     import socket
 
-    from singingbowl.synth.osc import coalesce_loads
+    from singingbowl.synth.live.osc import coalesce_loads
 
     folder = tmp_path / "user"
     folder.mkdir()

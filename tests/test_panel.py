@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from singingbowl.synth import commands as C
-from singingbowl.synth.panel import Panel, check_message, parse_listen
+from singingbowl.synth.live.panel import Panel, check_message, parse_listen
 from singingbowl.synth.processor import Processor
 from helpers import xruns_beyond_floor
 
@@ -164,7 +164,7 @@ def test_the_panel_of_play_on_jack_shows_midi_refuses_other_origins_and_keeps_th
 
     from singingbowl.params import BY_ID
     from singingbowl.synth.midi import MidiMapper
-    from singingbowl.synth.stream import RealtimeStream
+    from singingbowl.synth.live.stream import RealtimeStream
 
     p = _prepared(live=True, voices=4)
     p.send("/gain", -14.0)

@@ -36,7 +36,7 @@ VOICES = 16
 
 
 def _dpf_missing():
-    from singingbowl.synth.plugin import PluginBuildError, check_tools
+    from singingbowl.synth.plugin.builder import PluginBuildError, check_tools
 
     try:
         check_tools()
@@ -51,7 +51,7 @@ def plugins(tmp_path_factory):
     reason = _dpf_missing()
     if reason:
         pytest.skip(reason)
-    from singingbowl.synth.plugin import build
+    from singingbowl.synth.plugin.builder import build
 
     out = tmp_path_factory.mktemp("plugins")
     return build(out, voices=VOICES, log=lambda text: None)
@@ -143,7 +143,7 @@ def test_the_dsp_object_needs_only_libm(tmp_path):
     reason = _dpf_missing()
     if reason and "nm" in reason:
         pytest.skip(reason)
-    from singingbowl.synth.plugin import ALLOWED_SYMBOLS, dsp_object, undefined_symbols
+    from singingbowl.synth.plugin.builder import ALLOWED_SYMBOLS, dsp_object, undefined_symbols
 
     obj = tmp_path / "dsp.o"
     needed = dsp_object(obj)
@@ -222,7 +222,7 @@ def test_lv2_bundle_lists_its_ports_and_parameters_with_units(plugins, tmp_path)
 
 
 def test_the_plugin_binaries_need_no_python(plugins):
-    from singingbowl.synth.plugin import undefined_symbols
+    from singingbowl.synth.plugin.builder import undefined_symbols
 
     for path in (plugins["lv2"] / "singingbowl_dsp.so", plugins["clap"],
                  next((plugins["vst3"] / "Contents").glob("*/singingbowl.so"))):
@@ -231,7 +231,7 @@ def test_the_plugin_binaries_need_no_python(plugins):
 
 
 def test_build_says_what_to_install_when_dpf_is_missing(tmp_path, capsys, monkeypatch):
-    import singingbowl.synth.plugin as plugin
+    import singingbowl.synth.plugin.builder as plugin
 
     monkeypatch.setattr(plugin, "DPF_PATH", tmp_path / "no-dpf")
     assert main(["plugin", "build", "-o", str(tmp_path / "out")]) == 2
@@ -337,7 +337,7 @@ def test_a_users_bank_is_what_the_plugin_bakes(tmp_path, monkeypatch):
     """--bank DIR: the folder's bowl presets become the MIDI bank baked into the plugin (a bowl fitted
     from a recording becomes a plugin); a folder without presets is one clear error."""
     from singingbowl.presets import factory_dir
-    from singingbowl.synth.plugin import PluginBuildError, _bank_map, instrument_at
+    from singingbowl.synth.plugin.builder import PluginBuildError, _bank_map, instrument_at
 
     folder = tmp_path / "mybank"
     folder.mkdir()

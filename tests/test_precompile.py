@@ -42,7 +42,7 @@ print("COMPILED", " ".join(compiled) or "-")
 CALLBACK = """
 import numpy as np
 from singingbowl.synth.processor import Processor
-from singingbowl.synth.stream import _callback, address_table
+from singingbowl.synth.live.stream import _callback, address_table
 p = Processor(voices=1)
 p.prepare(48000.0, 256, live=True)
 p.send("/bowl/0/strike", 1.0)

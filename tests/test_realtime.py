@@ -30,7 +30,7 @@ import pytest
 
 from singingbowl import load_bowl
 from singingbowl.synth import commands as C
-from singingbowl.synth.osc import OscControl
+from singingbowl.synth.live.osc import OscControl
 from singingbowl.synth.processor import Processor
 from helpers import xruns_beyond_floor
 
@@ -81,7 +81,7 @@ def test_eight_bowls_stream_without_extra_xruns_under_python_load(jack_server, t
     import soundfile as sf
 
     from jackserver import make_realtime
-    from singingbowl.synth.stream import RealtimeStream
+    from singingbowl.synth.live.stream import RealtimeStream
 
     if shutil.which("jack_rec") is None:
         pytest.skip("jack_rec (from jackd2) is needed to capture the output")
@@ -145,7 +145,7 @@ def test_eight_bowls_stream_without_extra_xruns_under_python_load(jack_server, t
 def test_missing_portaudio_is_one_line(monkeypatch):
     import builtins
 
-    from singingbowl.synth import stream as st
+    from singingbowl.synth.live import stream as st
 
     real_import = builtins.__import__
 
@@ -160,7 +160,8 @@ def test_missing_portaudio_is_one_line(monkeypatch):
 
 
 def test_play_without_a_device_says_what_to_do(capsys, monkeypatch):
-    from singingbowl.synth import cli, stream
+    from singingbowl.synth import cli
+    from singingbowl.synth.live import stream
 
     def refuse(*a, **k):
         raise stream.AudioUnavailable("no audio output device: connect a sound card or start a JACK server")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from singingbowl.synth.room import ROOMS, Room
+from singingbowl.synth.offline.room import ROOMS, Room
 
 FS = 48000.0
 

@@ -7,7 +7,7 @@ import pytest
 
 from singingbowl.synth.cli import main
 from singingbowl.synth.processor import Processor
-from singingbowl.synth.score import ScoreError, load_score, render_score
+from singingbowl.synth.offline.score import ScoreError, load_score, render_score
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "score.toml"
 
@@ -24,7 +24,7 @@ def test_example_score_sings_then_stops_inside():
 
 
 def test_ramp_reaches_its_value():
-    import singingbowl.synth.score as sc
+    import singingbowl.synth.offline.score as sc
 
     from singingbowl.synth import commands as C
     from singingbowl.synth.control import parse

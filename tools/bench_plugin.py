@@ -63,8 +63,8 @@ def main(argv=None) -> int:
 
     import pedalboard
 
-    from singingbowl.synth.midi import render_midi_file
-    from singingbowl.synth.plugin import build
+    from singingbowl.synth.offline.midifile import render_midi_file
+    from singingbowl.synth.plugin.builder import build
     from singingbowl.synth.processor import Processor
 
     work = Path(tempfile.mkdtemp(prefix="bench-plugin-"))

@@ -29,7 +29,7 @@ import time
 import numpy as np  # noqa: E402
 
 from singingbowl.synth import commands as C  # noqa: E402
-from singingbowl.synth.jack import JackUnavailable, PrivateServer  # noqa: E402
+from singingbowl.synth.live.jack import JackUnavailable, PrivateServer  # noqa: E402
 from singingbowl.synth.processor import Processor  # noqa: E402
 
 
@@ -116,7 +116,7 @@ def burner(stop):
 
 
 def run_compiled(blocksize, seconds, load, voices=8, sing=True):
-    from singingbowl.synth.stream import RealtimeStream
+    from singingbowl.synth.live.stream import RealtimeStream
 
     pool = singing_pool(blocksize, voices, sing)
     stream = RealtimeStream(pool, blocksize=blocksize).start()

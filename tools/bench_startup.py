@@ -64,7 +64,7 @@ def _timed(cmd, env, cwd) -> float:
 
 def _play_ready(exe: Path, env, work: Path) -> tuple:
     """``(seconds to 'playing:', peak of what a strike sent then gave)`` on a private JACK server."""
-    from singingbowl.synth.jack import PrivateServer
+    from singingbowl.synth.live.jack import PrivateServer
 
     server = PrivateServer(period=256).start()
     try:

@@ -102,7 +102,7 @@ def midi_map_table() -> str:
 
 
 def plugin_table() -> str:
-    from singingbowl.synth.plugin_params import PLUGIN_PARAMETERS
+    from singingbowl.synth.plugin.params import PLUGIN_PARAMETERS
 
     lines = ["| parameter | unit | range | default | what it does |", "|---|---|---|---|---|"]
     for pid, name, unit, lo, hi, default, what in PLUGIN_PARAMETERS:

@@ -34,10 +34,10 @@ def main(argv=None):
     args = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
-    from singingbowl.synth.jack import PrivateServer
-    from singingbowl.synth.panel import Panel
+    from singingbowl.synth.live.jack import PrivateServer
+    from singingbowl.synth.live.panel import Panel
     from singingbowl.synth.processor import Processor
-    from singingbowl.synth.stream import RealtimeStream
+    from singingbowl.synth.live.stream import RealtimeStream
 
     server = PrivateServer(period=256).start()
     p = Processor(voices=4)

@@ -67,7 +67,7 @@ def run(args, parser) -> int:
     from singingbowl.maps import playability_map, plot_map
     from singingbowl.regimes import REGIMES
     from singingbowl.sweep import SweepError
-    from singingbowl.synth.render import check_output_path
+    from singingbowl.synth.offline.render import check_output_path
 
     if not args.out.lower().endswith(".png"):
         parser.error(f"OUT must end in .png, got {args.out!r}")

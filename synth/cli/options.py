@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from singingbowl.params import BY_ID
-from singingbowl.synth.render import RenderError
+from singingbowl.synth.offline.render import RenderError
 
 
 MAX_DIAGNOSTICS_S = 600.0  # --diagnostics keeps every row in memory (18 rows x 8 bytes x rate per second)
@@ -64,7 +64,7 @@ def _room(args, sample_rate, channels):
     """The room to add to each block (channels x samples), or the blocks as they are."""
     if args.room == "none":
         return lambda block: block
-    from singingbowl.synth.room import Room
+    from singingbowl.synth.offline.room import Room
 
     room = Room(args.room, sample_rate, channels)
     return lambda block: room.process(np.array(block, dtype=np.float64))
@@ -100,7 +100,7 @@ def _midi_map(args):
 
 
 def _tail(text):
-    from singingbowl.synth.endings import parse_tail
+    from singingbowl.synth.offline.endings import parse_tail
 
     try:
         return parse_tail(text)

@@ -44,7 +44,7 @@ def add_parser(sub) -> None:
 
 
 def run_devices(args) -> int:
-    from singingbowl.synth.stream import AudioUnavailable, output_devices
+    from singingbowl.synth.live.stream import AudioUnavailable, output_devices
 
     try:
         rows = output_devices()
@@ -56,7 +56,7 @@ def run_devices(args) -> int:
         for index, name, api, channels, rate in rows:
             print(f"  {index:3d}  {name}  [{api}, {channels} out, {rate:.0f} Hz]")
     try:
-        from singingbowl.synth.midi import input_port_names
+        from singingbowl.synth.live.midiin import input_port_names
 
         names = input_port_names("auto")
         print("MIDI input ports:" if names else "MIDI input ports: none")
@@ -74,7 +74,7 @@ def run(args, parser) -> int:
     from singingbowl import PresetError
     from singingbowl.synth import commands as C
     from singingbowl.synth.processor import Processor
-    from singingbowl.synth.stream import AudioUnavailable, RealtimeStream
+    from singingbowl.synth.live.stream import AudioUnavailable, RealtimeStream
 
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     latency = args.latency
@@ -100,19 +100,19 @@ def run(args, parser) -> int:
     try:
         stream = RealtimeStream(pool, args.device, args.blocksize, latency)
         if args.osc_port is not None:
-            from singingbowl.synth.osc import OscControl
+            from singingbowl.synth.live.osc import OscControl
 
             osc = OscControl(proc, args.osc_host, args.osc_port).start()
             print(f"OSC on {osc.host}:{osc.port}")
         if args.midi_port or args.midi_virtual:
-            from singingbowl.synth.midi import MidiInput
+            from singingbowl.synth.live.midiin import MidiInput
 
             mapping = session.mapping if session and session.mapping else _midi_map(args)
             midi = MidiInput(proc, mapping, port=args.midi_port, virtual=args.midi_virtual, api=args.midi_api).start()
             print(f"MIDI in: {midi.port_name}")
         stream.start()
         if args.ui is not None:
-            from singingbowl.synth.panel import Panel, PanelUnavailable, parse_listen
+            from singingbowl.synth.live.panel import Panel, PanelUnavailable, parse_listen
 
             try:
                 panel = Panel(proc, stream, *parse_listen(args.ui)).start()
@@ -120,7 +120,7 @@ def run(args, parser) -> int:
                 raise OSError(str(exc)) from None
             print(f"panel: {panel.url}", flush=True)
         if midi is not None:
-            from singingbowl.synth.jack import ONE_LIBJACK_FIX, libjack_copies
+            from singingbowl.synth.live.jack import ONE_LIBJACK_FIX, libjack_copies
 
             copies = libjack_copies()
             if len(copies) > 1:
@@ -203,8 +203,8 @@ def _nsm_session(proc, args):
     url = os.environ.get("NSM_URL")
     if not url:
         return None
-    from singingbowl.synth.jack import set_portaudio_client_name
-    from singingbowl.synth.nsm import NsmClient, NsmError, read_state, write_state
+    from singingbowl.synth.live.jack import set_portaudio_client_name
+    from singingbowl.synth.live.nsm import NsmClient, NsmError, read_state, write_state
 
     session = _Session()
 

@@ -29,7 +29,7 @@ def run(args, parser) -> int:
         parser.parse_args(["plugin", "--help"])
         return 2
     from singingbowl import PresetError
-    from singingbowl.synth.plugin import DEFAULT_VOICES, PluginBuildError, build
+    from singingbowl.synth.plugin.builder import DEFAULT_VOICES, PluginBuildError, build
 
     try:
         built = build(args.output, voices=int(args.voices or DEFAULT_VOICES), bank_dir=args.bank,

@@ -100,9 +100,9 @@ def _render_instrument(args, parser) -> int:
     """--score / --midi: the polyphonic instrument, offline, streamed to the file."""
     from singingbowl import PresetError
     from singingbowl.synth import commands as C
-    from singingbowl.synth.endings import natural_end, tail_text
+    from singingbowl.synth.offline.endings import natural_end, tail_text
     from singingbowl.synth.processor import Processor
-    from singingbowl.synth.render import write_stream
+    from singingbowl.synth.offline.render import write_stream
 
     if args.diagnostics:
         parser.error("--diagnostics is for single-bowl renders, not with --score/--midi")
@@ -110,7 +110,7 @@ def _render_instrument(args, parser) -> int:
     rate = float(args.sample_rate)
     try:
         if args.score:
-            from singingbowl.synth.score import ScoreError, expand, load_score
+            from singingbowl.synth.offline.score import ScoreError, expand, load_score
 
             try:
                 score = load_score(args.score)
@@ -121,7 +121,8 @@ def _render_instrument(args, parser) -> int:
             proc.prepare(rate, 4800)
             messages, total = expand(score, rate), int(round(score.duration_s * rate))
         else:
-            from singingbowl.synth.midi import MidiFileError, MidiMapError, midi_file_messages
+            from singingbowl.synth.midi import MidiMapError
+            from singingbowl.synth.offline.midifile import MidiFileError, midi_file_messages
             from singingbowl.synth.tuning import TuningError
 
             proc = Processor(voices=args.voices or 8, bowl=args.bowl, puja=args.puja, listener=_listener(args),
@@ -184,8 +185,8 @@ def _apply_playing_preset(args) -> None:
 
 def run(args, parser) -> int:
     from singingbowl import PresetError, simulate
-    from singingbowl.synth.endings import natural_end, tail_text
-    from singingbowl.synth.render import write_diagnostics, write_stream
+    from singingbowl.synth.offline.endings import natural_end, tail_text
+    from singingbowl.synth.offline.render import write_diagnostics, write_stream
 
     if args.normalize and args.gain_db:
         parser.error("give --gain-db or --normalize, not both (--normalize sets the peak to -1 dBFS)")
@@ -194,7 +195,7 @@ def run(args, parser) -> int:
         parser.error(f"OUT must end in .wav or .flac, got {args.out!r}")
     if args.diagnostics and not args.diagnostics.lower().endswith(".npz"):
         parser.error(f"--diagnostics must end in .npz, got {args.diagnostics!r}")
-    from singingbowl.synth.render import check_output_path, file_format
+    from singingbowl.synth.offline.render import check_output_path, file_format
 
     try:
         check_output_path(args.out)

@@ -7,7 +7,7 @@ same compiled Python that ``play`` and ``render --midi`` run
 :func:`singingbowl.synth.midimap.map_event` and
 :func:`singingbowl.synth.midimap.post_mapped`), reached through tables of
 array addresses that the shell fills (as the real-time callback's,
-:mod:`singingbowl.synth.stream`). :mod:`singingbowl.synth.plugin` turns their
+:mod:`singingbowl.synth.live.stream`). :mod:`singingbowl.synth.plugin.builder` turns their
 LLVM IR into one native object.
 
 - ``sb_render(table, out, frames)``: ``frames`` samples into ``out`` (frames x
@@ -26,13 +26,13 @@ import math
 import numpy as np
 from numba import carray, cfunc, njit, types
 
-from . import commands as C
-from . import midimap as M
-from .block import render_block
-from .plugin_params import (  # noqa: F401  (PLUGIN_PARAMETERS: read from here by older callers)
+from .. import commands as C
+from .. import midimap as M
+from ..block import render_block
+from .params import (  # noqa: F401  (PLUGIN_PARAMETERS: read from here by older callers)
     PARAM_ANGLE, PARAM_FORCE, PARAM_GAIN, PARAM_LISTENER_L, PARAM_LISTENER_R, PARAM_SIDE, PARAM_SPEED,
     PLUGIN_PARAMETERS)
-from .table import N_ARRAYS, SLOTS, TABLE_LEN, _f1, _f2, _f3, _f4, _i2, unpack_table
+from ..table import N_ARRAYS, SLOTS, TABLE_LEN, _f1, _f2, _f3, _f4, _i2, unpack_table
 
 #: the MIDI map's arrays in the order of the map table: name, dtype, number of dimensions
 MAP_ARRAYS = (

@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 from urllib.parse import urlparse
 
-from .ratelog import RateLimitedLog
+from ..ratelog import RateLimitedLog
 
 log = logging.getLogger("singingbowl.nsm")
 
@@ -185,7 +185,7 @@ def write_state(folder: Path, processor, mapping) -> Path:
 def read_state(folder: Path):
     """``(instrument state, MidiMap)`` from the session's folder, or ``(None, None)`` for a new session;
     a file that cannot be used is an error naming it."""
-    from .midi import MidiMap
+    from ..midi import MidiMap
 
     path = folder / STATE_FILE
     if not path.exists():

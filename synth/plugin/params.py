@@ -1,5 +1,5 @@
-"""The plugin's host parameters, named once: what the DSP (:mod:`singingbowl.synth.plugin_dsp`), the
-generated C++ header (:mod:`singingbowl.synth.plugin`) and the documentation read. No compiled code here,
+"""The plugin's host parameters, named once: what the DSP (:mod:`singingbowl.synth.plugin.dsp`), the
+generated C++ header (:mod:`singingbowl.synth.plugin.builder`) and the documentation read. No compiled code here,
 so that reading the table costs nothing."""
 
 from singingbowl.params import BY_ID

@@ -17,10 +17,10 @@ import logging
 import os
 import time
 
-from .callback import compiled_callback
-from .commands import S_CALLBACK_TID, S_XRUNS
+from ..callback import compiled_callback
+from ..commands import S_CALLBACK_TID, S_XRUNS
 # the table of the arrays' addresses that the callback reads (address_table and check_unpacked re-exported)
-from .table import N_ARRAYS, SLOTS, TABLE_LEN, address_table, check_unpacked  # noqa: F401
+from ..table import N_ARRAYS, SLOTS, TABLE_LEN, address_table, check_unpacked  # noqa: F401
 
 log = logging.getLogger("singingbowl.stream")
 

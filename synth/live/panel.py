@@ -34,8 +34,8 @@ import numpy as np
 
 from singingbowl.params import PARAMETERS
 
-from . import commands as C
-from .ratelog import RateLimitedLog
+from .. import commands as C
+from ..ratelog import RateLimitedLog
 
 log = logging.getLogger("singingbowl.panel")
 
@@ -246,7 +246,7 @@ class Panel:
         if not self._authorised(request):
             self.rejected["bad_token"] += 1
             return web.Response(status=403, text="singingbowl panel: the URL's token is missing or wrong")
-        html = resources.files("singingbowl.synth").joinpath("panel_static/index.html").read_text()
+        html = resources.files("singingbowl.synth.live").joinpath("panel_static/index.html").read_text()
         return web.Response(text=html, content_type="text/html",
                             headers={"Content-Security-Policy": "default-src 'self'; connect-src 'self'",
                                      "X-Frame-Options": "DENY", "Cache-Control": "no-store"})
@@ -257,7 +257,7 @@ class Panel:
         kinds = {"panel.js": "application/javascript", "panel.css": "text/css"}
         if name not in kinds:  # the names the page uses, nothing else (names from the network are names)
             return web.Response(status=404)
-        text = resources.files("singingbowl.synth").joinpath(f"panel_static/{name}").read_text()
+        text = resources.files("singingbowl.synth.live").joinpath(f"panel_static/{name}").read_text()
         return web.Response(text=text, content_type=kinds[name], headers={"Cache-Control": "no-store"})
 
     async def _ws(self, request):

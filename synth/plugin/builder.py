@@ -2,7 +2,7 @@
 
 ``singingbowl plugin build`` (:func:`build`):
 
-1. compiles the plugin's entry points (:mod:`singingbowl.synth.plugin_dsp`: the
+1. compiles the plugin's entry points (:mod:`singingbowl.synth.plugin.dsp`: the
    block, the voices side by side, the kernel and the MIDI map, the code that
    ``play`` runs), takes their LLVM IR, keeps the three entries and what they
    reach (every other symbol internal, the rest dropped), and emits one object
@@ -13,7 +13,7 @@
    :data:`singingbowl.synth.arrays.BLOCK_ARRAYS`, the parameters, the entry points) and
    ``singingbowl_data.cpp`` (the instrument at rest and the MIDI bank's presets
    baked for each sample rate, from the Python code that computes them for ``play``);
-4. builds the C++ shell (``plugin_shell/SingingBowlPlugin.cpp``) with Debian's DPF and
+4. builds the C++ shell (``shell/SingingBowlPlugin.cpp``) with Debian's DPF and
    g++, and the LV2 bundle's TTL with DPF's generator.
 
 Numba's compiled code references the runtime's refcount release
@@ -39,7 +39,7 @@ RATES = (44100.0, 48000.0, 88200.0, 96000.0)
 DEFAULT_VOICES = 16
 MAX_BLOCK = 1024  # frames per call of the block; the shell splits longer host blocks
 DPF_PATH = Path(os.environ.get("DPF_PATH", "/usr/share/dpf"))
-SHELL = Path(__file__).resolve().parent / "plugin_shell"
+SHELL = Path(__file__).resolve().parent / "shell"
 #: symbols the DSP object may need from outside: libm, and libc's memory copies
 ALLOWED_SYMBOLS = frozenset({
     "memcpy", "memmove", "memset", "sin", "cos", "tan", "exp", "expm1", "log", "log1p", "log10", "log2", "pow",
@@ -75,7 +75,7 @@ def dsp_object(path) -> list:
     needed (the compiled code would then allocate, lock or call Python)."""
     import llvmlite.binding as llvm
 
-    from .plugin_dsp import ENTRIES
+    from .dsp import ENTRIES
 
     tm = _target_machine()
     linked = None
@@ -149,8 +149,8 @@ def _c_array(name, array):
 def instrument_at(rate, voices, mapping=None):
     """The instrument as ``play`` prepares it at ``rate`` (Hz) and its MIDI map:
     ``(block arrays, map arrays)`` in the orders of the two tables."""
-    from .midi import MidiMapper
-    from .processor import Processor
+    from ..midi import MidiMapper
+    from ..processor import Processor
 
     proc = Processor(voices=voices)
     proc.prepare(rate, MAX_BLOCK)
@@ -163,10 +163,10 @@ def instrument_at(rate, voices, mapping=None):
 
 def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
     """``singingbowl_dsp.h`` and ``singingbowl_data.cpp`` in ``folder``."""
-    from .arrays import BLOCK_ARRAYS, FIELD
-    from .plugin_dsp import MAP_ARRAYS
-    from .plugin_params import PLUGIN_PARAMETERS
-    from .table import SLOTS, TABLE_LEN
+    from ..arrays import BLOCK_ARRAYS, FIELD
+    from .dsp import MAP_ARRAYS
+    from .params import PLUGIN_PARAMETERS
+    from ..table import SLOTS, TABLE_LEN
 
     folder = Path(folder)
     per_rate = [instrument_at(rate, voices, mapping) for rate in RATES]
@@ -305,7 +305,7 @@ def _bank_map(bank_dir):
     """The MIDI map whose bank is every bowl preset in ``bank_dir`` (which is searched first)."""
     from singingbowl import load_bowl
 
-    from .midi import MidiMap
+    from ..midi import MidiMap
 
     folder = Path(bank_dir)
     if not folder.is_dir():

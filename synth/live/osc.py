@@ -4,7 +4,7 @@ Every datagram is hostile: a control surface on a shared network is a real
 client. Two threads:
 
 - the **receiver** reads datagrams of up to 64 kB from the socket, parses each
-  with the bounded parser of :mod:`singingbowl.synth.oscwire` (it cannot loop
+  with the bounded parser of :mod:`singingbowl.synth.live.oscwire` (it cannot loop
   or recurse without bound, and never raises) and queues its messages;
 - the **control worker** applies the queued messages to the instrument in the
   order they arrived (``Processor.send``): a preset load (which reads a file)
@@ -30,8 +30,8 @@ from collections import Counter
 
 from singingbowl import PresetError
 
-from .control import ControlError
-from .ratelog import RateLimitedLog
+from ..control import ControlError
+from ..ratelog import RateLimitedLog
 from .oscwire import MAX_DATAGRAM, OscParseError, parse_datagram
 
 log = logging.getLogger("singingbowl.osc")

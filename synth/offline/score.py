@@ -47,8 +47,8 @@ from pathlib import Path
 from singingbowl.params import BY_ID
 from singingbowl.tomlfile import Table, read_toml
 
-from .control import ControlError, parse
-from .events import Event
+from ..control import ControlError, parse
+from ..events import Event
 
 RAMP_STEP_SAMPLES = 32
 SCORE_KEYS = {"duration_s", "voices", "bowl", "puja", "sample_rate"}
