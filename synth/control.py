@@ -44,9 +44,10 @@ def _voices(address, token, n_voices):
     try:
         v = int(token)
     except ValueError:
-        raise ControlError(f"{address}: voice must be a number 0 to {n_voices - 1} or '*', got {token!r}") from None
+        raise ControlError(f"{address}: voice must be a number 0 to {n_voices - 1} or '*', got {token!r}",
+                           "address") from None
     if not 0 <= v < n_voices or str(v) != token:
-        raise ControlError(f"{address}: voice must be 0 to {n_voices - 1} or '*', got {token!r}")
+        raise ControlError(f"{address}: voice must be 0 to {n_voices - 1} or '*', got {token!r}", "address")
     return [v]
 
 
@@ -93,7 +94,7 @@ def parse(address: str, args, n_voices: int) -> list:
     parts = address.split("/")
     if len(parts) != 4 or parts[0] != "" or parts[1] != "bowl":
         raise ControlError(f"{address}: unknown address (known: /bowl/<i>/force|speed|side|press|lift|strike|"
-                           "preset|puja|angle, /listener, /gain, /panic)")
+                           "preset|puja|angle, /listener, /gain, /panic)", "address")
     voices = _voices(address, parts[2], n_voices)
     what = parts[3]
     if what in ("force", "speed"):
@@ -129,7 +130,7 @@ def parse(address: str, args, n_voices: int) -> list:
     if what == "puja":
         return _events(address, "puja", _arg(address, args, 0, "puja preset"), voices)
     raise ControlError(f"{address}: unknown control {what!r} (known: force, speed, side, press, lift, strike, "
-                       "angle, preset, puja)")
+                       "angle, preset, puja)", "address")
 
 
 _TRANSPOSED = {}

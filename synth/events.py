@@ -29,7 +29,14 @@ from singingbowl.params import BY_ID
 
 
 class ControlError(ValueError):
-    """A control message or event that cannot be applied; the message says why."""
+    """A control message or event that cannot be applied; the message says why.
+
+    ``field`` says what is wrong: ``"address"`` (no such control, or no such voice) or ``"value"`` (the
+    arguments), so that a score names the key that is wrong."""
+
+    def __init__(self, message, field="value"):
+        super().__init__(message)
+        self.field = field
 
 
 #: the action that is not a parameter: every voice fades out, lifts and resets

@@ -17,6 +17,7 @@ reported with pedalboard 0.9.26, a clip's first note-on put at frame 0, is not
 seen with this plugin: a lone note at 0.5 s starts at sample 24000.)
 """
 
+import gc
 import os
 import shutil
 import subprocess
@@ -65,8 +66,15 @@ def pedalboard():
 @pytest.fixture(scope="session")
 def vst3(plugins, pedalboard):
     """One instance of the VST3, loaded once: pedalboard (JUCE) takes about 25 s to list the 2080
-    hidden parameters through which DPF's VST3 receives MIDI controllers (16 channels x 130)."""
-    return pedalboard.load_plugin(str(plugins["vst3"]))
+    hidden parameters through which DPF's VST3 receives MIDI controllers (16 channels x 130).
+
+    Released in the fixture's teardown, inside the test session: what DPF prints when JUCE unloads it
+    ("asked to delete component while ... still active") is then captured with the tests, not printed
+    after pytest's summary when the interpreter exits."""
+    instance = pedalboard.load_plugin(str(plugins["vst3"]))
+    yield instance
+    del instance
+    gc.collect()
 
 
 def clip_events():
@@ -199,6 +207,8 @@ def test_two_instances_in_one_process_are_independent(tmp_path, plugins, pedalbo
     first = hosted(one, a_events, 1.5)
     second = hosted(two, b_events, 1.5)
     again = hosted(one, a_events, 1.5)
+    del two  # unloaded inside the test (DPF's unload messages captured with it)
+    gc.collect()
     assert db_re_peak(first, ref_a) < -100.0 and db_re_peak(second, ref_b) < -100.0
     assert np.array_equal(first, again)
 

@@ -49,6 +49,13 @@ def test_ramp_reaches_its_value():
     ('[score]\nduration_s = 5\n[[event]]\ntime_s = 1\naddress = "/bowl/0/press"\nramp_s = 2\n',
      "only force, speed and /gain can ramp"),
     ('[scor]\n', "unknown key (did you mean 'score'?)"),
+    # a wrong address is the address's fault, not the value's
+    ('[score]\nduration_s = 5\n[[event]]\ntime_s = 1\naddress = "/bowl/0/forse"\nvalue = 3\n',
+     "event 1 (line 3): key 'address' = '/bowl/0/forse': unknown control 'forse'"),
+    ('[score]\nduration_s = 5\n[[event]]\ntime_s = 1\naddress = "/bowl/3/force"\nvalue = 3\n',
+     "key 'address' = '/bowl/3/force': voice must be 0 to 0 or '*'"),
+    ('[score]\nduration_s = 5\n[[event]]\ntime_s = 1\naddress = "/bell/0/force"\nvalue = 3\n',
+     "key 'address' = '/bell/0/force': unknown address"),
 ])
 def test_bad_scores_name_the_event_line_and_field(tmp_path, body, fragment):
     path = tmp_path / "s.toml"
@@ -64,7 +71,7 @@ def test_cli_renders_a_score(tmp_path, capsys):
     score.write_text(EXAMPLE.read_text().replace("duration_s = 30.0", "duration_s = 1.0")
                      .replace("time_s = 12.0", "time_s = 0.5").replace("time_s = 20.0", "time_s = 0.9"))
     assert main(["render", str(out), "--score", str(score)]) == 0
-    assert "1 voices" in capsys.readouterr().out
+    assert ", 1 voice," in capsys.readouterr().out
 
 
 def test_cli_bad_score_is_one_line(tmp_path, capsys):

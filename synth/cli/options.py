@@ -153,6 +153,11 @@ def threading_main() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
+def count(n, noun: str) -> str:
+    """``n`` and ``noun``, plural unless ``n`` is 1: ``count(1, "voice")`` is "1 voice"."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def _dbfs(peak) -> str:
     return f"{20 * math.log10(peak):+.1f}" if peak > 0 else "-inf"
 

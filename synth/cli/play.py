@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from .options import BY_ID, DEFAULTS, _error, _midi_map, _param, _ranged, _tail, _tuning_options
+from .options import BY_ID, DEFAULTS, _error, count, _midi_map, _param, _ranged, _tail, _tuning_options
 
 
 def add_parser(sub) -> None:
@@ -134,7 +134,7 @@ def run(args, parser) -> int:
             panel.stop()
         return 2
     block_ms = 1e3 * args.blocksize / args.sample_rate
-    print(f"playing: {args.voices} voices, {args.sample_rate} Hz, blocks of {args.blocksize} frames "
+    print(f"playing: {count(args.voices, 'voice')}, {args.sample_rate} Hz, blocks of {args.blocksize} frames "
           f"({block_ms:.1f} ms), output latency {stream.output_latency() * 1e3:.1f} ms (the device's, as PortAudio "
           "reports it); Ctrl-C to stop")
     stopping = []

@@ -20,6 +20,7 @@ from .options import (
     _room,
     _tail,
     _tuning_options,
+    count,
 )
 
 
@@ -143,8 +144,8 @@ def _render_instrument(args, parser) -> int:
         return _error(str(exc))
     stats = proc.pool.stats
     print(f"wrote {args.out}: {done.format_text}, {done.frames / rate:.2f} s ({total / rate:.2f} s played, "
-          f"{tail_text(args.tail)}), {proc.n_channels} channels, {proc.n_voices} voices, gain {20 * math.log10(done.gain):+.1f} dB, peak {_dbfs(done.peak)} dBFS; "
-          f"limited in the instrument {int(stats[C.S_CLIPPED])} samples, voices reset {int(stats[C.S_RESETS])}")
+          f"{tail_text(args.tail)}), {count(proc.n_channels, 'channel')}, {count(proc.n_voices, 'voice')}, gain {20 * math.log10(done.gain):+.1f} dB, peak {_dbfs(done.peak)} dBFS; "
+          f"limited in the instrument {count(int(stats[C.S_CLIPPED]), 'sample')}, voices reset {int(stats[C.S_RESETS])}")
     return 0
 
 
@@ -276,6 +277,6 @@ def run(args, parser) -> int:
               file=sys.stderr)
     rate = float(args.sample_rate)
     print(f"wrote {args.out}: {done.format_text}, {done.frames / rate:.2f} s ({played / rate:.2f} s played, "
-          f"{tail_text(0.0 if args.diagnostics else args.tail)}), {channels} channels, {rate:.0f} Hz, gain {20 * math.log10(done.gain):+.1f} dB (full scale per m/s), "
+          f"{tail_text(0.0 if args.diagnostics else args.tail)}), {count(channels, 'channel')}, {rate:.0f} Hz, gain {20 * math.log10(done.gain):+.1f} dB (full scale per m/s), "
           f"peak {_dbfs(done.peak)} dBFS")
     return 0

@@ -8,6 +8,7 @@ import threading
 import time
 
 from ..midi import MidiMapper
+from .quiet import quiet_stderr
 
 log = logging.getLogger("singingbowl.midi")
 
@@ -24,8 +25,9 @@ def _rtmidi(api):
         for choice in (rtmidi.API_LINUX_ALSA, rtmidi.API_UNIX_JACK, rtmidi.API_MACOSX_CORE, rtmidi.API_WINDOWS_MM):
             if choice in apis:
                 try:
-                    probe = rtmidi.MidiIn(rtapi=choice)
-                    probe.delete()
+                    with quiet_stderr():  # ALSA's "cannot open /dev/snd/seq", JACK's "cannot connect"
+                        probe = rtmidi.MidiIn(rtapi=choice)
+                        probe.delete()
                     return rtmidi, choice
                 except rtmidi.SystemError:
                     continue
@@ -36,7 +38,8 @@ def _rtmidi(api):
 
 def input_port_names(api="auto") -> list:
     rtmidi, rtapi = _rtmidi(api)
-    midi_in = rtmidi.MidiIn(rtapi=rtapi)
+    with quiet_stderr():
+        midi_in = rtmidi.MidiIn(rtapi=rtapi)
     try:
         return midi_in.get_ports()
     finally:
@@ -68,7 +71,8 @@ class MidiInput:
         self._thread = None
         rtmidi, rtapi = _rtmidi(api)
         try:
-            self.midi_in = rtmidi.MidiIn(rtapi=rtapi, name="singingbowl", queue_size_limit=RTMIDI_QUEUE)
+            with quiet_stderr():
+                self.midi_in = rtmidi.MidiIn(rtapi=rtapi, name="singingbowl", queue_size_limit=RTMIDI_QUEUE)
         except rtmidi.SystemError as exc:
             raise OSError(f"MIDI: cannot open the {api} backend: {exc}") from None
         self.midi_in.ignore_types(sysex=True, timing=True, active_sense=True)

@@ -18,6 +18,7 @@ import os
 import time
 
 from ..callback import compiled_callback
+from .quiet import quiet_stderr
 from ..commands import S_CALLBACK_TID, S_XRUNS
 # the table of the arrays' addresses that the callback reads (address_table and check_unpacked re-exported)
 from ..table import N_ARRAYS, SLOTS, TABLE_LEN, address_table, check_unpacked  # noqa: F401
@@ -36,33 +37,10 @@ class AudioUnavailable(RuntimeError):
     """No way to play sound here; the message says what to install or start."""
 
 
-class _quiet_stderr:
-    """File descriptor 2 to /dev/null for a moment: ALSA's library prints its complaints there when
-    PortAudio probes a machine without ALSA devices ("ALSA lib confmisc.c ..."), noise for a user."""
-
-    def __enter__(self):
-        import sys
-
-        try:
-            sys.stderr.flush()
-            self.saved = os.dup(2)
-            null = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(null, 2)
-            os.close(null)
-        except OSError:
-            self.saved = None
-        return self
-
-    def __exit__(self, *exc):
-        if self.saved is not None:
-            os.dup2(self.saved, 2)
-            os.close(self.saved)
-
-
 def load_portaudio():
     """sounddevice's PortAudio binding ``(ffi, lib)``, or :class:`AudioUnavailable`."""
     try:
-        with _quiet_stderr():
+        with quiet_stderr():
             import sounddevice as sd
     except OSError:
         raise AudioUnavailable("PortAudio is not installed: install it (Debian/Ubuntu: "
@@ -75,7 +53,7 @@ def load_portaudio():
 def output_devices():
     """``[(index, name, host API, max output channels, default rate)]`` of the output devices."""
     sd, _, _ = load_portaudio()
-    with _quiet_stderr():
+    with quiet_stderr():
         apis = sd.query_hostapis()
         devices = sd.query_devices()
     rows = []

@@ -109,6 +109,8 @@ def load_score(path) -> Score:
         try:
             typed = parse(address, args, voices)
         except ControlError as exc:
+            if exc.field == "address":
+                raise ev.error("address", address, str(exc).removeprefix(f"{address}: ")) from None
             raise ev.error("args" if ev.has("args") else "value", args[0] if len(args) == 1 else list(args),
                            str(exc)) from None
         ramp = ev.number("ramp_s", 0.0, MAX_DURATION_S, default=0.0, unit="s")

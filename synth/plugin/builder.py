@@ -359,7 +359,7 @@ def _build_in(work, out_dir, voices, bank_dir, log) -> dict:
     log("compiling the instrument's block and MIDI map to a native object ...")
     symbols = dsp_object(work / "singingbowl_dsp.o")
     log(f"  needs only: {', '.join(symbols)}")
-    log(f"baking the instrument at {', '.join(f'{r / 1000:g}' for r in RATES)} kHz ({voices} voices) ...")
+    log(f"baking the instrument at {', '.join(f'{r / 1000:g}' for r in RATES)} kHz ({voices} voice{'' if voices == 1 else 's'}) ...")
     write_sources(work, voices, mapping)
     log("building LV2, VST3 and CLAP with DPF ...")
     run = subprocess.run(["make", "-C", str(work), f"DPF_PATH={dpf}", f"DPF_TARGET_DIR={out_dir}",
