@@ -111,7 +111,7 @@ QUIET_J = 1e-6  # below this a bowl is quiet enough for a press to push at once 
 #: a subnormal speed or gain makes every sample's arithmetic of its voice about twice as slow
 SNAP = 1e-12
 #: a group of voices with at least this many runs side by side (singingbowl.lanes); fewer run one by one:
-#: a group of 8 lanes costs what 3.1-3.3 voices cost one by one (tools/bench_realtime.py, docs/bench_realtime.md)
+#: a group of 8 lanes costs what 3.1-3.3 voices cost one by one (tools/bench_realtime.py, docs/reports/bench_realtime.md)
 LANES_MIN = 4
 
 

@@ -1,7 +1,7 @@
 """Every bad input a user gives gets one line that names the file and what is wrong, exit status 2.
 
 The cases include those of issue 11. With ``SB_WRITE_DOCS=1`` the test also writes the table
-of cases, messages and exit statuses to docs/bad-inputs.md.
+of cases, messages and exit statuses to docs/reports/bad-inputs.md.
 """
 
 import importlib.util
@@ -153,4 +153,4 @@ def test_every_bad_input_gets_one_line_and_exit_2(tmp_path, capsys, monkeypatch)
         for what, status, message in rows:
             message = message.replace(str(tmp_path) + "/", "").replace("|", "\\|")
             table.append(f"| {what} | {status} | {message} |")
-        (ROOT / "docs" / "bad-inputs.md").write_text("\n".join(table) + "\n")
+        (ROOT / "docs" / "reports" / "bad-inputs.md").write_text("\n".join(table) + "\n")

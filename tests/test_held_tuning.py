@@ -8,7 +8,7 @@ what a listener hears of the turning pattern's two lines, once a second
 end, every window within 3 cents of the key's equal-tempered pitch. The notes are the two largest
 bowls' (whose song, at a paper puja, started up to 19 cents sharp and took seconds to settle), the
 bowl whose default the glide criterion moved, and the two notes the issue measured flat.
-``tools/held_tuning.py`` measures every rubbed note (docs/held_tuning.md).
+``tools/held_tuning.py`` measures every rubbed note (docs/reports/held_tuning.md).
 """
 
 import importlib.util

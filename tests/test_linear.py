@@ -31,7 +31,7 @@ def test_turning_frame_frequency_is_near_the_mode(bowl2, soft):
 
 
 def test_verdicts_depend_on_contact_damping_and_modal_mass_as_documented(bowl2, soft, rigid):
-    """docs/sensitivity.md: internal rubbing is stable only with enough contact
+    """docs/reports/sensitivity.md: internal rubbing is stable only with enough contact
     damping and modal masses near the shell estimate."""
     from dataclasses import replace
 

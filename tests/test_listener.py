@@ -52,3 +52,17 @@ def test_modes_above_nyquist_are_left_out_of_the_listener():
     f = np.maximum(bowl.frequency_a_hz, bowl.frequency_b_hz)
     assert np.all(lis_c[0, f > 0.95 * 4000] == 0)
     assert np.all(lis_c[0, f < 0.95 * 4000] != 0)
+
+
+def test_an_xy_pair_hears_both_channels_alike_as_the_docs_say():
+    """docs/rendering.md and render --help: XY is coincident, its two channels are the same."""
+    import singingbowl as sb
+    from singingbowl.microphones import MicPair
+
+    bowl = sb.load_bowl("inacio-bowl2")
+    xy = sb.Listener(mic=MicPair(kind="xy"))
+    assert xy.azimuths_deg[0] == xy.azimuths_deg[1]
+    ortf = sb.Listener(mic=MicPair(kind="ortf"))
+    assert ortf.azimuths_deg[0] != ortf.azimuths_deg[1]
+    for rows in xy.weights(bowl, 48000.0):  # (lis_c, lis_s), each (channels, modes)
+        assert rows.shape[0] == 2 and np.array_equal(rows[0], rows[1])

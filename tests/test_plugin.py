@@ -30,6 +30,8 @@ import soundfile as sf
 
 from singingbowl.synth.cli import main
 
+ROOT = Path(__file__).resolve().parents[1]
+
 FS = 48000
 TICKS_PER_S = 960  # 480 ticks a beat at 120 bpm
 CC_STEP = 256  # ticks between the samples where a controller may move (12800 samples)
@@ -145,6 +147,26 @@ def db_re_peak(a, ref):
     return 20 * np.log10(max(diff, 1e-30) / np.abs(ref).max())
 
 
+def _plugin_doc():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("plugin_doc", ROOT / "tools" / "plugin_doc.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_plugin_page_is_made_from_the_code():
+    """docs/plugin.md's parameters, defaults, rates and sizes are the code's (its symbols: the test below)."""
+    doc = _plugin_doc()
+    current = (ROOT / "docs" / "plugin.md").read_text()
+    assert doc.page(doc.symbols_on_page(current)) == current, "run python tools/plugin_doc.py"
+    from singingbowl.synth.plugin.params import PLUGIN_PARAMETERS
+
+    for pid, name, unit, lo, hi, default, what in PLUGIN_PARAMETERS:
+        assert f"| {name} (`{pid}`) |" in current and f"| {default:g} |" in current, pid
+
+
 def test_the_dsp_object_needs_only_libm(tmp_path):
     """The compiled block, voices, kernel and MIDI map as one object: it calls libm and
     libc's memory copies, and nothing else (no allocator, no lock, no Python, no Numba runtime)."""
@@ -156,6 +178,9 @@ def test_the_dsp_object_needs_only_libm(tmp_path):
     obj = tmp_path / "dsp.o"
     needed = dsp_object(obj)
     assert needed == undefined_symbols(obj)
+    # docs/plugin.md lists what the object needs (tools/plugin_doc.py writes it from a build)
+    assert _plugin_doc().symbols_on_page((ROOT / "docs" / "plugin.md").read_text()) == needed, \
+        "run python tools/plugin_doc.py"
     assert set(needed) <= ALLOWED_SYMBOLS, needed
     for bad in ("malloc", "free", "calloc", "realloc", "pthread_mutex_lock", "NRT_Allocate", "PyGILState_Ensure",
                 "numba_gil_ensure", "PyErr_WriteUnraisable"):

@@ -1,6 +1,6 @@
-"""How every factory bowl sounds and plays: docs/bank.md from renders.
+"""How every factory bowl sounds and plays: docs/reports/bank.md from renders.
 
-Usage: python tools/bank_report.py [--out docs/bank.md] [--bowls a,b] [--notes 31:78] [--workers N]
+Usage: python tools/bank_report.py [--out docs/reports/bank.md] [--bowls a,b] [--notes 31:78] [--workers N]
 
 For every factory bowl:
 
@@ -283,7 +283,7 @@ def write_stereo(path, rows):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=os.path.join(ROOT, "docs", "bank.md"))
+    parser.add_argument("--out", default=os.path.join(ROOT, "docs", "reports", "bank.md"))
     parser.add_argument("--stereo", nargs="?", const=os.path.join(ROOT, "docs", "sound", "stereo.md"),
                         metavar="FILE.md", help="only the stereo table: mono sum and correlation per partial "
                                                 "(default docs/sound/stereo.md)")

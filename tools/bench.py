@@ -1,13 +1,15 @@
 """Kernel speed: wall time per simulated second, and compile/cache start-up time.
 
-Usage: python tools/bench.py [--seconds S] [--out bench.json] [--against GITREF [--rounds K] [--processes P]]
+Usage: python tools/bench.py [--seconds S] [--out FILE.json] [--against GITREF [--rounds K] [--processes P]]
 
 Reports, in one run, for one bowl (inacio-bowl2, soft puja, external rub):
 - the reference step (explicit, dt = 1e-6 s, output at 50 kHz, 20 sub-steps),
 - the default live setting (implicit, 48 kHz, the default sub-steps),
 as seconds of wall time per simulated second, the speed-up over real time and
 nanoseconds per sub-step; and the start-up time of a fresh process (import and
-first call: compile, or load from Numba's cache).
+first call: compile, or load from Numba's cache). Writes ``docs/reports/bench.json`` unless ``--out``
+says otherwise (``docs/reports/bench_against_GITREF.json`` with ``--against``); docs/performance.md is made
+from it (``python tools/performance_doc.py``).
 
 ``--against GITREF`` compares with another commit in the same run: a child process for this tree
 and one for a worktree of GITREF stay up side by side and take turns, one short chunk each (20,000
@@ -266,13 +268,17 @@ def compare(ref, rounds, processes=3):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per timing")
-    parser.add_argument("--out", default="bench.json", help="JSON report path")
+    parser.add_argument("--out", help="JSON report path (default docs/reports/bench.json, with --against "
+                                      "docs/reports/bench_against_GITREF.json)")
     parser.add_argument("--against", metavar="GITREF", help="also time this commit, alternating, and give ratios")
     parser.add_argument("--rounds", type=int, default=150,
                         help="pairs of turns with --against, each setting (default 150)")
     parser.add_argument("--processes", type=int, default=3,
                         help="pairs of child processes with --against, one after the other (default 3)")
     args = parser.parse_args(argv)
+    if args.out is None:
+        name = f"bench_against_{args.against}.json" if args.against else "bench.json"
+        args.out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "docs", "reports", name)
     if args.against:
         report = compare(args.against, args.rounds, args.processes)
         for r in report["rows"]:

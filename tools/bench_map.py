@@ -1,13 +1,13 @@
 """Benchmark of the playability maps: wall time of a 64 x 64 linear map and a 32 x 32 time-domain
 map of Bowl 2 (6 s per point), with 1 and 2 local workers, and on a Dask cluster.
 
-Usage: python tools/bench_map.py [--json docs/bench_map.json] [--markdown docs/bench_map.md]
+Usage: python tools/bench_map.py [--json docs/reports/bench_map.json] [--markdown docs/reports/bench_map.md]
                                  [--dask local|ADDRESS|none] [--quick]
 
 Targets (issue 9, this 2-core machine): linear 64 x 64 under 5 s; time domain
 32 x 32 under 20 s with 2 workers (about 300 simulated seconds per wall second).
 The time-domain maps run at the maps' rate for Bowl 2 (24 kHz:
-singingbowl.regimes.map_sample_rate; docs/map_agreement.md measures it against
+singingbowl.regimes.map_sample_rate; docs/reports/map_agreement.md measures it against
 48 kHz); the 48 kHz row is given beside it. Every wall time includes starting
 the worker processes (they load the compiled kernel from the cache).
 ``--dask local`` starts a ``distributed.LocalCluster`` of 2 single-threaded
@@ -51,8 +51,8 @@ def timed(label, rows, **kwargs):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--json", default=os.path.join(ROOT, "docs", "bench_map.json"))
-    ap.add_argument("--markdown", default=os.path.join(ROOT, "docs", "bench_map.md"))
+    ap.add_argument("--json", default=os.path.join(ROOT, "docs", "reports", "bench_map.json"))
+    ap.add_argument("--markdown", default=os.path.join(ROOT, "docs", "reports", "bench_map.md"))
     ap.add_argument("--dask", default="local", help="'local' (a LocalCluster), a scheduler address, or 'none'")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)

@@ -7,9 +7,9 @@
    plugin's block plus pedalboard's own overhead per call) as a share of the block's
    budget (128 / 48000 s), p50 and p99.
 
-Writes ``docs/bench_plugin.md`` (and prints it). Needs DPF, g++ and pedalboard.
+Writes ``docs/reports/bench_plugin.md`` (and prints it). Needs DPF, g++ and pedalboard.
 
-    python tools/bench_plugin.py [--rounds 3] [--out docs/bench_plugin.md]
+    python tools/bench_plugin.py [--rounds 3] [--out docs/reports/bench_plugin.md]
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ def write(path, events):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("--out", default="docs/bench_plugin.md")
+    ap.add_argument("--out", default="docs/reports/bench_plugin.md")
     args = ap.parse_args(argv)
 
     import pedalboard

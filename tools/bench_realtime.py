@@ -1,6 +1,6 @@
 """Real-time benchmark: block compute time per voice count, and xruns above the machine's floor.
 
-Usage: python tools/bench_realtime.py [--seconds S] [--out docs/bench_realtime.md]
+Usage: python tools/bench_realtime.py [--seconds S] [--out docs/reports/bench_realtime.md]
 
 1. **Compute time** (no audio device): the instrument's block for 1 to 64 voices
    singing (Bowl 2, its playing defaults), 2000 blocks each of 64, 128 and 256
@@ -168,7 +168,7 @@ def measure(pool, cpu_load, xruns, close, seconds, load, priority):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="seconds per stream row")
-    parser.add_argument("--out", default=os.path.join("docs", "bench_realtime.md"))
+    parser.add_argument("--out", default=os.path.join("docs", "reports", "bench_realtime.md"))
     args = parser.parse_args(argv)
     compute = []
     for blocksize in (64, 128, 256):

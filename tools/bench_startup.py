@@ -1,6 +1,6 @@
 """First sound after install: how long each command's first run takes in a fresh venv, and warm.
 
-Usage: python tools/bench_startup.py [--out docs/bench_startup.md] [--skip-baseline] [--install-rounds K]
+Usage: python tools/bench_startup.py [--out docs/reports/bench_startup.md] [--skip-baseline] [--install-rounds K]
 
 Installs the package (``pip install .[tools]``, from the local package cache) into a fresh venv (Numba then
 caches beside the installed sources: nothing is cached there but what the install put), and times, each from a cold process: the first ``render`` (the default bowl),
@@ -145,7 +145,7 @@ def measure(venv: Path, work: Path) -> dict:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", default=str(ROOT / "docs" / "bench_startup.md"))
+    ap.add_argument("--out", default=str(ROOT / "docs" / "reports" / "bench_startup.md"))
     ap.add_argument("--skip-baseline", action="store_true", help="do not measure an install without the build's compile")
     ap.add_argument("--install-rounds", type=int, default=1, help="pairs of installs to time, alternating (default 1)")
     args = ap.parse_args(argv)

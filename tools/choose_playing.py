@@ -1,6 +1,6 @@
 """Choose each factory bowl's playing defaults (puja, force, speed) from a time-domain sweep.
 
-Usage: python tools/choose_playing.py [--bowls a,b,...] [--seconds 30] [--write] [--json sweep.json]
+Usage: python tools/choose_playing.py [--bowls a,b,...] [--seconds 30] [--write] [--json docs/reports/playing_sweep.json]
 
 For every bowl, the paper's two pujas (soft, rigid) and a suede-wrapped stick, forces 1-16 N and speeds
 0.1-0.6 m/s: the bowl's playability map in the time domain (singingbowl.maps,
@@ -30,7 +30,7 @@ corrects its rubbed notes by them.
 
 ``--check-map`` checks the presets' defaults on their playability maps
 (singingbowl.maps, the time domain at the default and its 8 neighbours, and the
-linear margin) and writes docs/playing_margins.md.
+linear margin) and writes docs/reports/playing_margins.md.
 
 ``--write`` replaces the ``[play]`` table of each bowl file in presets/bowls
 (tools/make_bank.py keeps it when it rewrites the bank).
@@ -278,10 +278,10 @@ def remeasure_pitches(names, workers, write):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--check-map", metavar="FILE.md", nargs="?", const=os.path.join(ROOT, "docs",
-                                                                                    "playing_margins.md"),
+    parser.add_argument("--check-map", metavar="FILE.md", nargs="?",
+                        const=os.path.join(ROOT, "docs", "reports", "playing_margins.md"),
                         help="only check the presets' defaults on their maps and write this table "
-                             "(default docs/playing_margins.md)")
+                             "(default docs/reports/playing_margins.md)")
     parser.add_argument("--bowls", help="comma-separated bowl names (default: the factory bank)")
     parser.add_argument("--seconds", type=float, default=30.0)
     parser.add_argument("--workers", type=int, default=os.cpu_count())

@@ -4,7 +4,7 @@ Usage: python tools/control_doc.py [--check]
 
 The parameter table (singingbowl/params.py), the OSC addresses (their ranges from that table), the MIDI
 map's keys (synth/midi.py's MidiMap: defaults; examples/midi-map.toml: what each does) and the plugin's
-parameters (synth/plugin_dsp.py) are read, not copied: a parameter added or a range changed there changes
+parameters (synth/plugin/params.py) are read, not copied: a parameter added or a range changed there changes
 the page. The prose between the tables is docs/control.in.md (``{{TABLE}}`` marks). ``--check`` exits 1
 when docs/control.md is not what this writes (tests/test_docs.py runs it).
 """

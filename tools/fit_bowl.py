@@ -2,7 +2,7 @@
 
 Usage:
     python tools/fit_bowl.py RECORDING.wav --diameter 0.18 --mass 0.93 -o my_bowl.toml
-    python tools/fit_bowl.py --selftest [--out docs/fit_bowl.md]
+    python tools/fit_bowl.py --selftest [--out docs/reports/fit_bowl.md]
 
 Strike the bowl once (a soft mallet, away from the microphone's axis so that
 both members of each pair sound), record at least 5 s of the ring in a quiet
@@ -38,7 +38,7 @@ from singingbowl.scaling import thickness_from_frequency  # noqa: E402
 from singingbowl.shell import hemispherical_mass_fraction  # noqa: E402
 
 
-MIN_SECONDS = 3.0  # below this the damping of a pair is unreliable (docs/fit_bowl.md: 1.5 s, errors of 100 %+)
+MIN_SECONDS = 3.0  # below this the damping of a pair is unreliable (docs/reports/fit_bowl.md: 1.5 s, errors of 100 %+)
 
 
 def recording_problems(x, fs, skip_s=0.3):
@@ -184,7 +184,7 @@ def main(argv=None):
     parser.add_argument("--force", action="store_true",
                         help="go on with a recording that looks clipped, hummy, short or not a strike (warns)")
     parser.add_argument("--selftest", action="store_true", help="fit synthetic recordings and report")
-    parser.add_argument("--out", default=os.path.join("docs", "fit_bowl.md"), help="--selftest report")
+    parser.add_argument("--out", default=os.path.join("docs", "reports", "fit_bowl.md"), help="--selftest report")
     args = parser.parse_args(argv)
     if args.selftest:
         selftest(args.out)

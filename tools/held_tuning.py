@@ -16,7 +16,7 @@ lowest notes, whose lines are 40 cents apart), which is the beat, not the tuning
 at the first 1 s window within 6 dB of its steady level (the mean power of its last 5); from there
 to the end every window must be within 3 cents of the target.
 
-``--write`` writes docs/held_tuning.md (a table per note and the worst window); ``--figure PNG``
+``--write`` writes docs/reports/held_tuning.md (a table per note and the worst window); ``--figure PNG``
 draws the first two of ``--notes`` (default 31 and 36, the two largest bowls) held 20 s: spectrogram,
 envelope and the pitch heard per window (docs/sound/held-low-notes.png).
 """
@@ -125,7 +125,7 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=30.0)
     ap.add_argument("--notes", help="comma-separated MIDI notes (default: every note the default map rubs)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    ap.add_argument("--write", action="store_true", help="write docs/held_tuning.md")
+    ap.add_argument("--write", action="store_true", help="write docs/reports/held_tuning.md")
     ap.add_argument("--figure", metavar="PNG", help="draw two held notes (default 31, 36) and stop")
     args = ap.parse_args(argv)
     if args.figure:
@@ -152,7 +152,7 @@ def main(argv=None):
     print(summary)
     if args.write:
         root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-        with open(os.path.join(root, "docs", "held_tuning.md"), "w") as fh:
+        with open(os.path.join(root, "docs", "reports", "held_tuning.md"), "w") as fh:
             fh.write("# Rubbed notes held: in tune while they sound\n\n"
                      "Written by `python tools/held_tuning.py --write` (its docstring says how pitch is measured: "
                      "the two lines of the turning pattern together, power-weighted, within +-60 cents of the "
@@ -161,7 +161,7 @@ def main(argv=None):
                      f"{args.seconds:g} s at velocity {VELOCITY} through the default map. The two largest bowls "
                      "play with the suede-wrapped stick: at a paper puja their song started up to 19 cents sharp "
                      "and settled only 2-7 s after it spoke (docs/maps.md, the chooser's glide criterion). "
-                     "![Notes 31 and 36 held](sound/held-low-notes.png)\n\n"
+                     "![Notes 31 and 36 held](../sound/held-low-notes.png)\n\n"
                      + summary + ".\n\n" + "\n".join(lines) + "\n")
     return 1 if bad else 0
 

@@ -1,8 +1,8 @@
 """How far the linear check and the time domain agree on where a bowl sings, and in which mode.
 
 Usage: python tools/map_agreement.py [--bowls a,b,c] [--n 10] [--seconds 6] [--workers N]
-                                     [--dask ADDRESS] [--json docs/map_agreement.json]
-                                     [--markdown docs/map_agreement.md] [--figures docs/]
+                                     [--dask ADDRESS] [--json docs/reports/map_agreement.json]
+                                     [--markdown docs/reports/map_agreement.md] [--figures docs/]
 
 For every bowl, both pujas of the paper (soft, rigid) and both sides, an n x n map
 (forces 0.5-16 N, speeds 0.05-1 m/s, log-spaced) is made with the time domain.
@@ -218,13 +218,20 @@ def draw_thresholds(maps, path):
     plt.close(fig)
 
 
-def write_markdown(path, table, rates, case):
+def _shown(path, name):
+    """``path`` as a report names it: from the repository's root (``docs/reports/NAME`` when not given)."""
+    if path is None:
+        return f"docs/reports/{name}"
+    return os.path.relpath(os.path.abspath(path), os.path.abspath(ROOT))
+
+
+def write_markdown(path, table, rates, case, figures=None, json_path=None):
     judged = sum(e["judged"] for e in table)
     agree = sum(e["sings_agree"] for e in table)
     mode_judged = sum(e["mode_judged"] for e in table)
     mode_agree = sum(e["agrees"] for e in table)
     lines = ["# Linear check against time domain: the measured agreement", "",
-             "Made by `python tools/map_agreement.py` (numbers in `docs/map_agreement.json`).", "",
+             f"Made by `python tools/map_agreement.py` (numbers in `{_shown(json_path, 'map_agreement.json')}`).", "",
              f"**Sings or not, away from the margin (|growth| > {MARGIN} 1/s): {agree} of {judged} points agree "
              f"({100 * agree / max(judged, 1):.1f} %).** "
              f"**Mode, where both sing: {mode_agree} of {mode_judged} "
@@ -248,8 +255,9 @@ def write_markdown(path, table, rates, case):
                      f"{r['same_order']}/{r['vibrating']} | {r['level_db_max_diff']:.3f} | "
                      f"{r['speak_s_max_diff']:.2f} |")
     if case:
+        figure = os.path.join(figures or os.path.join(ROOT, "docs"), "map-disagreement.png")
         lines += ["", "## One disagreement in detail", "", f"`{json.dumps(case)}`", "",
-                  "![the case](map-disagreement.png)"]
+                  f"![the case]({os.path.relpath(figure, os.path.dirname(os.path.abspath(path)))})"]
     with open(path, "w") as fh:
         fh.write("\n".join(lines) + "\n")
 
@@ -261,8 +269,8 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=6.0)
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--dask", default=None)
-    ap.add_argument("--json", default=os.path.join(ROOT, "docs", "map_agreement.json"))
-    ap.add_argument("--markdown", default=os.path.join(ROOT, "docs", "map_agreement.md"))
+    ap.add_argument("--json", default=os.path.join(ROOT, "docs", "reports", "map_agreement.json"))
+    ap.add_argument("--markdown", default=os.path.join(ROOT, "docs", "reports", "map_agreement.md"))
     ap.add_argument("--figures", default=os.path.join(ROOT, "docs"))
     args = ap.parse_args(argv)
     forces, speeds, maps, table = study(args.bowls.split(","), args.n, args.seconds, args.workers, args.dask)
@@ -289,7 +297,7 @@ def main(argv=None):
     with open(args.json, "w") as fh:
         json.dump({"margin_per_s": MARGIN, "forces_n": forces.tolist(), "speeds_m_per_s": speeds.tolist(),
                    "seconds": args.seconds, "table": table, "rates": rates, "case": case}, fh, indent=1)
-    write_markdown(args.markdown, table, rates, case)
+    write_markdown(args.markdown, table, rates, case, args.figures, args.json)
     print(f"wrote {args.json} and {args.markdown}")
 
 

@@ -1,6 +1,6 @@
 """The panel left open: memory and xruns of ``play``'s parts with a browser on the panel for minutes.
 
-Usage: python tools/panel_soak.py [--minutes 10] [--out docs/panel_soak.md] [--screenshot docs/panel.png]
+Usage: python tools/panel_soak.py [--minutes 10] [--out docs/reports/panel_soak.md] [--screenshot docs/panel.png]
 
 On a private JACK dummy server: the real-time stream with 4 voices (two rubbed, one struck now and then),
 first ``--floor-s`` seconds with no panel (the machine's floor of xruns), then headless Chromium on the
@@ -29,7 +29,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--floor-s", type=float, default=60.0)
-    ap.add_argument("--out", default=str(ROOT / "docs" / "panel_soak.md"))
+    ap.add_argument("--out", default=str(ROOT / "docs" / "reports" / "panel_soak.md"))
     ap.add_argument("--screenshot", default=str(ROOT / "docs" / "panel.png"))
     args = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright

@@ -1,6 +1,6 @@
 """Sensitivity of the sings / does-not-sing verdicts to the parameters the seed does not give.
 
-Usage: python tools/sensitivity.py [--out docs/sensitivity.md]
+Usage: python tools/sensitivity.py [--out docs/reports/sensitivity.md]
 
 The modal masses and the contact damping C_c are not in the seed paper. This
 tool tabulates the growth rate of steady sliding (largest real part of the
@@ -45,7 +45,7 @@ def table(bowl, puja_name, side):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=os.path.join("docs", "sensitivity.md"))
+    parser.add_argument("--out", default=os.path.join("docs", "reports", "sensitivity.md"))
     args = parser.parse_args(argv)
     bowl = sb.load_bowl("inacio-bowl2")
     ring_ratio = ring_mass_fraction(2)[0] / hemispherical_mass_fraction(2)[0]

@@ -71,7 +71,9 @@ def add_parser(sub) -> None:
                         "default none, the dry bowl)")
     r.add_argument("--mic", choices=["ortf", "nos", "xy", "ab"], default=None,
                    help="the stereo microphone pair (default ortf: 17 cm apart, 1.2 m from the bowl, 0.5 m above "
-                        "its rim, at 15 deg: every partial survives the mono sum)")
+                        "its rim, at 15 deg: every partial survives the mono sum; nos 30 cm, ab 40 cm spaced omnis; "
+                        "xy is coincident: both capsules hear the bowl from one direction, so its two channels are "
+                        "the same, a mono recording)")
     r.add_argument("--mic-distance", type=_ranged("--mic-distance (m)", 0.05, 100.0), default=None, metavar="M",
                    help="horizontal distance of the pair from the bowl's axis, m (default 1.2)")
     r.add_argument("--mic-height", type=_ranged("--mic-height (m)", -5.0, 50.0), default=None, metavar="M",
