@@ -297,14 +297,13 @@ def _apply_command(code, v, value, a):
         ctrl[v, K_PRESSED] = 0.0
         if ctrl[v, K_ON_RIM] != 0.0 and ctrl[v, K_PHASE] == PHASE_PLAY:
             ctrl[v, K_PHASE] = PHASE_LIFTING
+            samples = glob[G_LIFT_SAMPLES]
             if value > 0.0:  # a lift of its own length (a note-off's release velocity)
                 # the sample rate is the default lift's samples over its length (an integer at every rate)
                 samples = max(1.0, float(round(value * glob[G_LIFT_SAMPLES] / LIFT_S)))
-                ctrl[v, K_PHASE_LEFT] = samples
-                ctrl[v, K_LIFT_A] = 1.0 - math.exp(-1.0 / samples)
-            else:
-                ctrl[v, K_PHASE_LEFT] = glob[G_LIFT_SAMPLES]
-                ctrl[v, K_LIFT_A] = 0.0
+            ctrl[v, K_PHASE_LEFT] = samples
+            # the force ramps to 0 over the lift: none is left to cut when the puja leaves
+            ctrl[v, K_LIFT_A] = ctrl[v, K_FORCE] / samples
     elif code == CMD_SIDE:
         new_side = 1.0 if value >= 0.0 else -1.0
         ctrl[v, K_SIDE_T] = new_side
@@ -313,7 +312,7 @@ def _apply_command(code, v, value, a):
                 if ctrl[v, K_PHASE] == PHASE_PLAY:
                     ctrl[v, K_PHASE] = PHASE_LIFTING
                     ctrl[v, K_PHASE_LEFT] = glob[G_LIFT_SAMPLES]
-                    ctrl[v, K_LIFT_A] = 0.0
+                    ctrl[v, K_LIFT_A] = ctrl[v, K_FORCE] / glob[G_LIFT_SAMPLES]
             else:
                 a.params[v, P_SIDE] = new_side
                 _hold_off_rim(states[v], n, new_side, glob[G_GAP_M])
@@ -403,9 +402,9 @@ def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
     a_f = glob[G_A_FORCE]
     a_ease = glob[G_A_EASE]
     ease = ctrl[v, K_EASE_LEFT]
-    if ctrl[v, K_PHASE] == PHASE_LIFTING:
-        # a lift eases the force off with the lift's time constant
-        a_f = ctrl[v, K_LIFT_A] if ctrl[v, K_LIFT_A] > 0.0 else a_ease
+    lifting = ctrl[v, K_PHASE] == PHASE_LIFTING
+    # a lift ramps the force down by K_LIFT_A a sample, to 0 at the lift's end
+    drop = ctrl[v, K_LIFT_A]
     a_s = glob[G_A_SPEED]
     a_g = glob[G_A_GAIN]
     playing = ctrl[v, K_PHASE] == PHASE_PLAY and ctrl[v, K_ON_RIM] != 0.0 and ctrl[v, K_PRESSED] != 0.0
@@ -418,7 +417,10 @@ def _controls(v, start, stop, ctrl, glob, fbuf, sbuf, gbuf):
     g = ctrl[v, K_VGAIN]
     g_t = ctrl[v, K_VGAIN_T]
     for j in range(start, stop):
-        if ease > 0.0:
+        if lifting:
+            f = max(0.0, f - drop)
+            ease = max(0.0, ease - 1.0)
+        elif ease > 0.0:
             f += a_ease * (f_target - f)
             ease -= 1.0
         else:

@@ -40,7 +40,7 @@ RING_SIZE = 4096  # commands; a producer that finds it full drops and counts
     K_ANGLE,  # contact angle the voice returns to after a load or reset, rad
     K_EASE_LEFT,  # samples left of the slow ease-on of the force after a press on a ringing bowl
     K_BEND,  # the ratio the voice's modal frequencies are bent by from its preset's (1: none)
-    K_LIFT_A,  # one-pole coefficient of the force's ease-off in this lift (0: the instrument's, G_A_EASE)
+    K_LIFT_A,  # N a sample: the force ramps down by this much through the lift, to 0 at its end
     K_ENERGY,  # the voice's modal energy at the end of the last block, J (for a panel's meters)
 ) = range(18)
 N_CTRL = 18
