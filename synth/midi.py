@@ -250,13 +250,9 @@ class MidiBank:
         # the (fractional) note each key asks for, at the map's A4 (NaN: the key is not mapped)
         self.key_notes = np.arange(128, dtype=np.float64)
         if self.map.tuning_scl or self.map.keyboard_map:
-            from .tuning import TuningError, key_frequencies, load_kbm, load_scl
+            from .tuning import load_tuning
 
-            if not self.map.tuning_scl:
-                raise TuningError(f"keyboard_map {self.map.keyboard_map}: needs a scale (tuning_scl, --tuning)")
-            hz = key_frequencies(load_scl(self.map.tuning_scl),
-                                 load_kbm(self.map.keyboard_map) if self.map.keyboard_map else None,
-                                 self.map.tuning_a4_hz)
+            hz = load_tuning(self.map.tuning_scl, self.map.keyboard_map, self.map.tuning_a4_hz)
             with np.errstate(invalid="ignore"):
                 self.key_notes = 69 + 12 * np.log2(hz / self.map.tuning_a4_hz)
         self.presets = []  # (bowl name, puja, semitones) of each preset some note plays

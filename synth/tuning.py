@@ -122,6 +122,14 @@ def equal_tempered(a4_hz: float = 440.0) -> np.ndarray:
     return a4_hz * 2.0 ** ((np.arange(128) - 69) / 12.0)
 
 
+def load_tuning(scl_path, kbm_path=None, a4_hz: float = 440.0) -> np.ndarray:
+    """Frequency (Hz) of every MIDI key in the scale file ``scl_path`` with the keyboard map file
+    ``kbm_path`` (None: degree 0 on key 60); :class:`TuningError` names the file that is wrong."""
+    if not scl_path:
+        raise TuningError(f"keyboard_map {kbm_path}: needs a scale (tuning_scl, --tuning)")
+    return key_frequencies(load_scl(scl_path), load_kbm(kbm_path) if kbm_path else None, a4_hz)
+
+
 def key_frequencies(scl=None, kbm=None, a4_hz: float = 440.0) -> np.ndarray:
     """Hz of every MIDI key 0..127 (NaN: not mapped) for a scale (``load_scl``) and keyboard mapping
     (``load_kbm``; default: degree 0 on key 60 at its equal-tempered pitch, every key mapped)."""

@@ -9,6 +9,7 @@ import os
 import re
 from pathlib import Path
 
+import mido
 import numpy as np
 import pytest
 import soundfile as sf
@@ -41,6 +42,13 @@ def with_env(name, value, run):
     return call
 
 
+def _midi(path, messages):
+    """A one-track MIDI file of ``messages`` (delta times in ticks, 480 a beat at 120 bpm)."""
+    song = mido.MidiFile(ticks_per_beat=480)
+    song.tracks.append(mido.MidiTrack(messages))
+    song.save(path)
+
+
 def cases(tmp):
     """(what was tried, how it is run: a callable returning the exit status)"""
     (tmp / "binary.toml").write_bytes(bytes(range(256)) * 4)
@@ -57,6 +65,11 @@ def cases(tmp):
     high = re.sub(rb"frequency_b_hz = \[.*\]", b"frequency_b_hz = [5002, 9002, 13002, 17002, 21002, 25002, 29002]",
                   high)
     (tmp / "high.toml").write_bytes(high)  # the modes 16 times higher: (2,0) at 5 kHz
+    _midi(tmp / "controllers.mid", [mido.Message("control_change", control=1, value=64, time=0)])
+    _midi(tmp / "low.mid", [mido.Message("note_on", note=n, velocity=90, time=240) for n in (0, 1, 2)])
+    _midi(tmp / "ten-hours.mid", [mido.Message("note_on", note=69, velocity=90, time=0),
+                                  mido.Message("note_off", note=69, velocity=64, time=480 * 2 * 36000)])
+    (tmp / "notes.txt").write_text("do re mi\n")
     out = str(tmp / "out.wav")
     fit = fit_tool()
     new = ["presets", "new", "--from", "inacio-bowl2", "--diameter", "0.2"]
@@ -116,6 +129,22 @@ def cases(tmp):
         ("presets new --name ''", lambda: main(new + ["--name", "", "-o", str(tmp / "n2")])),
         ("play --device 99", lambda: main(["play", "--device", "99", "--seconds", "0.5"])),
         ("--listener with --mic", lambda: main(["render", out, "--listener", "0", "--mic", "xy"])),
+        ("a MIDI file with no notes (controllers only)",
+         lambda: main(["render", out, "--midi", str(tmp / "controllers.mid")])),
+        ("a MIDI file whose notes are all outside the bank",
+         lambda: main(["render", out, "--midi", str(tmp / "low.mid")])),
+        ("a MIDI file whose last event is at 10 hours", lambda: main(["render", out, "--midi",
+                                                                      str(tmp / "ten-hours.mid")])),
+        ("its first 0.5 s (accepted)", lambda: main(["render", out, "--midi", str(tmp / "ten-hours.mid"),
+                                                     "--seconds", "0.5", "--tail", "0"])),
+        ("a file name that is not UTF-8 (accepted)",
+         lambda: main(["render", os.fsdecode(bytes(tmp) + b"/\xff.wav"), "--seconds", "0.05", "--tail", "0"])),
+        ("play --midi-map with a text file and no MIDI input",
+         lambda: main(["play", "--midi-map", str(tmp / "notes.txt"), "--seconds", "0.5"])),
+        ("play --midi-map with a missing file", lambda: main(["play", "--midi-map", "/nonexistent.toml",
+                                                              "--seconds", "0.5"])),
+        ("play --tuning with a text file", lambda: main(["play", "--tuning", str(tmp / "notes.txt"),
+                                                         "--seconds", "0.5"])),
         ("fit_bowl on a silent recording",
          lambda: fit.main([str(tmp / "silent.wav"), "--diameter", "0.18", "--mass", "0.9", "-o", str(tmp / "b")])),
         ("fit_bowl with -o into a missing folder",

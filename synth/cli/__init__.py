@@ -67,6 +67,11 @@ def _cached(dispatcher) -> bool:
 
 
 def main(argv=None) -> int:
+    for stream in (sys.stdout, sys.stderr):  # a file name that is not UTF-8 is printed escaped, never a crash
+        try:
+            stream.reconfigure(errors="backslashreplace")
+        except (AttributeError, ValueError):  # a captured or replaced stream
+            pass
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

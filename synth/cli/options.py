@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from singingbowl.params import BY_ID
-from singingbowl.synth.offline.render import RenderError
+from singingbowl.synth.offline.render import MAX_SECONDS, RenderError  # noqa: F401  (MAX_SECONDS: for the commands)
 
 
 MAX_DIAGNOSTICS_S = 600.0  # --diagnostics keeps every row in memory (18 rows x 8 bytes x rate per second)
@@ -92,11 +92,16 @@ def _midi_map(args):
 
     from singingbowl.synth.midi import load_midi_map
 
+    from singingbowl.synth.tuning import load_tuning
+
     mapping = load_midi_map(args.midi_map)
     changes = {k: v for k, v in (("tuning_scl", args.tuning), ("keyboard_map", args.keyboard_map),
                                  ("tuning_a4_hz", args.a4), ("keys", args.keys), ("mpe", args.mpe))
                if v is not None}
-    return replace(mapping, **changes).validate() if changes else mapping
+    mapping = replace(mapping, **changes).validate() if changes else mapping
+    if mapping.tuning_scl or mapping.keyboard_map:  # the files read now: a bad one is said before anything starts
+        load_tuning(mapping.tuning_scl, mapping.keyboard_map, mapping.tuning_a4_hz)
+    return mapping
 
 
 def _tail(text):

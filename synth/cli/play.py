@@ -83,6 +83,20 @@ def run(args, parser) -> int:
             latency = float(latency)
         except ValueError:
             parser.error(f"--latency must be low, high or a number of seconds, got {args.latency!r}")
+    # the MIDI map and its tuning files are read before anything starts, a MIDI input or not
+    from singingbowl.synth.midi import MidiMapError
+    from singingbowl.synth.tuning import TuningError
+
+    try:
+        mapping = _midi_map(args)
+    except (MidiMapError, TuningError) as exc:
+        return _error(str(exc))
+    map_options = [o for o, v in (("--midi-map", args.midi_map), ("--tuning", args.tuning),
+                                  ("--keyboard-map", args.keyboard_map), ("--a4", args.a4), ("--keys", args.keys),
+                                  ("--mpe", args.mpe)) if v is not None]
+    if map_options and not (args.midi_port or args.midi_virtual):
+        print(f"singingbowl: warning: {', '.join(map_options)} act on MIDI input: give --midi-port or "
+              "--midi-virtual to play from MIDI", file=sys.stderr)
     try:
         proc = Processor(voices=args.voices, bowl=args.bowl, puja=args.puja)
         proc.prepare(float(args.sample_rate), max(args.blocksize, 1024), live=True)
@@ -107,7 +121,7 @@ def run(args, parser) -> int:
         if args.midi_port or args.midi_virtual:
             from singingbowl.synth.live.midiin import MidiInput
 
-            mapping = session.mapping if session and session.mapping else _midi_map(args)
+            mapping = session.mapping if session and session.mapping else mapping
             midi = MidiInput(proc, mapping, port=args.midi_port, virtual=args.midi_virtual, api=args.midi_api).start()
             print(f"MIDI in: {midi.port_name}")
         stream.start()

@@ -8,6 +8,7 @@ import sys
 from .options import (
     DEFAULTS,
     MAX_DIAGNOSTICS_S,
+    MAX_SECONDS,
     RENDER_BLOCK,
     ProgressBar,
     RenderError,
@@ -41,7 +42,7 @@ def add_parser(sub) -> None:
     r.add_argument("--speed", type=_param("--speed", "speed"), default=None,
                    help="puja speed along the rim, m/s, signed (default: the bowl's playing speed, its [play] "
                         "table: 0.4 m/s for inacio-bowl2; 0 with --strike alone)")
-    r.add_argument("--seconds", type=_ranged("--seconds", 0.0, 3600.0, lo_open=True),
+    r.add_argument("--seconds", type=_ranged("--seconds", 0.0, MAX_SECONDS, lo_open=True),
                    default=None, help="how long the bowl is played, s (default 12; with --midi: the file's length); "
                                       "then the stick lifts and the bowl rings out (--tail)")
     r.add_argument("--tail", type=_tail, default=None, metavar="auto|S",

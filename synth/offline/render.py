@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+#: the longest render, s: --seconds, a score's duration_s, a MIDI file played whole
+MAX_SECONDS = 3600.0
 FORMATS = {"float": "FLOAT", "pcm24": "PCM_24", "pcm16": "PCM_16"}
 _SUBTYPE_TEXT = {"FLOAT": "32-bit float", "PCM_24": "24-bit integer", "PCM_16": "16-bit integer"}
 
@@ -131,7 +133,7 @@ def write_stream(path, blocks, sample_rate, channels, *, fmt=None, gain_db=0.0, 
         if normalize:
             peak, written, _ = _write_blocks(sf, raw, blocks, rate, channels, "FLOAT", "WAV", 1.0)
             gain = 10 ** (-1 / 20) / peak if peak > 0 else 1.0
-            with sf.SoundFile(str(raw)) as src:
+            with sf.SoundFile(os.fsencode(raw)) as src:
                 scaled = (block.T for block in src.blocks(blocksize=48000, always_2d=True))
                 peak, _, clipped = _write_blocks(sf, tmp, scaled, rate, channels, subtype, container, gain)
         else:
@@ -191,7 +193,9 @@ def _write_blocks(sf, path, blocks, rate, channels, subtype, container, gain):
                 failure.append(exc)
 
     written = 0
-    with sf.SoundFile(str(path), "w", rate, channels, subtype=subtype, format=container) as out:
+    # the name as bytes: a file name that is not UTF-8 (Python holds it with surrogate escapes) is still a
+    # file name, which soundfile's own encoding of a str refuses
+    with sf.SoundFile(os.fsencode(path), "w", rate, channels, subtype=subtype, format=container) as out:
         _no_peak_chunk(sf, out)
         thread = threading.Thread(target=writer, args=(out,), name="singingbowl-writer", daemon=True)
         thread.start()

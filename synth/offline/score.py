@@ -49,12 +49,13 @@ from singingbowl.tomlfile import Table, read_toml
 
 from ..control import ControlError, parse
 from ..events import Event
+from .render import MAX_SECONDS
 
 RAMP_STEP_SAMPLES = 32
 SCORE_KEYS = {"duration_s", "voices", "bowl", "puja", "sample_rate"}
 EVENT_KEYS = {"time_s", "address", "value", "args", "ramp_s"}
 RAMPABLE = ("force", "speed", "gain")  # the parameters a ramp_s can glide
-MAX_DURATION_S = 3600.0
+MAX_DURATION_S = MAX_SECONDS  # s, the longest render
 MAX_VOICES = 64
 
 
