@@ -145,6 +145,8 @@ def cases(tmp):
                                                               "--seconds", "0.5"])),
         ("play --tuning with a text file", lambda: main(["play", "--tuning", str(tmp / "notes.txt"),
                                                          "--seconds", "0.5"])),
+        ("plugin build -o into a folder that cannot be made (said before any compiling)",
+         lambda: main(["plugin", "build", "-o", str(tmp / "existing.toml" / "plugins")])),
         ("fit_bowl on a silent recording",
          lambda: fit.main([str(tmp / "silent.wav"), "--diameter", "0.18", "--mass", "0.9", "-o", str(tmp / "b")])),
         ("fit_bowl with -o into a missing folder",

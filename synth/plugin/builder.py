@@ -321,6 +321,18 @@ def _bank_map(bank_dir):
     return MidiMap(bank=tuple(name for _, name in sorted(names)))
 
 
+def writable_folder(folder: Path, option: str) -> Path:
+    """``folder``, made if missing; :class:`PluginBuildError` naming ``option`` when it cannot be made or
+    written (checked before anything is compiled)."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PluginBuildError(f"{option} {folder}: cannot make the folder: {exc.strerror}") from None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise PluginBuildError(f"{option} {folder}: the folder is not writable")
+    return folder
+
+
 def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, log=print) -> dict:
     """Build ``singingbowl.lv2/``, ``singingbowl.vst3/`` and ``singingbowl.clap`` into ``out_dir``.
 
@@ -329,16 +341,17 @@ def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, log=prin
     import tempfile
 
     check_tools()
-    out_dir = Path(out_dir).resolve()
-    out_dir.mkdir(parents=True, exist_ok=True)
-    # the build's files beside the plugins would be scanned by hosts (LV2_PATH): a folder of its own
+    out_dir = writable_folder(Path(out_dir).resolve(), "-o")
+    if install:  # where the plugins are copied: checked before the minutes of the build
+        for kind in ("lv2", "vst3", "clap"):
+            writable_folder(Path.home() / f".{kind}", "--install")
+    # the build's files beside the plugins would be scanned by hosts (LV2_PATH): a folder of its own, removed
+    # whether the build succeeds or not (a failure's reason is in the error)
     work = Path(tempfile.mkdtemp(prefix="singingbowl-plugin-"))
     try:
         built = _build_in(work, out_dir, voices, bank_dir, log)
-    except BaseException:
-        log(f"(the build's files are kept in {work})")
-        raise
-    shutil.rmtree(work, ignore_errors=True)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
     if install:
         home = Path.home()
         for kind, path in built.items():
