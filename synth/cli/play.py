@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -74,7 +75,7 @@ def run(args, parser) -> int:
     from singingbowl import PresetError
     from singingbowl.synth import commands as C
     from singingbowl.synth.processor import Processor
-    from singingbowl.synth.live.stream import AudioUnavailable, RealtimeStream
+    from singingbowl.synth.live.stream import STOP_TIMEOUT_S, AudioUnavailable, RealtimeStream
 
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     latency = args.latency
@@ -156,9 +157,20 @@ def run(args, parser) -> int:
         signal.signal(sig, lambda *a: stopping.append(1))
     t0 = time.monotonic()
     clipped_seen = 0
+    lost = False
+    status_every = 0.25 if args.quiet else 1.0
+    next_status = t0 + min(status_every, args.seconds or status_every)
     try:
         while not stopping and (args.seconds is None or time.monotonic() - t0 < args.seconds):
-            time.sleep(min(0.25, args.seconds or 0.25) if args.quiet else min(1.0, args.seconds or 1.0))
+            time.sleep(0.05)  # the server's loss is seen within a tenth of a second of its bound
+            if stream.lost():
+                lost = True
+                print(f"singingbowl: lost the audio server: no audio block for {stream.silent_for():.1f} s (JACK "
+                      "quit or restarted?); stopping", file=sys.stderr, flush=True)
+                break
+            if time.monotonic() < next_status:
+                continue
+            next_status += status_every
             clipped = int(pool.stats[C.S_CLIPPED])
             if clipped > clipped_seen:  # said as it happens, also with --quiet
                 print(f"singingbowl: clipping: {clipped - clipped_seen} samples limited to full scale; lower the "
@@ -172,10 +184,22 @@ def run(args, parser) -> int:
                     extra += f"  {panel.summary()}"
                 print(f"t={time.monotonic() - t0:6.1f} s  xruns {stream.xruns}  cpu {100 * stream.cpu_load():5.1f} %"
                       f"  resets {int(pool.stats[C.S_RESETS])}  clipped {clipped}{extra}", flush=True)
-        if args.seconds is not None and not stopping:
+        if args.seconds is not None and not stopping and not lost:
             _ring_out(proc, args.tail)
+        # the summary first: what follows talks to a server that may be going away
+        summary = [f"xruns {stream.xruns}", f"voices reset {int(pool.stats[C.S_RESETS])}",
+                   f"clipped samples {int(pool.stats[C.S_CLIPPED])}"]
+        if osc:
+            summary.append(osc.summary())
+        if midi:
+            summary.append(midi.summary())
+        if panel:
+            summary.append(panel.summary())
+        print(f"stopped after {time.monotonic() - t0:.1f} s: {', '.join(summary)}", flush=True)
     finally:
-        stream.stop()
+        # a lost server: the stream is dropped, not closed (closing a JACK client of a dead server fails
+        # PortAudio's assertion), and the process leaves without PortAudio's clean-up, which would do the same
+        stream.stop(abort=lost, close=not lost)
         if osc:
             osc.stop()
         if midi:
@@ -184,16 +208,15 @@ def run(args, parser) -> int:
             panel.stop()
         if session:
             session.client.stop()
-    summary = [f"xruns {stream.xruns}", f"voices reset {int(pool.stats[C.S_RESETS])}",
-               f"clipped samples {int(pool.stats[C.S_CLIPPED])}"]
-    if osc:
-        summary.append(osc.summary())
-    if midi:
-        summary.append(midi.summary())
-    if panel:
-        summary.append(panel.summary())
-    print(f"stopped after {time.monotonic() - t0:.1f} s: {', '.join(summary)}")
-    return 0
+    status = 1 if lost else 0
+    if stream.stop_hung:
+        print(f"singingbowl: PortAudio did not stop within {STOP_TIMEOUT_S:g} s; exiting without closing it",
+              file=sys.stderr, flush=True)
+    if lost or stream.stop_hung:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status or 1)
+    return status
 
 
 class _SessionFailed(Exception):

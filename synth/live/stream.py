@@ -15,15 +15,21 @@ from __future__ import annotations
 
 import logging
 import os
+import threading
 import time
 
 from ..callback import compiled_callback
 from .quiet import quiet_stderr
-from ..commands import S_CALLBACK_TID, S_XRUNS
+from ..commands import S_BLOCKS, S_CALLBACK_TID, S_XRUNS
 # the table of the arrays' addresses that the callback reads (address_table and check_unpacked re-exported)
 from ..table import N_ARRAYS, SLOTS, TABLE_LEN, address_table, check_unpacked  # noqa: F401
 
 log = logging.getLogger("singingbowl.stream")
+#: the longest a stop waits for PortAudio, s: with its server gone, Pa_StopStream waits for buffers that never
+#: play (it hung for good when JACK quit under play)
+STOP_TIMEOUT_S = 2.0
+#: no block rendered for this long (and at least 20 periods): the stream's server is gone, s
+LOST_AFTER_S = 1.0
 
 PA_FLOAT32 = 0x1
 PA_CLIP_OFF = 0x1
@@ -100,6 +106,9 @@ class RealtimeStream:
         self._stream = None
         self.realtime_priority = realtime_priority
         self.priority = "normal"
+        self.stop_hung = False  # a stop that PortAudio did not finish within STOP_TIMEOUT_S
+        self._blocks_seen, self._blocks_at = -1, time.monotonic()
+        self.lost_after_s = max(LOST_AFTER_S, 20.0 * self.blocksize / pool.sample_rate)
 
     def _find_device(self, device):
         sd = self.sd
@@ -141,8 +150,23 @@ class RealtimeStream:
             lib.Pa_CloseStream(self._stream)
             self._stream = None
             raise AudioUnavailable(f"cannot start the output stream: {ffi.string(lib.Pa_GetErrorText(err)).decode()}")
+        self._blocks_seen, self._blocks_at = int(self.pool.stats[S_BLOCKS]), time.monotonic()
         self._raise_priority()
         return self
+
+    def silent_for(self) -> float:
+        """Seconds since the callback last rendered a block, as seen by the calls of this method (call it
+        a few times a second): 0 while blocks come."""
+        now = time.monotonic()
+        blocks = int(self.pool.stats[S_BLOCKS])
+        if blocks != self._blocks_seen:
+            self._blocks_seen, self._blocks_at = blocks, now
+        return now - self._blocks_at
+
+    def lost(self) -> bool:
+        """Whether the stream's server has gone away: no block for :attr:`lost_after_s` (JACK quit or
+        restarted; a running stream renders a block every period)."""
+        return self._stream is not None and self.silent_for() > self.lost_after_s
 
     def _raise_priority(self):
         """Give the callback's thread real-time priority where the system allows
@@ -179,11 +203,33 @@ class RealtimeStream:
         info = self.lib.Pa_GetStreamInfo(self._stream)
         return float(info.outputLatency) if info != self.ffi.NULL else float("nan")
 
-    def stop(self):
-        if self._stream is not None:
-            self.lib.Pa_StopStream(self._stream)
-            self.lib.Pa_CloseStream(self._stream)
-            self._stream = None
+    def stop(self, timeout_s: float = STOP_TIMEOUT_S, abort: bool = False, close: bool = True) -> bool:
+        """Stop and close the stream, waiting at most ``timeout_s``; whether PortAudio returned in time.
+
+        The calls run on a thread of their own: with the server gone, ``Pa_StopStream`` can wait for good
+        (it waits for buffers to play) and so can closing a JACK client. ``abort`` (a lost server) drops the
+        buffers instead (``Pa_AbortStream``); ``close=False`` leaves the stream open (a JACK client of a
+        server that is gone cannot be closed: PortAudio's assertion ends the process). When the bound is hit the calls are left on their thread,
+        :attr:`stop_hung` is set, and the caller should exit without PortAudio's own clean-up
+        (``os._exit``), which would wait for them too."""
+        if self._stream is None:
+            return True
+        stream, self._stream = self._stream, None
+        lib = self.lib
+        done = threading.Event()
+
+        def close():
+            (lib.Pa_AbortStream if abort else lib.Pa_StopStream)(stream)
+            if close:
+                lib.Pa_CloseStream(stream)
+            done.set()
+
+        threading.Thread(target=close, name="singingbowl-stop", daemon=True).start()
+        if done.wait(timeout_s):
+            return True
+        self.stop_hung = True
+        log.warning("PortAudio did not stop the stream within %.1f s (its server is gone?)", timeout_s)
+        return False
 
     def __enter__(self):
         return self.start()

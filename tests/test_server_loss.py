@@ -1,0 +1,99 @@
+"""``play`` when its audio server goes away (JACK quit or restarted, as qjackctl and Cadence do when a setting
+changes): it says so at once and exits non-zero with its summary; stopping never hangs.
+
+Each test starts a JACK server of its own (``jackd -n NAME``, dummy driver) and kills it by its PID under a
+running ``play``; no other server is touched.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from singingbowl.synth.live.jack import server_running
+
+pytestmark = pytest.mark.realtime
+
+
+def _jackd(name):
+    if shutil.which("jackd") is None:
+        pytest.skip("jackd is missing: apt-get install jackd2")
+    server = subprocess.Popen(["jackd", "-n", name, "--no-realtime", "-d", "dummy", "-r", "48000", "-p", "256"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              env=dict(os.environ, JACK_NO_AUDIO_RESERVATION="1"))
+    deadline = time.monotonic() + 10
+    while not server_running(name):
+        if server.poll() is not None or time.monotonic() > deadline:
+            server.kill()
+            pytest.skip("jackd could not start here")
+        time.sleep(0.1)
+    return server
+
+
+def _playing(name):
+    """``singingbowl play`` on the server ``name``, once it prints that it plays."""
+    env = dict(os.environ, JACK_DEFAULT_SERVER=name, JACK_NO_START_SERVER="1")
+    play = subprocess.Popen([sys.executable, "-m", "singingbowl", "play", "--voices", "1", "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + 90
+    line = ""
+    while "playing" not in line and time.monotonic() < deadline and play.poll() is None:
+        line = play.stdout.readline()
+    if "playing" not in line:
+        play.kill()
+        pytest.fail(f"play did not start: {play.stderr.read()}")
+    return play
+
+
+def _finish(play, timeout):
+    try:
+        out, err = play.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        play.kill()
+        out, err = play.communicate()
+        pytest.fail(f"play hung: {err}")
+    return play.returncode, out, err
+
+
+def test_play_says_at_once_that_its_server_went_away_and_exits_non_zero():
+    name = f"sb-loss-{os.getpid()}"
+    server = _jackd(name)
+    try:
+        play = _playing(name)
+        time.sleep(0.5)
+        gone = time.monotonic()
+        server.kill()  # as a crash, or a restart by a patchbay
+        server.wait(timeout=10)
+        status, out, err = _finish(play, timeout=15)
+        took = time.monotonic() - gone
+    finally:
+        if server.poll() is None:
+            server.kill()
+    assert status != 0, (status, out, err)
+    assert "lost the audio server" in err and "Traceback" not in err, err
+    assert "stopped after" in out  # its summary
+    assert took < 6.0, took  # said within its bound (1 s) and stopped within the stop's (2 s)
+
+
+def test_stopping_never_hangs_when_the_server_goes_away_during_the_stop():
+    """SIGTERM, and the server stopped right after it (a session closing): play ends within its bounds."""
+    name = f"sb-loss2-{os.getpid()}"
+    server = _jackd(name)
+    try:
+        play = _playing(name)
+        time.sleep(0.5)
+        play.send_signal(signal.SIGTERM)
+        server.send_signal(signal.SIGKILL)
+        server.wait(timeout=10)
+        status, out, err = _finish(play, timeout=15)
+    finally:
+        if server.poll() is None:
+            server.kill()
+    assert "Traceback" not in err, err
+    assert "stopped after" in out, (status, out, err)
