@@ -10,7 +10,8 @@ loaded; an OSC strike sent then is recorded to check that it sounds); then each 
 in a second venv installed with ``SINGINGBOWL_NO_PRECOMPILE=1`` (the kernels compiled on first use, as
 before) for comparison, in the same run (``--skip-baseline`` leaves it out). ``--install-rounds K`` installs
 both ways K - 1 times more, alternating, and reports every pair: one install's time swings by 10-20 s on this
-shared machine, so the difference of one pair says little. Writes a Markdown report.
+shared machine, so the difference of one pair says little. Writes a Markdown report, which
+``tools/performance_doc.py`` reads (docs/performance.md and the README's sentence on the install's cost).
 """
 
 from __future__ import annotations
@@ -143,6 +144,12 @@ def measure(venv: Path, work: Path) -> dict:
     return rows
 
 
+def _flags(args) -> str:
+    """The options this run was given, as they are typed (for the report's first line)."""
+    return ((" --skip-baseline" if args.skip_baseline else "")
+            + (f" --install-rounds {args.install_rounds}" if args.install_rounds != 1 else ""))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=str(ROOT / "docs" / "reports" / "bench_startup.md"))
@@ -170,7 +177,8 @@ def main(argv=None):
                 print(f"round {k + 1}: install {pair[0]:.1f} s compiled, {pair[1]:.1f} s not", flush=True)
                 pairs.append(pair)
     lines = ["# First sound after install", "",
-             "Written by `python tools/bench_startup.py`: a fresh venv, `pip install .[tools]` from the local package "
+             f"Written by `python tools/bench_startup.py{_flags(args)}` on this machine ({os.cpu_count()} CPU cores): "
+             "a fresh venv, `pip install .[tools]` from the local package "
              "cache (matplotlib for the map's picture), no `NUMBA_CACHE_DIR`, each command timed from a cold "
              "process, first and then warm. `play` is timed until it prints `playing:` (the stream running on a "
              "private JACK dummy server, the block loaded); an OSC strike sent then is recorded. Same machine, same "

@@ -1,6 +1,7 @@
 """Choose each factory bowl's playing defaults (puja, force, speed) from a time-domain sweep.
 
-Usage: python tools/choose_playing.py [--bowls a,b,...] [--seconds 30] [--write] [--json docs/reports/playing_sweep.json]
+Usage: python tools/choose_playing.py [--bowls a,b,...] [--seconds 30] [--write]
+                                      [--json docs/reports/playing_sweep.json]
 
 For every bowl, the paper's two pujas (soft, rigid) and a suede-wrapped stick, forces 1-16 N and speeds
 0.1-0.6 m/s: the bowl's playability map in the time domain (singingbowl.maps,
