@@ -61,20 +61,27 @@ def _finish(play, timeout):
     return play.returncode, out, err
 
 
-def test_play_says_at_once_that_its_server_went_away_and_exits_non_zero():
-    name = f"sb-loss-{os.getpid()}"
+def _play_and_lose_the_server(name, before_kill=None):
+    """play on a server of its own, the server killed by its PID (``before_kill(play)`` first);
+    ``(status, stdout, stderr, seconds from the kill to play's exit)``."""
     server = _jackd(name)
     try:
         play = _playing(name)
         time.sleep(0.5)
+        if before_kill:
+            before_kill(play)
         gone = time.monotonic()
         server.kill()  # as a crash, or a restart by a patchbay
         server.wait(timeout=10)
         status, out, err = _finish(play, timeout=15)
-        took = time.monotonic() - gone
+        return status, out, err, time.monotonic() - gone
     finally:
         if server.poll() is None:
             server.kill()
+
+
+def test_play_says_at_once_that_its_server_went_away_and_exits_non_zero():
+    status, out, err, took = _play_and_lose_the_server(f"sb-loss-{os.getpid()}")
     assert status != 0, (status, out, err)
     assert "lost the audio server" in err and "Traceback" not in err, err
     assert "stopped after" in out  # its summary
@@ -83,17 +90,8 @@ def test_play_says_at_once_that_its_server_went_away_and_exits_non_zero():
 
 def test_stopping_never_hangs_when_the_server_goes_away_during_the_stop():
     """SIGTERM, and the server stopped right after it (a session closing): play ends within its bounds."""
-    name = f"sb-loss2-{os.getpid()}"
-    server = _jackd(name)
-    try:
-        play = _playing(name)
-        time.sleep(0.5)
-        play.send_signal(signal.SIGTERM)
-        server.send_signal(signal.SIGKILL)
-        server.wait(timeout=10)
-        status, out, err = _finish(play, timeout=15)
-    finally:
-        if server.poll() is None:
-            server.kill()
+    status, out, err, took = _play_and_lose_the_server(f"sb-loss2-{os.getpid()}",
+                                                       lambda play: play.send_signal(signal.SIGTERM))
     assert "Traceback" not in err, err
     assert "stopped after" in out, (status, out, err)
+    assert took < 6.0, took
