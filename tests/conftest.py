@@ -64,3 +64,24 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "jack_server" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.realtime)
+
+
+def pytest_unconfigure(config):
+    """pedalboard (JUCE) unloads the VST3 module when the interpreter exits, after pytest's summary, and DPF's
+    VST3 wrapper then complains on stderr of JUCE's teardown order ("asked to delete component while ...
+    still active"): a host's noise after the verdict. From here on file descriptor 2 goes to a file
+    (its path in SB_TESTS_EXIT_LOG, default in the temporary folder) so the summary is the last word."""
+    import sys as _sys
+    import tempfile
+
+    if "pedalboard" not in _sys.modules:
+        return
+    path = os.environ.get("SB_TESTS_EXIT_LOG") or os.path.join(tempfile.gettempdir(),
+                                                                 f"singingbowl-tests-exit-{os.getpid()}.log")
+    try:
+        _sys.stderr.flush()
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        os.dup2(fd, 2)
+        os.close(fd)
+    except OSError:
+        pass

@@ -2,7 +2,7 @@
 changes): it says so at once and exits non-zero with its summary; stopping never hangs.
 
 Each test starts a JACK server of its own (``jackd -n NAME``, dummy driver) and kills it by its PID under a
-running ``play``; no other server is touched.
+running ``play`` (SIGTERM: JACK quits); no other server is touched.
 """
 
 from __future__ import annotations
@@ -16,8 +16,6 @@ import time
 
 import pytest
 
-from singingbowl.synth.live.jack import server_running
-
 pytestmark = pytest.mark.realtime
 
 
@@ -27,12 +25,14 @@ def _jackd(name):
     server = subprocess.Popen(["jackd", "-n", name, "--no-realtime", "-d", "dummy", "-r", "48000", "-p", "256"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                               env=dict(os.environ, JACK_NO_AUDIO_RESERVATION="1"))
-    deadline = time.monotonic() + 10
-    while not server_running(name):
-        if server.poll() is not None or time.monotonic() > deadline:
-            server.kill()
-            pytest.skip("jackd could not start here")
-        time.sleep(0.1)
+    # probed from another process (jack_wait): a JACK client of a second server in this process, beside the
+    # session's server that PortAudio holds, crashes libjack
+    waited = subprocess.run(["jack_wait", "-w", "-t", "10", "-s", name], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL) if shutil.which("jack_wait") else None
+    if waited is None or waited.returncode != 0 or server.poll() is not None:
+        server.terminate()
+        server.wait(timeout=10)
+        pytest.skip("jackd could not start here (or jack_wait is missing: apt-get install jackd2)")
     return server
 
 
@@ -71,7 +71,9 @@ def _play_and_lose_the_server(name, before_kill=None):
         if before_kill:
             before_kill(play)
         gone = time.monotonic()
-        server.kill()  # as a crash, or a restart by a patchbay
+        # JACK quits (as a patchbay's restart does); SIGTERM, not SIGKILL: a killed jackd leaves its entry in
+        # JACK's shared-memory registry, and a few of those keep any new server from starting on this machine
+        server.terminate()
         server.wait(timeout=10)
         status, out, err = _finish(play, timeout=15)
         return status, out, err, time.monotonic() - gone
