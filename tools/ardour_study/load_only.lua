@@ -1,0 +1,5 @@
+-- ardour7-lua load_only.lua: load SB_SESSION_DIR/SB_SESSION_NAME and close (count "Ignored automation data" in its output)
+local s = load_session(os.getenv("SB_SESSION_DIR"), os.getenv("SB_SESSION_NAME"))
+assert(s, "load_session failed")
+close_session()
+quit()
