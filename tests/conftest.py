@@ -66,22 +66,26 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.realtime)
 
 
-def pytest_unconfigure(config):
-    """pedalboard (JUCE) unloads the VST3 module when the interpreter exits, after pytest's summary, and DPF's
-    VST3 wrapper then complains on stderr of JUCE's teardown order ("asked to delete component while ...
-    still active"): a host's noise after the verdict. From here on file descriptor 2 goes to a file
-    (its path in SB_TESTS_EXIT_LOG, default in the temporary folder) so the summary is the last word."""
-    import sys as _sys
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionfinish(session, exitstatus):
+    """pedalboard (JUCE) releases the VST3's last objects when Python collects them or exits, after the tests,
+    and DPF's VST3 wrapper then complains on stderr of JUCE's release order ("asked to delete component while
+    ... still active"): a host's noise around pytest's summary. Before the summary (written to stdout) file
+    descriptor 2 goes to a file (its path in SB_TESTS_EXIT_LOG, default in the temporary folder) and what is
+    left of the plugins is collected."""
+    import gc
     import tempfile
 
-    if "pedalboard" not in _sys.modules:
+    if "pedalboard" not in sys.modules:
         return
     path = os.environ.get("SB_TESTS_EXIT_LOG") or os.path.join(tempfile.gettempdir(),
                                                                  f"singingbowl-tests-exit-{os.getpid()}.log")
     try:
-        _sys.stderr.flush()
+        sys.stderr.flush()
         fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         os.dup2(fd, 2)
         os.close(fd)
     except OSError:
-        pass
+        return
+    gc.collect()

@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from singingbowl.params import BY_ID
-from singingbowl.synth.offline.render import MAX_SECONDS, RenderError  # noqa: F401  (MAX_SECONDS: for the commands)
+from singingbowl.synth.offline.render import RenderError
 
 
 MAX_DIAGNOSTICS_S = 600.0  # --diagnostics keeps every row in memory (18 rows x 8 bytes x rate per second)

@@ -6,7 +6,7 @@ import os
 import sys
 import time
 
-from .options import BY_ID, DEFAULTS, _error, count, _midi_map, _param, _ranged, _tail, _tuning_options
+from .options import BY_ID, DEFAULTS, _error, _midi_map, _param, _ranged, _tail, _tuning_options, count
 
 
 def add_parser(sub) -> None:

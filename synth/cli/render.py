@@ -5,10 +5,11 @@ from __future__ import annotations
 import math
 import sys
 
+from singingbowl.synth.offline.render import MAX_SECONDS
+
 from .options import (
     DEFAULTS,
     MAX_DIAGNOSTICS_S,
-    MAX_SECONDS,
     RENDER_BLOCK,
     ProgressBar,
     RenderError,

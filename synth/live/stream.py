@@ -19,10 +19,10 @@ import threading
 import time
 
 from ..callback import compiled_callback
-from .quiet import quiet_stderr
 from ..commands import S_BLOCKS, S_CALLBACK_TID, S_XRUNS
 # the table of the arrays' addresses that the callback reads (address_table and check_unpacked re-exported)
 from ..table import N_ARRAYS, SLOTS, TABLE_LEN, address_table, check_unpacked  # noqa: F401
+from .quiet import quiet_stderr
 
 log = logging.getLogger("singingbowl.stream")
 #: the longest a stop waits for PortAudio, s: with its server gone, Pa_StopStream waits for buffers that never
