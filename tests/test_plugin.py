@@ -238,6 +238,30 @@ def test_two_instances_in_one_process_are_independent(tmp_path, plugins, pedalbo
     assert np.array_equal(first, again)
 
 
+def _binaries(plugins):
+    return [next(plugins["lv2"].glob("*.so")), plugins["clap"],
+            next((plugins["vst3"] / "Contents").glob("*/singingbowl.so"))]
+
+
+def test_the_binaries_carry_no_build_path(plugins):
+    """The temporary build folder (DPF's assertions name their files) is mapped out of the binaries."""
+    for path in _binaries(plugins):
+        data = path.read_bytes()
+        assert b"singingbowl-plugin-" not in data and b"/tmp/" not in data, path
+
+
+def test_the_vst3_patches_of_dpf_apply_to_this_dpf():
+    """Each change the build makes to DPF's VST3 wrapper finds its text (or DPF has it already)."""
+    from singingbowl.synth.plugin.builder import DPF_PATH, DPF_VST3_PATCHES
+
+    source = DPF_PATH / "distrho/src/DistrhoPluginVST3.cpp"
+    if not source.exists():
+        pytest.skip("DPF is missing: apt-get install dpf-source")
+    text = source.read_text()
+    for old, new, why in DPF_VST3_PATCHES:
+        assert old in text or new in text, why
+
+
 def test_lv2_bundle_lists_its_ports_and_parameters_with_units(plugins, tmp_path):
     if shutil.which("lv2info") is None:
         pytest.skip("lv2info is missing: apt-get install lilv-utils")

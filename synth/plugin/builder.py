@@ -286,18 +286,35 @@ def check_tools() -> None:
 #: normalised 0..1) back into a 7-bit value by truncation: with a host that normalises in single
 #: precision (JUCE: pedalboard, and many DAWs) 67 of the 128 values arrive one lower (100 as 99).
 #: The build uses a copy of DPF that rounds instead.
-_VST3_TRUNCATION = "std::min(127, (int)(normalized * 127))"
-_VST3_ROUNDING = "std::min(127, (int)(normalized * 127 + 0.5))"
+#: what the build changes in DPF 1.6's VST3 wrapper (distrho/src/DistrhoPluginVST3.cpp): (text, replacement,
+#: why); each applies where DPF still has the text (a DPF that has fixed it is left as it is)
+DPF_VST3_PATCHES = (
+    ("std::min(127, (int)(normalized * 127))", "std::min(127, (int)(normalized * 127 + 0.5))",
+     "controller values rounded, not truncated: a host that normalises in single precision (JUCE) sent 67 of "
+     "the 128 values one lower"),
+    ("info->flags = V3_PARAM_CAN_AUTOMATE | V3_PARAM_IS_HIDDEN;\n            info->step_count = 127;",
+     "info->flags = V3_PARAM_IS_HIDDEN;\n            info->step_count = 127;",
+     "the 2080 hidden MIDI-controller parameters are not automatable: Ardour 7.3 marks every control past 512 "
+     "automatable ones NotAutomatable, which were the instrument's own parameters (tools/ardour_study)"),
+    ("        if (active)\n            fPlugin.activate();\n        else\n            fPlugin.deactivateIfNeeded();",
+     "        if (active)\n        {\n            if (! fPlugin.isActive())\n                fPlugin.activate();\n"
+     "        }\n        else\n            fPlugin.deactivateIfNeeded();",
+     "setActive(true) on an active plugin is a no-op: JUCE (pedalboard) calls it again after setupProcessing, "
+     "which DPF had reactivated itself, and DPF's assertion '! fIsActive' fired"),
+)
 
 
 def _patched_dpf(dest) -> Path:
-    """A copy of DPF with the VST3 controller rounding fixed (or DPF itself where already fixed)."""
+    """A copy of DPF with :data:`DPF_VST3_PATCHES` applied (or DPF itself where none applies)."""
     source = DPF_PATH / "distrho/src/DistrhoPluginVST3.cpp"
     text = source.read_text()
-    if _VST3_TRUNCATION not in text:
+    patched = text
+    for old, new, _ in DPF_VST3_PATCHES:
+        patched = patched.replace(old, new)
+    if patched == text:
         return DPF_PATH
     shutil.copytree(DPF_PATH, dest, symlinks=True)
-    (dest / "distrho/src/DistrhoPluginVST3.cpp").write_text(text.replace(_VST3_TRUNCATION, _VST3_ROUNDING))
+    (dest / "distrho/src/DistrhoPluginVST3.cpp").write_text(patched)
     return dest
 
 
@@ -375,9 +392,13 @@ def _build_in(work, out_dir, voices, bank_dir, log) -> dict:
     log(f"baking the instrument at {', '.join(f'{r / 1000:g}' for r in RATES)} kHz ({voices} voice{'' if voices == 1 else 's'}) ...")
     write_sources(work, voices, mapping)
     log("building LV2, VST3 and CLAP with DPF ...")
+    # the temporary build folder is not written into the binaries (DPF's assertions name their files)
+    prefix = f"-ffile-prefix-map={work}=singingbowl-build"
+    env = dict(os.environ, CFLAGS=f"{os.environ.get('CFLAGS', '')} {prefix}".strip(),
+               CXXFLAGS=f"{os.environ.get('CXXFLAGS', '')} {prefix}".strip())
     run = subprocess.run(["make", "-C", str(work), f"DPF_PATH={dpf}", f"DPF_TARGET_DIR={out_dir}",
                           f"DPF_BUILD_DIR={work / 'obj'}", "SKIP_STRIPPING=true", "-j2"],
-                         capture_output=True, text=True)
+                         capture_output=True, text=True, env=env)
     if run.returncode != 0:
         tail = "\n".join((run.stdout + run.stderr).strip().splitlines()[-15:])
         raise PluginBuildError(f"the plugin's C++ build failed:\n{tail}")
