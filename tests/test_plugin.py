@@ -21,6 +21,7 @@ import gc
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import mido
@@ -460,3 +461,85 @@ def test_mpe_in_the_vst3_sounds_as_render_midi_and_a_reset_forgets_it(tmp_path, 
     assert db_re_peak(out, ref) < -100.0, f"{db_re_peak(out, ref):.1f} dB"
     plain = [(0, [0x91, 62, 100]), (100, [0x92, 55, 30]), (300, [0x82, 55, 0])]  # channels 2, 3: no zone now
     assert db_re_peak(hosted(vst3, plain, 0.6), rendered(tmp_path, plain, 0.6, name="plain")) < -100.0
+
+
+# -- Ardour 7 headless (Debian's ardour; the session tools in shared/tools/ardour beside the checkout) --------
+ARDOUR_TOOLS = ROOT.parent / "shared" / "tools" / "ardour"
+ARDOUR_SECONDS = 4.0
+#: two clips that differ (ticks at 960 a second): strikes, rubs and their lifts
+ARDOUR_CLIPS = (
+    [(96, [0x90, 60, 110]), (864, [0x80, 60, 0]), (960, [0x90, 64, 40]), (1728, [0x80, 64, 0]),
+     (1920, [0x90, 67, 120]), (2688, [0x80, 67, 0])],
+    [(192, [0x90, 55, 115]), (960, [0x80, 55, 0]), (1248, [0x90, 62, 30]), (2016, [0x80, 62, 0]),
+     (2208, [0x90, 69, 120]), (2976, [0x80, 69, 0])],
+)
+
+
+@pytest.fixture(scope="session")
+def ardour_home(plugins, tmp_path_factory):
+    """A $HOME whose ~/.lv2 and ~/.vst3 hold the built plugins, scanned by Ardour's VST3 scanner."""
+    for tool in ("ardour7-lua", "ardour7-export"):
+        if shutil.which(tool) is None:
+            pytest.skip("Ardour is missing: apt-get install ardour")
+    if not (ARDOUR_TOOLS / "create_session.lua").exists():
+        pytest.skip("needs shared/tools/ardour beside the checkout (create_session.lua, inject_midi.py)")
+    home = tmp_path_factory.mktemp("ardour-home")
+    for kind in ("lv2", "vst3"):
+        (home / f".{kind}").mkdir()
+        (home / f".{kind}" / plugins[kind].name).symlink_to(plugins[kind])
+    subprocess.run(["/usr/lib/ardour7/ardour-vst3-scanner", "-f", str(home / ".vst3" / plugins["vst3"].name)],
+                   env=dict(os.environ, HOME=str(home), LD_LIBRARY_PATH="/usr/lib/ardour7"), capture_output=True,
+                   timeout=180)
+    return home
+
+
+def _vst3_uid(home) -> str:
+    import re
+
+    for cache in (home / ".cache" / "ardour7" / "vst").glob("*.v3i"):
+        found = re.search(r'uid="([0-9A-Fa-f]{32})"', cache.read_text())
+        if found:
+            return found.group(1)
+    pytest.fail("Ardour's VST3 scanner did not list the plugin")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["LV2", "VST3"])
+def test_two_instances_in_ardour_export_the_sum_of_render_midi(kind, ardour_home, tmp_path):
+    """Two MIDI tracks, each with its own instance playing its own clip: every export of the session is the
+    sum of ``render --midi`` of the clips (a second VST3 instance exported exact zeros in 6 of 21 exports
+    while DPF's 2080 MIDI-controller parameters were automatable); the instrument's own parameters are
+    automatable in the session, and loading it warns of no automation data."""
+    import xml.etree.ElementTree as ET
+
+    refs = [rendered(tmp_path, clip, ARDOUR_SECONDS, name=f"clip{i}") for i, clip in enumerate(ARDOUR_CLIPS)]
+    mids = [str(tmp_path / f"clip{i}.mid") for i in range(len(ARDOUR_CLIPS))]
+    expected = refs[0] + refs[1]
+    name = f"two{kind.lower()}"
+    folder = tmp_path / name
+    env = dict(os.environ, HOME=str(ardour_home), SB_SESSION_DIR=str(folder), SB_SESSION_NAME=name,
+               SB_NTRACKS="2", SB_PTYPE=kind,
+               SB_URI="urn:singingbowl:instrument" if kind == "LV2" else _vst3_uid(ardour_home))
+    made = subprocess.run(["ardour7-lua", str(ARDOUR_TOOLS / "create_session.lua")], env=env, capture_output=True,
+                          text=True, timeout=300)
+    assert made.returncode == 0 and (folder / f"{name}.ardour").exists(), made.stdout[-2000:] + made.stderr[-2000:]
+    subprocess.run([sys.executable, str(ARDOUR_TOOLS / "inject_midi.py"), str(folder), name, ",".join(mids),
+                    str(ARDOUR_SECONDS)], check=True, capture_output=True, timeout=60)
+    session = ET.parse(folder / f"{name}.ardour").getroot()
+    from singingbowl.synth.plugin.params import PLUGIN_PARAMETERS
+
+    for _, title, *_ in PLUGIN_PARAMETERS:
+        controls = [c for c in session.iter("Controllable") if c.get("name") == title]
+        assert len(controls) == 2 and not any("NotAutomatable" in c.get("flags", "") for c in controls), title
+    for attempt in range(3):
+        out = tmp_path / f"export{attempt}.wav"
+        done = subprocess.run(["ardour7-export", "-b", "float", "-o", str(out), str(folder), name], env=env,
+                              capture_output=True, text=True, timeout=180)
+        assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+        assert "Ignored automation data" not in done.stdout + done.stderr
+        audio, fs = sf.read(out, dtype="float32", always_2d=True)
+        assert fs == FS
+        got = audio.T
+        n = min(got.shape[1], expected.shape[1]) - int(0.010 * FS)
+        assert n > 3.5 * FS
+        assert db_re_peak(got[:, :n], expected[:, :n]) < -100.0, f"export {attempt}"
