@@ -244,6 +244,16 @@ def _binaries(plugins):
             next((plugins["vst3"] / "Contents").glob("*/singingbowl.so"))]
 
 
+def test_lv2_validate_finds_no_error(plugins):
+    """The LV2 bundle's TTL against the LV2 specifications (lv2_validate, from lv2-dev; it needs sordi)."""
+    if shutil.which("lv2_validate") is None or shutil.which("sordi") is None:
+        pytest.skip("lv2_validate or sordi is missing: apt-get install lv2-dev sordi")
+    ttls = sorted(str(p) for p in plugins["lv2"].glob("*.ttl"))
+    done = subprocess.run(["lv2_validate", *ttls], capture_output=True, text=True, timeout=120)
+    report = done.stdout + done.stderr
+    assert "Found 0 errors" in report, report[-3000:]
+
+
 def test_the_binaries_carry_no_build_path(plugins):
     """The temporary build folder (DPF's assertions name their files) is mapped out of the binaries."""
     for path in _binaries(plugins):

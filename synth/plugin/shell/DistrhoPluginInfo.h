@@ -4,7 +4,8 @@
 
 #include "singingbowl_dsp.h"
 
-#define DISTRHO_PLUGIN_BRAND "singingbowl"
+/* no DISTRHO_PLUGIN_BRAND: DPF writes it into the LV2 TTL as MOD's mod:brand and mod:label, which lv2_validate
+   reports as undefined properties without MOD's ontology (the maker is the plugin's getMaker()) */
 #define DISTRHO_PLUGIN_NAME  "Singing Bowl"
 #define DISTRHO_PLUGIN_URI   "urn:singingbowl:instrument"
 #define DISTRHO_PLUGIN_CLAP_ID "org.singingbowl.instrument"
