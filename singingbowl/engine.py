@@ -9,6 +9,7 @@ restore the state. It does no I/O.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .contracts import check_kernel_arrays
 from .kernel import advance_bowl
@@ -58,6 +59,18 @@ DEFAULT_MAX_ENERGY = 50.0
 LIFT_S = 0.050
 #: a lifted puja is held this far off the rim, m
 GAP_M = 0.002
+
+
+@njit(cache=True, error_model="numpy")
+def set_step(params, h):
+    """The kernel parameters that depend on the sub-step ``h`` (s): ``P_H``, ``P_KAPPA``
+    (K_c/2 + C_c/h, N/m), ``P_INV_H`` (1/s) and ``P_HH2M`` (h^2/(2 m), s^2/kg), from the
+    puja's ``P_KC``, ``P_CC`` and ``P_MASS`` in ``params``. The one place they are computed
+    (:class:`BowlEngine` and the plugin's rows at the host's rate)."""
+    params[P_H] = h
+    params[P_KAPPA] = 0.5 * params[P_KC] + params[P_CC] / h
+    params[P_INV_H] = 1.0 / h
+    params[P_HH2M] = 0.5 * (h * h) / params[P_MASS]
 
 
 def side_sign(side: str) -> float:
@@ -147,14 +160,11 @@ class BowlEngine:
         p[P_EPS] = puja.eps_m_per_s
         p[P_RADIUS] = bowl.radius_m
         p[P_SIDE] = side_sign(side)
-        p[P_H] = self.h
         p[P_CONVECTIVE] = 1.0 if convective else 0.0
         p[P_SCHEME] = SCHEMES[scheme]
         p[P_SUBSTEPS] = self.substeps
         p[P_MAX_ENERGY] = max_energy
-        p[P_KAPPA] = 0.5 * p[P_KC] + p[P_CC] / self.h
-        p[P_INV_H] = 1.0 / self.h
-        p[P_HH2M] = 0.5 * self.h**2 / puja.mass_kg
+        set_step(p, self.h)
         p[P_MU_A] = puja.mu_d + (puja.mu_s - puja.mu_d) * np.exp(-puja.eps_m_per_s / puja.v0_m_per_s)
         self.lis_c, self.lis_s = self.listener.weights(bowl, self.sample_rate)
         self.work = np.zeros((N_WORK_ROWS, n))

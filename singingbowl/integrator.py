@@ -15,7 +15,43 @@ The coefficients follow ``shared/reference/bowl-data.md`` section 5::
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
+
+
+@njit(cache=True, error_model="numpy")
+def exact_step(coef, i, omega, zeta, mass, h):
+    """Write the zero-order-hold step coefficients of one mode into ``coef[0:6, i]``
+    (rows ``a, b, ap, bp, g, gv``, as :func:`step_coefficients`); returns its stiffness
+    ``k = m omega^2`` (N/m).
+
+    The one place they are computed: :func:`step_coefficients` (a bowl's rows),
+    the audio block's pitch bend and the plugin's rows at the host's sample rate all
+    call it, so that they agree to the bit. Units: ``omega`` rad/s, ``mass`` kg, ``h`` s."""
+    k = mass * (omega * omega)
+    root = math.sqrt(1.0 - zeta * zeta)
+    omega_d = omega * root
+    e = math.exp(-zeta * omega * h)
+    s = math.sin(omega_d * h)
+    co = math.cos(omega_d * h)
+    r = zeta / root
+    a = e * (r * s + co)
+    ap = -e * omega * s / root
+    coef[0, i] = a
+    coef[1, i] = e * s / omega_d
+    coef[2, i] = ap
+    coef[3, i] = e * (co - r * s)
+    coef[4, i] = (1.0 - a) / k
+    coef[5, i] = -ap / k
+    return k
+
+
+@njit(cache=True, error_model="numpy")
+def _step_all(omega, zeta, mass, h, out):
+    for i in range(omega.shape[0]):
+        exact_step(out, i, omega[i], zeta[i], mass[i], h)
 
 
 def step_coefficients(omega, zeta, mass, h):
@@ -36,29 +72,18 @@ def step_coefficients(omega, zeta, mass, h):
     -------
     np.ndarray [shape=(6, N)]
         Rows ``a, b, ap, bp, g, gv`` as in the module docstring; units
-        ``1, s, 1/s, 1, m/N, m/(N s)``.
+        ``1, s, 1/s, 1, m/N, m/(N s)`` (computed by :func:`exact_step`).
     """
-    omega = np.asarray(omega, dtype=np.float64)
-    zeta = np.asarray(zeta, dtype=np.float64)
-    mass = np.asarray(mass, dtype=np.float64)
+    omega = np.ascontiguousarray(omega, dtype=np.float64).ravel()
+    zeta = np.ascontiguousarray(zeta, dtype=np.float64).ravel()
+    mass = np.ascontiguousarray(mass, dtype=np.float64).ravel()
     if np.any(omega <= 0) or np.any(zeta < 0) or np.any(zeta >= 1) or np.any(mass <= 0):
         raise ValueError("step_coefficients needs omega > 0, 0 <= zeta < 1, mass > 0")
     if not h > 0:
         raise ValueError(f"step h must be > 0 s, got {h!r}")
-    k = mass * omega**2
-    root = np.sqrt(1.0 - zeta**2)
-    omega_d = omega * root
-    e = np.exp(-zeta * omega * h)
-    s = np.sin(omega_d * h)
-    co = np.cos(omega_d * h)
-    r = zeta / root
-    a = e * (r * s + co)
-    b = e * s / omega_d
-    ap = -e * omega * s / root
-    bp = e * (co - r * s)
-    g = (1.0 - a) / k
-    gv = -ap / k
-    return np.stack([a, b, ap, bp, g, gv])
+    out = np.empty((6, omega.shape[0]))
+    _step_all(omega, zeta, mass, float(h), out)
+    return out
 
 
 def free_response(q0, v0, omega, zeta, t):

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import njit
 
 from .integrator import step_coefficients
 from .layout import C_DAMP, C_MASS, C_STIFF, N_COEF_ROWS
@@ -165,6 +166,22 @@ class Bowl:
         return coef
 
 
+@njit(cache=True, error_model="numpy")
+def audible_limit_hz(fraction_of_nyquist, sample_rate):
+    """The highest mode frequency heard at ``sample_rate`` (Hz): ``fraction_of_nyquist`` of the
+    Nyquist frequency, Hz."""
+    return fraction_of_nyquist * 0.5 * sample_rate
+
+
+@njit(cache=True, error_model="numpy")
+def silence_above(weights, frequency_a_hz, frequency_b_hz, limit_hz):
+    """Set to 0, in place, the radiation weight of every mode pair whose higher frequency is above
+    ``limit_hz`` (Hz). :meth:`Listener.mode_weights` and the plugin (at the host's rate) call it."""
+    for i in range(weights.shape[0]):
+        if max(frequency_a_hz[i], frequency_b_hz[i]) > limit_hz:
+            weights[i] = 0.0
+
+
 @dataclass(frozen=True)
 class Puja:
     """A rigid puja (stick): mass, penalty contact and friction law.
@@ -264,8 +281,9 @@ class Listener:
         w = bowl.radiation_weight.copy()
         if self.mic is not None:
             w = w * self.mic.mode_gains(bowl)
-        fmax = np.maximum(bowl.frequency_a_hz, bowl.frequency_b_hz)
-        w[fmax > self.max_fraction_of_nyquist * 0.5 * sample_rate] = 0.0
+        silence_above(w, np.asarray(bowl.frequency_a_hz, dtype=np.float64),
+                      np.asarray(bowl.frequency_b_hz, dtype=np.float64),
+                      audible_limit_hz(self.max_fraction_of_nyquist, float(sample_rate)))
         return w
 
     def weights(self, bowl: Bowl, sample_rate: float):

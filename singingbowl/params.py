@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from numba import njit
+
 
 @dataclass(frozen=True)
 class ParamInfo:
@@ -131,6 +133,8 @@ PARAMETERS = (
 BY_ID = {p.id: p for p in PARAMETERS}
 
 
-def one_pole_coefficient(time_s: float, sample_rate: float) -> float:
-    """Per-sample coefficient of a one-pole smoother with time constant ``time_s`` (s; 0: none)."""
-    return 1.0 if time_s <= 0 else 1.0 - math.exp(-1.0 / (time_s * sample_rate))
+@njit(cache=True, error_model="numpy")
+def one_pole_coefficient(time_s, sample_rate):
+    """Per-sample coefficient of a one-pole smoother with time constant ``time_s`` (s; 0: none)
+    at ``sample_rate`` (Hz). Compiled: the plugin computes it at the host's rate with this code."""
+    return 1.0 if time_s <= 0.0 else 1.0 - math.exp(-1.0 / (time_s * sample_rate))

@@ -35,10 +35,11 @@ ensure_fresh_cache(_HERE, ("block",), BLOCK_SOURCES, "synth-block")
 import math  # noqa: E402
 
 from singingbowl.engine import LIFT_S  # noqa: E402
+from singingbowl.integrator import exact_step  # noqa: E402
 from singingbowl.kernel import advance_bowl  # noqa: E402
 from singingbowl.lanes import LANES, advance_lanes, gather_lanes, lanes_supported, scatter_lanes  # noqa: E402
 from singingbowl.layout import (  # noqa: E402
-    C_A, C_AP, C_B, C_BP, C_DAMP, C_G, C_GV, C_MASS, C_STIFF, P_H, P_HAND_GAP, P_SIDE, P_SUBSTEPS, STATUS_OK,
+    C_DAMP, C_MASS, C_STIFF, P_H, P_HAND_GAP, P_SIDE, P_SUBSTEPS, STATUS_OK,
     state_layout_jit)
 from singingbowl.numba_flags import FASTMATH  # noqa: E402
 from singingbowl.rim import (  # noqa: E402
@@ -165,7 +166,7 @@ def listener_weights(weights, orders, azimuths, lis_c, lis_s):
 def bend_coefficients(coefs, orders, factor, h):
     """Scale every modal frequency of one voice's rows by ``factor`` (its modal masses and damping
     ratios kept): the stiffness by factor^2, the damping by factor, and the exact-step coefficients
-    for sub-step ``h`` (s) again, as :func:`singingbowl.integrator.step_coefficients` gives them."""
+    for sub-step ``h`` (s) again (:func:`singingbowl.integrator.exact_step`)."""
     for f in range(coefs.shape[0]):
         for i in range(orders.shape[0]):
             m = coefs[f, C_MASS, i]
@@ -175,19 +176,7 @@ def bend_coefficients(coefs, orders, factor, h):
             omega0 = math.sqrt(k / m)
             zeta = coefs[f, C_DAMP, i] / (2.0 * m * omega0)
             omega = omega0 * factor
-            root = math.sqrt(1.0 - zeta * zeta)
-            omega_d = omega * root
-            e = math.exp(-zeta * omega * h)
-            sn = math.sin(omega_d * h)
-            co = math.cos(omega_d * h)
-            r = zeta / root
-            k = m * omega * omega
-            coefs[f, C_A, i] = e * (r * sn + co)
-            coefs[f, C_B, i] = e * sn / omega_d
-            coefs[f, C_AP, i] = -e * omega * sn / root
-            coefs[f, C_BP, i] = e * (co - r * sn)
-            coefs[f, C_G, i] = (1.0 - coefs[f, C_A, i]) / k
-            coefs[f, C_GV, i] = -coefs[f, C_AP, i] / k
+            k = exact_step(coefs[f], i, omega, zeta, m, h)
             coefs[f, C_DAMP, i] = 2.0 * m * omega * zeta
             coefs[f, C_STIFF, i] = k
 

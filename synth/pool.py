@@ -14,6 +14,7 @@ import threading
 import time
 
 import numpy as np
+from numba import njit
 
 from singingbowl import BowlEngine, Listener, load_bowl, load_puja
 from singingbowl.contracts import check_array
@@ -32,6 +33,22 @@ from .sync import claim_slot, publish_command
 FADE_S = 0.020  # a voice fades out over this time before a preset load or a panic reset
 HAND_GAP_M = 0.005  # a bouncing puja is held within this gap of the rim (the player's hand)
 SLOT_WAIT_S = 1.0  # longest a producer waits for a free preset slot
+
+
+_SMOOTHING_S = (BY_ID["force"].smoothing_s, BY_ID["speed"].smoothing_s, BY_ID["gain"].smoothing_s)
+
+
+@njit(cache=True, error_model="numpy")
+def set_rate_controls(glob, fs):
+    """The global controls that depend on the sample rate ``fs`` (Hz): the smoothers' one-pole
+    coefficients (force, speed, gain; the ease-on of a press on a ringing bowl) and the lengths
+    of a lift and of a fade (samples). The pool's and the plugin's (at the host's rate)."""
+    glob[C.G_A_FORCE] = one_pole_coefficient(_SMOOTHING_S[0], fs)
+    glob[C.G_A_SPEED] = one_pole_coefficient(_SMOOTHING_S[1], fs)
+    glob[C.G_A_GAIN] = one_pole_coefficient(_SMOOTHING_S[2], fs)
+    glob[C.G_A_EASE] = one_pole_coefficient(LIFT_S, fs)  # a press on a ringing bowl eases on
+    glob[C.G_LIFT_SAMPLES] = round(LIFT_S * fs)
+    glob[C.G_FADE_SAMPLES] = round(FADE_S * fs)
 
 
 class VoicePool:
@@ -75,15 +92,9 @@ class VoicePool:
         self.lock = threading.Lock()  # producers only; the audio block never takes it
         self.drain_when_full = False  # True where the thread that posts also renders (offline)
         self.presets = [None] * self.n_voices  # (bowl, puja) per voice, as loaded or posted
-        fs = self.sample_rate
         g = a.glob
         g[C.G_GAIN_T] = g[C.G_GAIN] = 1.0
-        g[C.G_A_FORCE] = one_pole_coefficient(BY_ID["force"].smoothing_s, fs)
-        g[C.G_A_SPEED] = one_pole_coefficient(BY_ID["speed"].smoothing_s, fs)
-        g[C.G_A_GAIN] = one_pole_coefficient(BY_ID["gain"].smoothing_s, fs)
-        g[C.G_A_EASE] = one_pole_coefficient(LIFT_S, fs)  # a press on a ringing bowl eases on
-        g[C.G_LIFT_SAMPLES] = round(LIFT_S * fs)
-        g[C.G_FADE_SAMPLES] = round(FADE_S * fs)
+        set_rate_controls(g, self.sample_rate)
         g[C.G_GAP_M] = GAP_M
         g[C.G_CLIP] = 1.0
         a.azimuths[:] = np.deg2rad(self.listener.azimuths_deg)

@@ -140,10 +140,10 @@ def hosted(plugin, events, seconds, rate=FS, block=512):
     return plugin(midi, duration=seconds, sample_rate=rate, num_channels=2, buffer_size=block, reset=True)
 
 
-def db_re_peak(a, ref):
-    """The largest difference re the reference's peak, dB, leaving out the render's last 10 ms (its fade,
-    at the highest rate tested)."""
-    n = min(a.shape[1], ref.shape[1]) - int(0.010 * 96000) - 1
+def db_re_peak(a, ref, rate=96000):
+    """The largest difference re the reference's peak, dB, leaving out the render's last 10 ms at ``rate``
+    (its fade; by default at 96 kHz, which covers every lower rate)."""
+    n = min(a.shape[1], ref.shape[1]) - int(0.010 * rate) - 1
     diff = np.abs(a[:, :n].astype(np.float64) - ref[:, :n]).max()
     return 20 * np.log10(max(diff, 1e-30) / np.abs(ref).max())
 
@@ -188,7 +188,7 @@ def test_the_dsp_object_needs_only_libm(tmp_path):
         assert bad not in needed
     defined = subprocess.run(["nm", "--defined-only", str(obj)], capture_output=True, text=True).stdout
     exported = sorted(line.split()[-1] for line in defined.splitlines() if " T " in line)
-    assert exported == ["sb_midi_numba", "sb_param_numba", "sb_render_numba"], exported
+    assert exported == ["sb_midi_numba", "sb_param_numba", "sb_rate_numba", "sb_render_numba"], exported
 
 
 @pytest.mark.slow
@@ -214,12 +214,47 @@ def test_blocks_of_any_size_and_one_frame(tmp_path, vst3):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("rate", [44100, 88200, 96000])
-def test_other_sample_rates_sound_as_render_midi(tmp_path, vst3, rate):
+@pytest.mark.parametrize("rate", [22050, 32000, 44100, 96000, 176400, 192000])
+def test_any_sample_rate_sounds_as_render_midi(tmp_path, vst3, rate):
+    """The plugin is baked at one rate and computes its rows for the host's at activation: at each rate
+    it equals ``render --sample-rate`` of it (here: bit for bit)."""
     events = [(0, [0x90, 62, 100]), (210, [0x90, 57, 30]), (1500, [0x80, 57, 0])]  # no sample half-way
     ref = rendered(tmp_path, events, 2.0, rate=rate)
     out = hosted(vst3, events, 2.0, rate=rate)
-    assert np.abs(ref).max() > 0.05 and db_re_peak(out, ref) < -100.0
+    assert np.abs(ref).max() > 0.05 and db_re_peak(out, ref, max(rate, 96000)) < -100.0
+
+
+@pytest.mark.slow
+def test_the_rows_at_a_rate_are_those_python_prepares():
+    """What the plugin computes at activation (:func:`~singingbowl.synth.plugin.dsp.at_rate`, here called
+    from Python) from the instrument baked at 48 kHz is, array for array and bit for bit, the instrument
+    that Python prepares at that rate (for ``play`` and ``render``); a rate outside the range is refused and
+    leaves the arrays as they were."""
+    from singingbowl.synth.arrays import BLOCK_ARRAYS, BlockArrays
+    from singingbowl.synth.plugin import dsp
+    from singingbowl.synth.plugin.builder import BAKED_RATE, instrument_at
+
+    names = [row[0] for row in BLOCK_ARRAYS] + [row[0] for row in dsp.MAP_ARRAYS]
+    index = {name: k for k, name in enumerate(row[0] for row in dsp.MAP_ARRAYS)}
+    block0, maps0 = instrument_at(BAKED_RATE, 2)
+
+    def at(rate):
+        block, maps = [x.copy() for x in block0], [x.copy() for x in maps0]
+        got = dsp.at_rate(BlockArrays(*block), *(maps[index[k]] for k in (
+            "note_preset", "p_coefs", "p_params", "p_weights", "p_modal", "p_audible", "note_base", "rate_info")),
+            float(rate))
+        return got, block + maps
+
+    for rate in (22050.0, 192000.0):
+        got, arrays = at(rate)
+        assert got == 0
+        expected = sum(instrument_at(rate, 2), [])
+        for name, x, y in zip(names, arrays, expected):
+            assert np.array_equal(x, y, equal_nan=True), (rate, name)
+        assert not np.array_equal(arrays[names.index("coefs")], block0[names.index("coefs")])
+    got, arrays = at(400000.0)
+    assert got == -1 and arrays[names.index("rate_info")][dsp.RI_RATE] == 0.0
+    assert np.array_equal(arrays[names.index("p_coefs")], maps0[index["p_coefs"]])
 
 
 @pytest.mark.slow

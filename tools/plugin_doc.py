@@ -4,7 +4,7 @@ Usage: python tools/plugin_doc.py [--check] [--symbols-from-page]
 
 Filled in from the code: the host parameters with units, ranges and defaults
 (``singingbowl.synth.plugin.params.PLUGIN_PARAMETERS``, the table docs/control.md shows too), the sample
-rates the plugin is baked for, its default voices and largest block (``singingbowl.synth.plugin.builder``),
+rates the plugin serves and the one it is baked at, its default voices and largest block (``singingbowl.synth.plugin.builder``),
 the C++ shell's length, and the DSP object's undefined symbols, which this tool gets by emitting the object
 (``builder.dsp_object``: Numba compiles the plugin's entries, about a minute on 2 cores).
 ``--symbols-from-page`` keeps the symbols the page already lists instead (tests/test_docs.py checks the rest
@@ -45,9 +45,8 @@ def built_symbols() -> list:
         return dsp_object(Path(tmp) / "dsp.o")
 
 
-def _rates(rates) -> str:
-    khz = [f"{r / 1000:g}" for r in rates]
-    return (", ".join(khz[:-1]) + " and " + khz[-1] if len(khz) > 1 else khz[0]) + " kHz"
+def _rates(low, high) -> str:
+    return f"from {low / 1000:g} to {high / 1000:g} kHz"
 
 
 def page(symbols) -> str:
@@ -56,10 +55,11 @@ def page(symbols) -> str:
         from control_doc import plugin_table
     finally:
         sys.path.pop(0)
-    from singingbowl.synth.plugin.builder import DEFAULT_VOICES, MAX_BLOCK, RATES, SHELL
+    from singingbowl.synth.plugin.builder import BAKED_RATE, DEFAULT_VOICES, MAX_BLOCK, SHELL
+    from singingbowl.synth.plugin.dsp import RATE_RANGE
 
     shell_lines = len((SHELL / "SingingBowlPlugin.cpp").read_text().splitlines())
-    fill = {"PLUGIN": plugin_table(), "RATES": _rates(RATES), "VOICES": str(DEFAULT_VOICES),
+    fill = {"PLUGIN": plugin_table(), "RATES": _rates(*RATE_RANGE), "BAKED_RATE": f"{BAKED_RATE / 1000:g} kHz", "VOICES": str(DEFAULT_VOICES),
             "MAX_BLOCK": str(MAX_BLOCK), "SYMBOLS": symbols_text(symbols), "SHELL_LINES": str(shell_lines)}
     text = TEMPLATE.read_text()
     for name, value in fill.items():

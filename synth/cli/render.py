@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
+from singingbowl.params import BY_ID
 from singingbowl.synth.offline.render import MAX_SECONDS
 
 from .options import (
@@ -24,6 +25,8 @@ from .options import (
     _tuning_options,
     count,
 )
+
+GAIN = BY_ID["gain"]  # the instrument's gain (dB): render --gain-db with --score/--midi
 
 
 def add_parser(sub) -> None:
@@ -84,8 +87,10 @@ def add_parser(sub) -> None:
                    help="azimuth of the pair in the bowl's frame, deg (default 15)")
     r.add_argument("--format", choices=["float", "pcm24", "pcm16"], default=None,
                    help="sample format (default: float for .wav, pcm24 for .flac, which holds integers only)")
-    r.add_argument("--gain-db", type=_ranged("--gain-db", -120.0, 120.0), default=0.0,
-                   help="file full scale per m/s of rim velocity, dB (default 0: 1.0 = 1 m/s)")
+    r.add_argument("--gain-db", type=_ranged("--gain-db", -120.0, 120.0), default=None,
+                   help="file full scale per m/s of rim velocity, dB (default 0: 1.0 = 1 m/s; with --score/--midi "
+                        f"the instrument's gain, {GAIN.minimum:g} to {GAIN.maximum:+g} dB, default {GAIN.default:g}, "
+                        "as play --gain-db and the plugin's Gain)")
     r.add_argument("--normalize", action="store_true", help="scale the peak to -1 dBFS instead of --gain-db")
     r.add_argument("--diagnostics", metavar="FILE.npz", help="also save velocities, forces, powers, energies")
     src = r.add_mutually_exclusive_group()
@@ -137,20 +142,35 @@ def _render_instrument(args, parser) -> int:
                 messages, total = midi_file_messages(proc, args.midi, 0.0, _midi_map(args), total_s=args.seconds)
             except (MidiFileError, MidiMapError, TuningError) as exc:
                 return _error(str(exc))
+        gain_db = _instrument_gain(proc, args.gain_db)
         room = _room(args, rate, proc.n_channels)
         play = (room(block.T) for _, block in proc.iter_messages(messages, total, ProgressBar() if show else None))
         blocks = natural_end(play, lambda: (room(block.T) for block in proc.ring_blocks()), rate, total, args.tail)
-        done = write_stream(args.out, blocks, rate, proc.n_channels, fmt=args.format, gain_db=args.gain_db,
+        done = write_stream(args.out, blocks, rate, proc.n_channels, fmt=args.format, gain_db=0.0,
                             normalize=args.normalize)
     except PresetError as exc:
         return _error(str(exc))
     except RenderError as exc:
         return _error(str(exc))
     stats = proc.pool.stats
+    gain_db += 20 * math.log10(done.gain)  # --normalize's scaling after the instrument's gain
     print(f"wrote {args.out}: {done.format_text}, {done.frames / rate:.2f} s ({total / rate:.2f} s played, "
-          f"{tail_text(args.tail)}), {count(proc.n_channels, 'channel')}, {count(proc.n_voices, 'voice')}, gain {20 * math.log10(done.gain):+.1f} dB, peak {_dbfs(done.peak)} dBFS; "
+          f"{tail_text(args.tail)}), {count(proc.n_channels, 'channel')}, {count(proc.n_voices, 'voice')}, gain {gain_db:+.1f} dB (full scale per m/s), peak {_dbfs(done.peak)} dBFS; "
           f"limited in the instrument {count(int(stats[C.S_CLIPPED]), 'sample')}, voices reset {int(stats[C.S_RESETS])}")
     return 0
+
+
+def _instrument_gain(proc, gain_db) -> float:
+    """Set the instrument's gain (dB, full scale per m/s: the gain of ``play --gain-db``, OSC ``/gain`` and the
+    plugin's Gain) from --gain-db, at once (no ramp from the default); returns it."""
+    from singingbowl.synth import commands as C
+
+    if gain_db is None:
+        return GAIN.default
+    proc.send("/gain", gain_db)
+    proc.pool.render(0)  # the command applied: the gain's target
+    proc.pool.glob[C.G_GAIN] = proc.pool.glob[C.G_GAIN_T]
+    return gain_db
 
 
 def _apply_playing_preset(args) -> None:
@@ -193,7 +213,7 @@ def run(args, parser) -> int:
     from singingbowl.synth.offline.endings import natural_end, tail_text
     from singingbowl.synth.offline.render import write_diagnostics, write_stream
 
-    if args.normalize and args.gain_db:
+    if args.normalize and args.gain_db is not None:
         parser.error("give --gain-db or --normalize, not both (--normalize sets the peak to -1 dBFS)")
 
     if not args.out.lower().endswith((".wav", ".flac")):
@@ -224,8 +244,9 @@ def run(args, parser) -> int:
             given.append("--scheme")
         if args.no_convective:
             given.append("--no-convective")
-        if args.normalize and args.gain_db:
-            given.append("--gain-db with --normalize")
+        if args.gain_db is not None and not GAIN.minimum <= args.gain_db <= GAIN.maximum:
+            parser.error(f"--gain-db: with {'--score' if args.score else '--midi'} it is the instrument's gain, "
+                         f"{GAIN.minimum:g} to {GAIN.maximum:+g} dB, got {args.gain_db:g}")
         if given:
             source = "the score" if args.score else "the MIDI file and the MIDI map"
             parser.error(f"with {'--score' if args.score else '--midi'}, {', '.join(given)} cannot be used: "
@@ -267,7 +288,7 @@ def run(args, parser) -> int:
                                  lambda: (room(o) for o in run.ring_blocks(4800)), float(args.sample_rate), played,
                                  args.tail)
         done = write_stream(args.out, blocks, float(args.sample_rate), channels, fmt=args.format,
-                            gain_db=args.gain_db, normalize=args.normalize)
+                            gain_db=args.gain_db or 0.0, normalize=args.normalize)
         if args.diagnostics:
             write_diagnostics(args.diagnostics, result)
         else:

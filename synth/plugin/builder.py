@@ -4,15 +4,17 @@
 
 1. compiles the plugin's entry points (:mod:`singingbowl.synth.plugin.dsp`: the
    block, the voices side by side, the kernel and the MIDI map, the code that
-   ``play`` runs), takes their LLVM IR, keeps the three entries and what they
+   ``play`` runs), takes their LLVM IR, keeps the four entries and what they
    reach (every other symbol internal, the rest dropped), and emits one object
    for this machine's CPU with llvmlite (:func:`dsp_object`);
 2. checks the object's undefined symbols: libm's and ``memcpy``/``memset``/``memmove``
    only (no allocator, no thread, no Python or Numba runtime);
 3. writes ``singingbowl_dsp.h`` (the array sizes and order from
    :data:`singingbowl.synth.arrays.BLOCK_ARRAYS`, the parameters, the entry points) and
-   ``singingbowl_data.cpp`` (the instrument at rest and the MIDI bank's presets
-   baked for each sample rate, from the Python code that computes them for ``play``);
+   ``singingbowl_data.cpp`` (the instrument at rest and the MIDI bank's presets, baked
+   at :data:`BAKED_RATE` by the Python code that prepares them for ``play``, with the
+   modal data from which ``sb_rate`` computes them at the host's rate, by the same
+   compiled functions);
 4. builds the C++ shell (``shell/SingingBowlPlugin.cpp``) with Debian's DPF and
    g++, and the LV2 bundle's TTL with DPF's generator.
 
@@ -34,8 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
-#: the sample rates the plugin is built for, Hz (the exact-step coefficients depend on it)
-RATES = (44100.0, 48000.0, 88200.0, 96000.0)
+#: the sample rate the instrument is baked at, Hz; the plugin computes its rows for the host's rate from
+#: what is baked with them (:func:`singingbowl.synth.plugin.dsp.at_rate`), any rate of ``RATE_RANGE``
+BAKED_RATE = 48000.0
 DEFAULT_VOICES = 16
 MAX_BLOCK = 1024  # frames per call of the block; the shell splits longer host blocks
 DPF_PATH = Path(os.environ.get("DPF_PATH", "/usr/share/dpf"))
@@ -147,17 +150,41 @@ def _c_array(name, array):
 
 
 def instrument_at(rate, voices, mapping=None):
-    """The instrument as ``play`` prepares it at ``rate`` (Hz) and its MIDI map:
-    ``(block arrays, map arrays)`` in the orders of the two tables."""
+    """The instrument as ``play`` prepares it at ``rate`` (Hz) and its MIDI map, with what its rows at
+    any other rate are computed from: ``(block arrays, map arrays)`` in the orders of the two tables
+    (:data:`singingbowl.synth.arrays.BLOCK_ARRAYS`, :data:`singingbowl.synth.plugin.dsp.MAP_ARRAYS`)."""
+    from ..control import transposed
     from ..midi import MidiMapper
     from ..processor import Processor
+    from . import dsp
 
     proc = Processor(voices=voices)
     proc.prepare(rate, MAX_BLOCK)
+    pool = proc.pool
     mapper = MidiMapper(proc, mapping)
-    block = list(proc.pool.arrays)
-    rows = mapper.rows
-    maps = [mapper.cfg, mapper.st, mapper.vs, mapper.chan, mapper.bank.note_preset, mapper.play, *rows, mapper.out]
+    block = list(pool.arrays)
+    coefs, orders, params, works, weights = mapper.rows
+    # the voices' bowl at rest, as a last preset row (never played by a note)
+    bowl, puja = pool.presets[0]
+    bowls = [transposed(name, shift) for name, _, shift in mapper.bank.presets] + [bowl]
+    own = pool.engine_rows(bowl, puja, "external")
+    coefs, orders, params, works, weights = (np.ascontiguousarray(np.concatenate([rows, one[None]]))
+                                             for rows, one in zip((coefs, orders, params, works, weights), own))
+    n = pool.n_modes
+    modal = np.zeros((len(bowls), 2, 3, n))
+    audible = np.zeros((len(bowls), n))
+    for p, b in enumerate(bowls):
+        m = b.n_modes
+        modal[p, 0, :, :m] = b.frequency_a_hz, b.damping_a, b.mass_a_kg
+        modal[p, 1, :, :m] = b.frequency_b_hz, b.damping_b, b.mass_b_kg
+        audible[p, :m] = pool.listener.mode_weights(b, math.inf)  # no mode above an infinite Nyquist
+    rate_info = np.zeros(dsp.N_RATE_INFO)
+    rate_info[dsp.RI_RATE] = rate
+    rate_info[dsp.RI_FRACTION] = pool.listener.max_fraction_of_nyquist
+    rate_info[dsp.RI_VOICE_PRESET] = len(bowls) - 1
+    maps = [mapper.cfg, mapper.st, mapper.vs, mapper.chan, mapper.bank.note_preset.copy(), mapper.play,
+            coefs, orders, params, works, weights, mapper.out, modal, audible, mapper.bank.note_preset.copy(),
+            rate_info]
     return block, maps
 
 
@@ -169,12 +196,9 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
     from ..table import SLOTS, TABLE_LEN
 
     folder = Path(folder)
-    per_rate = [instrument_at(rate, voices, mapping) for rate in RATES]
-    block0, map0 = per_rate[0]
-    for block, maps in per_rate[1:]:
-        for a, b in zip(block + maps, block0 + map0):
-            if a.shape != b.shape:
-                raise PluginBuildError("the instrument's arrays differ in shape between sample rates")
+    from .dsp import RATE_RANGE
+
+    block0, map0 = instrument_at(BAKED_RATE, voices, mapping)
 
     def info(arrays, names):
         rows = []
@@ -200,7 +224,9 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
 #define SB_TABLE_LEN {TABLE_LEN}
 #define SB_N_MAP_ARRAYS {len(MAP_ARRAYS)}
 #define SB_MAP_TABLE_LEN {len(MAP_ARRAYS) * SLOTS}
-#define SB_N_RATES {len(RATES)}
+#define SB_BAKED_RATE {BAKED_RATE!r}
+#define SB_RATE_MIN {RATE_RANGE[0]!r}
+#define SB_RATE_MAX {RATE_RANGE[1]!r}
 #define SB_N_PARAMS {len(PLUGIN_PARAMETERS)}
 
 /* one array: elements (8 bytes each), dimensions, shape */
@@ -217,19 +243,19 @@ static const SbArray SB_MAP_ARRAYS[SB_N_MAP_ARRAYS] = {{
 static const SbParam SB_PARAMS[SB_N_PARAMS] = {{
 {params}
 }};
-static const double SB_RATES[SB_N_RATES] = {{{", ".join(repr(r) for r in RATES)}}};
 
 #ifdef __cplusplus
 extern "C" {{
 #endif
-/* the baked instrument per rate and array (NULL: zeros) */
-extern const void* const SB_BLOCK_INIT[SB_N_RATES][SB_N_BLOCK_ARRAYS];
-extern const void* const SB_MAP_INIT[SB_N_RATES][SB_N_MAP_ARRAYS];
+/* the baked instrument per array (NULL: zeros), at SB_BAKED_RATE; sb_rate makes it any other rate's */
+extern const void* const SB_BLOCK_INIT[SB_N_BLOCK_ARRAYS];
+extern const void* const SB_MAP_INIT[SB_N_MAP_ARRAYS];
 /* the compiled entries (Numba's calling convention: status, result pointer, exception slot) */
 int32_t sb_render_numba(int32_t* result, void** exc, void* table, void* out, int64_t frames);
 int32_t sb_midi_numba(int32_t* result, void** exc, void* table, void* mtable, int64_t status, int64_t d1,
                       int64_t d2);
 int32_t sb_param_numba(int32_t* result, void** exc, void* table, void* mtable, int64_t index, double value);
+int32_t sb_rate_numba(int32_t* result, void** exc, void* table, void* mtable, double rate);
 #ifdef __cplusplus
 }}
 #endif
@@ -240,33 +266,30 @@ static inline int32_t sb_midi(void* table, void* mtable, int64_t status, int64_t
 {{ int32_t r = 0; void* e = 0; return sb_midi_numba(&r, &e, table, mtable, status, d1, d2) ? -1 : r; }}
 static inline int32_t sb_param(void* table, void* mtable, int64_t index, double value)
 {{ int32_t r = 0; void* e = 0; return sb_param_numba(&r, &e, table, mtable, index, value) ? -1 : r; }}
+static inline int32_t sb_rate(void* table, void* mtable, double rate)
+{{ int32_t r = 0; void* e = 0; return sb_rate_numba(&r, &e, table, mtable, rate) ? -1 : r; }}
 #endif
 """
     (folder / "singingbowl_dsp.h").write_text(header)
-    parts = ['/* Generated by `singingbowl plugin build`: the instrument at rest and its MIDI bank, per rate. */\n',
+    parts = ['/* Generated by `singingbowl plugin build`: the instrument at rest and its MIDI bank. */\n',
              '#include "singingbowl_dsp.h"\n\n']
     block_refs, map_refs = [], []
-    for r, (block, maps) in enumerate(per_rate):
-        row = []
-        for name, a in zip(block_names, block):
-            if name != "stats" and np.any(a != 0):
-                parts.append(_c_array(f"r{r}_{name}", a))
-                row.append(f"r{r}_{name}")
-            else:
-                row.append("0")
-        block_refs.append(row)
-        row = []
-        for name, a in zip(map_names, maps):
-            if name != "out" and (np.any(a != 0) or np.any(np.isnan(a))):
-                parts.append(_c_array(f"m{r}_{name}", a))
-                row.append(f"m{r}_{name}")
-            else:
-                row.append("0")
-        map_refs.append(row)
-    parts.append("extern \"C\" const void* const SB_BLOCK_INIT[SB_N_RATES][SB_N_BLOCK_ARRAYS] = {\n"
-                 + ",\n".join("    {" + ", ".join(row) + "}" for row in block_refs) + "\n};\n")
-    parts.append("extern \"C\" const void* const SB_MAP_INIT[SB_N_RATES][SB_N_MAP_ARRAYS] = {\n"
-                 + ",\n".join("    {" + ", ".join(row) + "}" for row in map_refs) + "\n};\n")
+    for name, a in zip(block_names, block0):
+        if name != "stats" and np.any(a != 0):
+            parts.append(_c_array(f"b_{name}", a))
+            block_refs.append(f"b_{name}")
+        else:
+            block_refs.append("0")
+    for name, a in zip(map_names, map0):
+        if name != "out" and (np.any(a != 0) or np.any(np.isnan(a))):
+            parts.append(_c_array(f"m_{name}", a))
+            map_refs.append(f"m_{name}")
+        else:
+            map_refs.append("0")
+    parts.append("extern \"C\" const void* const SB_BLOCK_INIT[SB_N_BLOCK_ARRAYS] = {"
+                 + ", ".join(block_refs) + "};\n")
+    parts.append("extern \"C\" const void* const SB_MAP_INIT[SB_N_MAP_ARRAYS] = {"
+                 + ", ".join(map_refs) + "};\n")
     (folder / "singingbowl_data.cpp").write_text("".join(parts))
 
 
@@ -389,7 +412,8 @@ def _build_in(work, out_dir, voices, bank_dir, log) -> dict:
     log("compiling the instrument's block and MIDI map to a native object ...")
     symbols = dsp_object(work / "singingbowl_dsp.o")
     log(f"  needs only: {', '.join(symbols)}")
-    log(f"baking the instrument at {', '.join(f'{r / 1000:g}' for r in RATES)} kHz ({voices} voice{'' if voices == 1 else 's'}) ...")
+    log(f"baking the instrument ({voices} voice{'' if voices == 1 else 's'}; its rows for any rate are computed "
+        "at activation) ...")
     write_sources(work, voices, mapping)
     log("building LV2, VST3 and CLAP with DPF ...")
     # the temporary build folder is not written into the binaries (DPF's assertions name their files)

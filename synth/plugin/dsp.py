@@ -1,7 +1,7 @@
-"""The plugin's DSP: the instrument's compiled block and MIDI map behind three C entry points.
+"""The plugin's DSP: the instrument's compiled block and MIDI map behind four C entry points.
 
 A plugin host calls native code on its audio thread, with no interpreter.
-The three ``cfunc`` below are what the plugin's C++ shell calls; they are the
+The four ``cfunc`` below are what the plugin's C++ shell calls; they are the
 same compiled Python that ``play`` and ``render --midi`` run
 (:func:`singingbowl.synth.block.render_block`,
 :func:`singingbowl.synth.midimap.map_event` and
@@ -13,10 +13,14 @@ LLVM IR into one native object.
 - ``sb_render(table, out, frames)``: ``frames`` samples into ``out`` (frames x
   channels, float32, interleaved);
 - ``sb_midi(table, mtable, status, d1, d2)``: one MIDI message, mapped and posted;
-- ``sb_param(table, mtable, index, value)``: a host parameter (:data:`PLUGIN_PARAMETERS`).
+- ``sb_param(table, mtable, index, value)``: a host parameter (:data:`PLUGIN_PARAMETERS`);
+- ``sb_rate(table, mtable, rate)``: the instrument at rest at the host's sample rate (:func:`at_rate`):
+  the arrays are baked once, at :data:`singingbowl.synth.plugin.builder.BAKED_RATE`, with what every
+  sample rate is computed from.
 
-Each returns 0. They allocate nothing, take no lock and call no Python: the
-build checks the object's undefined symbols (libm's, memcpy, memset only).
+Each returns 0 (``sb_rate``: -1 for a rate it does not serve). They allocate nothing, take no
+lock and call no Python: the build checks the object's undefined symbols (libm's, memcpy, memset
+only).
 """
 
 from __future__ import annotations
@@ -26,9 +30,15 @@ import math
 import numpy as np
 from numba import carray, cfunc, njit, types
 
+from singingbowl.engine import set_step
+from singingbowl.integrator import exact_step
+from singingbowl.layout import P_SUBSTEPS
+from singingbowl.model import audible_limit_hz, silence_above
+
 from .. import commands as C
 from .. import midimap as M
-from ..block import render_block
+from ..block import listener_weights, render_block
+from ..pool import set_rate_controls
 from .params import (  # noqa: F401  (PLUGIN_PARAMETERS: read from here by older callers)
     PARAM_ANGLE, PARAM_FORCE, PARAM_GAIN, PARAM_LISTENER_L, PARAM_LISTENER_R, PARAM_SIDE, PARAM_SPEED,
     PLUGIN_PARAMETERS)
@@ -40,7 +50,18 @@ MAP_ARRAYS = (
     ("note_preset", np.int64, 2), ("preset_play", np.float64, 2), ("p_coefs", np.float64, 4),
     ("p_orders", np.int64, 2), ("p_params", np.float64, 2), ("p_works", np.float64, 3),
     ("p_weights", np.float64, 2), ("out", np.float64, 2),
+    # what the rows at any sample rate are computed from (:func:`at_rate`): per preset (the bank's, then
+    # the voices' bowl at rest) each family's mode frequencies (Hz), damping ratios and modal masses (kg),
+    # 0 for padding modes; the radiation weights before the cut at the rate's Nyquist frequency; the map's
+    # note presets as built; and the rate served (Hz, 0: none), the listener's fraction of the Nyquist
+    # frequency heard, the voices' preset
+    ("p_modal", np.float64, 4), ("p_audible", np.float64, 2), ("note_base", np.int64, 2),
+    ("rate_info", np.float64, 1),
 )
+RI_RATE, RI_FRACTION, RI_VOICE_PRESET = range(3)
+N_RATE_INFO = 3
+#: the sample rates the plugin serves, Hz (those of ``render --sample-rate``)
+RATE_RANGE = (8000.0, 384000.0)
 MAP_TABLE_LEN = len(MAP_ARRAYS) * SLOTS
 
 
@@ -80,11 +101,66 @@ def param_event(cfg, st, vs, preset_play, index, value, out):
     return n
 
 
+@njit(error_model="numpy")
+def at_rate(a, note_preset, p_coefs, p_params, p_weights, p_modal, p_audible, note_base, rate_info, rate):
+    """The instrument's rows for sample ``rate`` (Hz), in place, computed by the code that
+    prepares them in Python (:func:`singingbowl.integrator.exact_step`,
+    :func:`singingbowl.engine.set_step`, :func:`singingbowl.model.silence_above`,
+    :func:`singingbowl.synth.pool.set_rate_controls`, :func:`singingbowl.synth.block.listener_weights`):
+    every preset's exact-step coefficients, step parameters and radiation weights; the voices'
+    (at rest: the plugin calls this on activation, on the arrays as baked); the smoothers and
+    lengths in samples; a note whose bowl's lowest pair is at or above the Nyquist frequency
+    is not played (as a preset of it cannot be loaded in Python). Returns 0, or -1 (nothing
+    changed) for a rate outside :data:`RATE_RANGE`."""
+    if not (rate >= RATE_RANGE[0] and rate <= RATE_RANGE[1]):
+        rate_info[RI_RATE] = 0.0
+        return -1
+    h = 1.0 / (rate * p_params[0, P_SUBSTEPS])
+    limit = audible_limit_hz(rate_info[RI_FRACTION], rate)
+    n_presets, n_modes = p_coefs.shape[0], p_coefs.shape[3]
+    for p in range(n_presets):
+        for f in range(2):
+            for i in range(n_modes):
+                mass = p_modal[p, f, 2, i]
+                if mass > 0.0:
+                    exact_step(p_coefs[p, f], i, 2.0 * math.pi * p_modal[p, f, 0, i], p_modal[p, f, 1, i], mass, h)
+        set_step(p_params[p], h)
+        for i in range(n_modes):
+            p_weights[p, i] = p_audible[p, i]
+        silence_above(p_weights[p], p_modal[p, 0, 0], p_modal[p, 1, 0], limit)
+    nyquist = 0.5 * rate
+    for row in range(note_base.shape[0]):
+        for note in range(note_base.shape[1]):
+            p = note_base[row, note]
+            if p >= 0 and min(p_modal[p, 0, 0, 0], p_modal[p, 1, 0, 0]) >= nyquist:
+                p = -1
+            note_preset[row, note] = p
+    d = int(rate_info[RI_VOICE_PRESET])
+    for v in range(a.coefs.shape[0]):  # element by element: a slice assignment may allocate a copy
+        for f in range(2):
+            for row in range(p_coefs.shape[2]):
+                for i in range(n_modes):
+                    a.coefs[v, f, row, i] = p_coefs[d, f, row, i]
+        set_step(a.params[v], h)
+        for i in range(n_modes):
+            a.weights[v, i] = p_weights[d, i]
+        listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
+    set_rate_controls(a.glob, rate)
+    rate_info[RI_RATE] = rate
+    return 0
+
+
 @njit(inline="always")
 def _map_arrays(m):
     # the views of the real-time callback's table, one per (dtype, ndim) of MAP_ARRAYS
     return (_f1(m, 0), _f1(m, 1), _f2(m, 2), _f2(m, 3), _i2(m, 4), _f2(m, 5), _f4(m, 6), _i2(m, 7),
             _f2(m, 8), _f3(m, 9), _f2(m, 10), _f2(m, 11))
+
+
+@njit(inline="always")
+def _rate_arrays(m):
+    # the views of MAP_ARRAYS' rate description (after the map's)
+    return _f4(m, 12), _f2(m, 13), _i2(m, 14), _f1(m, 15)
 
 
 @cfunc(types.int32(types.voidptr, types.voidptr, types.int64), error_model="numpy")
@@ -120,4 +196,13 @@ def sb_param(table, mtable, index, value):
     return 0
 
 
-ENTRIES = {"sb_render": sb_render, "sb_midi": sb_midi, "sb_param": sb_param}
+@cfunc(types.int32(types.voidptr, types.voidptr, types.float64), error_model="numpy")
+def sb_rate(table, mtable, rate):
+    a = unpack_table(carray(table, (TABLE_LEN,), np.int64))
+    cfg, st, vs, chan, note_preset, play, p_coefs, p_orders, p_params, p_works, p_weights, out = \
+        _map_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
+    p_modal, p_audible, note_base, rate_info = _rate_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
+    return at_rate(a, note_preset, p_coefs, p_params, p_weights, p_modal, p_audible, note_base, rate_info, rate)
+
+
+ENTRIES = {"sb_render": sb_render, "sb_midi": sb_midi, "sb_param": sb_param, "sb_rate": sb_rate}

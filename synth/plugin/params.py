@@ -12,7 +12,7 @@ PLUGIN_PARAMETERS = (
     ("speed", "Speed", "m/s", 0.0, 2.0, 0.0, "rubbing speed round the rim (0: each bowl's own)"),
     ("side", "Side", "", 0.0, 1.0, 0.0, "0: rub outside (it sings), 1: inside (it does not)"),
     ("contact_angle", "Contact angle", "deg", -180.0, 180.0, 9.0, "where the next notes strike and start to rub"),
-    ("gain", "Gain", "dB", -80.0, 24.0, BY_ID["gain"].default, "output gain (full scale per m/s of rim velocity)"),
+    ("gain", "Gain", "dB", -80.0, 24.0, BY_ID["gain"].default, "the instrument's gain, full scale per m/s of rim velocity (as play --gain-db and render --midi --gain-db)"),
     ("listener_left", "Left listener", "deg", -180.0, 180.0, BY_ID["listener_left"].default,
      "azimuth the left channel hears the bowl from"),
     ("listener_right", "Right listener", "deg", -180.0, 180.0, BY_ID["listener_right"].default,

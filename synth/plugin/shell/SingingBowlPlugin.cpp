@@ -5,7 +5,8 @@
  * side by side, the kernel, the MIDI map), emitted at build time as a native object
  * (singingbowl_dsp.o, entry points declared in the generated singingbowl_dsp.h). This shell
  *  - owns the arrays (their sizes and order come from the generated header, never typed here),
- *    filled at instantiation and on a sample-rate change from the baked bank (singingbowl_data.cpp);
+ *    filled at instantiation and on a sample-rate change from the baked bank (singingbowl_data.cpp), whose
+ *    rows the compiled code then computes for the host's rate (sb_rate: any rate from 8 to 384 kHz);
  *  - hands the host's MIDI events to the compiled map at their exact frame (the block is rendered
  *    up to each event's frame first) and parameter changes at the start of the next block;
  *  - copies the interleaved output into the host's channel buffers.
@@ -25,7 +26,7 @@ class SingingBowlPlugin : public Plugin
 {
 public:
     SingingBowlPlugin()
-        : Plugin(SB_N_PARAMS, 0, 0)
+        : Plugin(SB_N_PARAMS + 1, 0, 0)
     {
         for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
             fBlock[k] = lineAligned(SB_BLOCK_ARRAYS[k].count);
@@ -71,6 +72,18 @@ protected:
 
     void initParameter(uint32_t index, Parameter& p) override
     {
+        if (index == SB_N_PARAMS)
+        {
+            // what the host can show when the instrument is silent for its sample rate
+            p.hints = kParameterIsOutput;
+            p.name = "Sample rate served";
+            p.symbol = "rate_served";
+            p.unit = "Hz";
+            p.ranges.def = 0.0f;
+            p.ranges.min = 0.0f;
+            p.ranges.max = (float)SB_RATE_MAX;
+            return;
+        }
         const SbParam& d = SB_PARAMS[index];
         p.hints = kParameterIsAutomatable | (d.is_toggle ? (kParameterIsBoolean | kParameterIsInteger) : 0);
         p.name = d.name;
@@ -81,10 +94,15 @@ protected:
         p.ranges.max = d.max;
     }
 
-    float getParameterValue(uint32_t index) const override { return fParams[index]; }
+    float getParameterValue(uint32_t index) const override
+    {
+        return index == SB_N_PARAMS ? (fRate > 0.0 ? (float)fRate : 0.0f) : fParams[index];
+    }
 
     void setParameterValue(uint32_t index, float value) override
     {
+        if (index >= SB_N_PARAMS)
+            return;
         // taken at the start of the next block, on the audio thread (hosts may call this from another)
         fParams[index] = value;
     }
@@ -95,7 +113,7 @@ protected:
 
     void run(const float**, float** outputs, uint32_t frames, const MidiEvent* events, uint32_t count) override
     {
-        if (fRate < 0)
+        if (fRate <= 0.0)
         {
             for (uint32_t c = 0; c < SB_CHANNELS; ++c)
                 std::memset(outputs[c], 0, sizeof(float) * frames);
@@ -183,23 +201,22 @@ private:
             std::memset(array, 0, bytes);
     }
 
-    /* The instrument at rest as prepared at this rate (the baked arrays), the host's parameters applied. */
+    /* The instrument at rest at this rate: the baked arrays (at SB_BAKED_RATE), their rows computed for
+     * ``rate`` by the compiled code (sb_rate), the host's parameters applied at the next block. */
     void loadRate(double rate)
     {
-        fRate = -1;
-        for (int r = 0; r < SB_N_RATES; ++r)
-            if (std::fabs(rate - SB_RATES[r]) < 0.5)
-                fRate = r;
-        if (fRate < 0)
+        fRate = 0.0;
+        for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
+            fill(fBlock[k], SB_BLOCK_INIT[k], SB_BLOCK_ARRAYS[k].count);
+        for (int k = 0; k < SB_N_MAP_ARRAYS; ++k)
+            fill(fMap[k], SB_MAP_INIT[k], SB_MAP_ARRAYS[k].count);
+        if (sb_rate(fTable, fMapTable, rate) != 0)
         {
-            d_stderr2("singingbowl: sample rate %g Hz is not one the plugin was built for (44100, 48000, 88200, "
-                      "96000): silent", rate);
+            d_stderr2("singingbowl: a sample rate of %g Hz is outside %g to %g Hz: silent (the parameter "
+                      "'Sample rate served' reads 0)", rate, SB_RATE_MIN, SB_RATE_MAX);
             return;
         }
-        for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
-            fill(fBlock[k], SB_BLOCK_INIT[fRate][k], SB_BLOCK_ARRAYS[k].count);
-        for (int k = 0; k < SB_N_MAP_ARRAYS; ++k)
-            fill(fMap[k], SB_MAP_INIT[fRate][k], SB_MAP_ARRAYS[k].count);
+        fRate = rate;
         for (uint32_t i = 0; i < SB_N_PARAMS; ++i)
         {
             fSent[i] = SB_PARAMS[i].def;  // the baked instrument holds the defaults; the next block sends the rest
@@ -213,7 +230,7 @@ private:
     float* fOut;
     float fParams[SB_N_PARAMS];
     float fSent[SB_N_PARAMS];
-    int fRate = -1;
+    double fRate = 0.0;  // the rate served, Hz; 0: none (silent)
 
     DISTRHO_DECLARE_NON_COPYABLE_WITH_LEAK_DETECTOR(SingingBowlPlugin)
 };
