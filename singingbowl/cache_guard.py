@@ -16,8 +16,8 @@ from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
 #: the files the physics kernel is compiled from
-KERNEL_SOURCES = tuple(_PACKAGE / name for name in ("layout.py", "integrator.py", "friction.py", "numba_flags.py", "rim.py",
-                                                      "substep.py", "kernel.py", "lanes.py"))
+KERNEL_SOURCES = tuple(_PACKAGE / name for name in ("layout.py", "integrator.py", "friction.py", "numba_flags.py",
+                                                      "rim.py", "substep.py", "kernel.py", "lanes.py"))
 
 
 def sources_hash(sources) -> str:

@@ -73,6 +73,30 @@ def set_step(params, h):
     params[P_HH2M] = 0.5 * (h * h) / params[P_MASS]
 
 
+def kernel_params(bowl: Bowl, puja: Puja, h: float, substeps: int, *, side="external", scheme="implicit",
+                  convective=True, max_energy=DEFAULT_MAX_ENERGY) -> np.ndarray:
+    """The kernel's scalar parameters (``P_*`` of :mod:`singingbowl.layout`) of a bowl rubbed or struck
+    by a puja at sub-step ``h`` (s), ``substeps`` per sample: :class:`BowlEngine`'s, and the MIDI map's
+    presets' (whose step part, :func:`set_step`, is computed again for the rate they play at)."""
+    p = np.zeros(N_PARAMS)
+    p[P_KC] = puja.contact_stiffness_n_per_m
+    p[P_CC] = puja.contact_damping_n_s_per_m
+    p[P_MASS] = puja.mass_kg
+    p[P_MUS] = puja.mu_s
+    p[P_MUD] = puja.mu_d
+    p[P_V0] = puja.v0_m_per_s
+    p[P_EPS] = puja.eps_m_per_s
+    p[P_RADIUS] = bowl.radius_m
+    p[P_SIDE] = side_sign(side)
+    p[P_CONVECTIVE] = 1.0 if convective else 0.0
+    p[P_SCHEME] = SCHEMES[scheme]
+    p[P_SUBSTEPS] = substeps
+    p[P_MAX_ENERGY] = max_energy
+    set_step(p, h)
+    p[P_MU_A] = puja.mu_d + (puja.mu_s - puja.mu_d) * np.exp(-puja.eps_m_per_s / puja.v0_m_per_s)
+    return p
+
+
 def side_sign(side: str) -> float:
     """+1 for ``"external"`` (puja outside, pushing in), -1 for ``"internal"``."""
     try:
@@ -149,23 +173,8 @@ class BowlEngine:
         n = bowl.n_modes
         self.orders = np.asarray(bowl.orders, dtype=np.int64)
         self.coef = bowl.coefficients(self.h)
-        self.params = np.zeros(N_PARAMS)
-        p = self.params
-        p[P_KC] = puja.contact_stiffness_n_per_m
-        p[P_CC] = puja.contact_damping_n_s_per_m
-        p[P_MASS] = puja.mass_kg
-        p[P_MUS] = puja.mu_s
-        p[P_MUD] = puja.mu_d
-        p[P_V0] = puja.v0_m_per_s
-        p[P_EPS] = puja.eps_m_per_s
-        p[P_RADIUS] = bowl.radius_m
-        p[P_SIDE] = side_sign(side)
-        p[P_CONVECTIVE] = 1.0 if convective else 0.0
-        p[P_SCHEME] = SCHEMES[scheme]
-        p[P_SUBSTEPS] = self.substeps
-        p[P_MAX_ENERGY] = max_energy
-        set_step(p, self.h)
-        p[P_MU_A] = puja.mu_d + (puja.mu_s - puja.mu_d) * np.exp(-puja.eps_m_per_s / puja.v0_m_per_s)
+        self.params = kernel_params(bowl, puja, self.h, self.substeps, side=side, scheme=scheme,
+                                    convective=convective, max_energy=max_energy)
         self.lis_c, self.lis_s = self.listener.weights(bowl, self.sample_rate)
         self.work = np.zeros((N_WORK_ROWS, n))
         self.work[W_N] = self.orders

@@ -167,6 +167,15 @@ class Bowl:
 
 
 @njit(cache=True, error_model="numpy")
+def semitone_ratio(semitones):
+    """The frequency ratio of a transposition by ``semitones``, 2^(s/12). Compiled, and the one place it is
+    computed for a bowl's modes (a transposed bowl's in Python, a preset load's in the MIDI map): LLVM
+    computes ``2.0 ** x`` as exp2, which differs from CPython's pow in the last bit for about one shift in
+    a thousand."""
+    return 2.0 ** (semitones / 12.0)
+
+
+@njit(cache=True, error_model="numpy")
 def audible_limit_hz(fraction_of_nyquist, sample_rate):
     """The highest mode frequency heard at ``sample_rate`` (Hz): ``fraction_of_nyquist`` of the
     Nyquist frequency, Hz."""
@@ -174,11 +183,13 @@ def audible_limit_hz(fraction_of_nyquist, sample_rate):
 
 
 @njit(cache=True, error_model="numpy")
-def silence_above(weights, frequency_a_hz, frequency_b_hz, limit_hz):
-    """Set to 0, in place, the radiation weight of every mode pair whose higher frequency is above
-    ``limit_hz`` (Hz). :meth:`Listener.mode_weights` and the plugin (at the host's rate) call it."""
+def silence_above(weights, frequency_a_hz, frequency_b_hz, scale, limit_hz):
+    """Set to 0, in place, the radiation weight of every mode pair whose higher frequency, times
+    ``scale`` (a transposition), is above ``limit_hz`` (Hz). :meth:`Listener.mode_weights` and the
+    MIDI map's preset loads (at the instrument's rate) call it. (``max(a, b) * scale`` is
+    ``max(a * scale, b * scale)`` to the bit, for ``scale > 0``.)"""
     for i in range(weights.shape[0]):
-        if max(frequency_a_hz[i], frequency_b_hz[i]) > limit_hz:
+        if max(frequency_a_hz[i], frequency_b_hz[i]) * scale > limit_hz:
             weights[i] = 0.0
 
 
@@ -282,7 +293,7 @@ class Listener:
         if self.mic is not None:
             w = w * self.mic.mode_gains(bowl)
         silence_above(w, np.asarray(bowl.frequency_a_hz, dtype=np.float64),
-                      np.asarray(bowl.frequency_b_hz, dtype=np.float64),
+                      np.asarray(bowl.frequency_b_hz, dtype=np.float64), 1.0,
                       audible_limit_hz(self.max_fraction_of_nyquist, float(sample_rate)))
         return w
 

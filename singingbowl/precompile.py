@@ -137,12 +137,12 @@ def compile_midi() -> None:
 
     st, vs, chan = M.new_state(2)
     out = np.zeros((M.out_rows(2), 3))
-    M.map_event(np.zeros(M.N_CFG), st, vs, chan, np.zeros((2, 128), dtype=np.int64), np.zeros((1, 2)), 0x90, 60, 100,
-                out)
+    cfg = np.zeros(M.N_CFG)
+    M.map_event(cfg, st, vs, chan, np.zeros((2, 128), dtype=np.int64), np.zeros((1, 3)), 0x90, 60, 100, out)
     pool = _scratch_pool(voices=2)
-    *rows, _ = MidiBank(None, pool.listener.azimuths_deg).preset_rows(pool)
+    *rows, _ = MidiBank(None, pool.listener.azimuths_deg).preset_tables(pool)
     _wait("commands")
-    M.post_mapped.compile(tuple(numba.typeof(x) for x in (pool.arrays, *rows, out, 0, True)))
+    M.post_mapped.compile(tuple(numba.typeof(x) for x in (pool.arrays, cfg, *rows, out, 0, True)))
     _wait("block")
     from singingbowl.synth.midi import MidiMapper
     from singingbowl.synth.processor import Processor

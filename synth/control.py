@@ -146,12 +146,13 @@ def transposed(name: str, semitones: float):
     from dataclasses import replace
 
     from singingbowl import load_bowl
+    from singingbowl.model import semitone_ratio
 
-    key = (name, round(float(semitones), 6))
+    key = (name, float(semitones))  # exact: a bowl transposed by a shift 1e-7 away is another bowl
     if key not in _TRANSPOSED:
         bowl = load_bowl(name)
         if semitones:
-            k = 2.0 ** (semitones / 12.0)
+            k = semitone_ratio(float(semitones))
             bowl = replace(bowl, name=f"{bowl.name}{semitones:+.2f}st", frequency_a_hz=bowl.frequency_a_hz * k,
                            frequency_b_hz=bowl.frequency_b_hz * k)
         _TRANSPOSED[key] = bowl

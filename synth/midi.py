@@ -22,7 +22,9 @@ Default map (``examples/midi-map.toml`` documents every key; a file given with
   (CC 64) is down: then it lifts when the pedal is released.
 - CC 1 (mod wheel, 14-bit with CC 33), channel pressure and polyphonic
   aftertouch set the force of the rubbing voices; CC 2 (with 34) sets the speed;
-  CC 4 >= 64 rubs inside, < 64 outside.
+  CC 4 >= 64 rubs inside, < 64 outside (the rubbing voices and the next notes).
+- program change k chooses the bowl of the next notes: 0 the keyboard bank, k the
+  bank's k-th bowl on every key (``bowl`` in the map sets it at start).
 - clock, active sensing and other real-time bytes are ignored; unknown or
   malformed messages are ignored and counted.
 """
@@ -36,6 +38,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from singingbowl import load_bowl
+from singingbowl.presets import available
 from singingbowl.params import BY_ID
 from singingbowl.tomlfile import Table, read_toml
 
@@ -48,6 +51,9 @@ ALL_SOUND_OFF = 120  # channel mode messages (MIDI 1.0): silence at once
 RESET_ALL_CONTROLLERS = 121  # controllers back to their defaults, sustain released
 ALL_NOTES_OFF = 123  # every held note released (sustained ones ring on until the pedal is up)
 
+
+#: how far a bank bowl chosen for the whole keyboard (``bowl``, program change) is transposed, semitones
+SOLO_RANGE_SEMITONES = 24.0
 
 #: the listener azimuths (deg) at which the presets' ``play.strike_hz`` was measured (the default pair's;
 #: ``tools/choose_playing.py --pitches`` measures them again after a change of the default)
@@ -64,6 +70,9 @@ class MidiMap:
     bank: tuple = ("scaled-60", "wang-large-67", "inacio-bowl4", "scaled-110", "scaled-145", "terwagne-tibet2",
                    "inacio-bowl1", "terwagne-tibet1", "inacio-bowl2", "terwagne-tibet3", "terwagne-tibet4",
                    "inacio-bowl3", "scaled-600")
+    bowl: str = "bank"  # "bank": each key the bank bowl nearest it (keys); a bank bowl's name: that bowl on
+    # every key within SOLO_RANGE_SEMITONES of its pitch, transposed to it (program k chooses the same: 0 the
+    # bank, k its k-th bowl)
     puja: str = ""  # puja for rubbing; "": each bowl's own (its [play] table)
     strike_puja: str = "rigid"
     max_shift_semitones: float = 4.0
@@ -138,6 +147,7 @@ def _map_from_table(t: Table) -> MidiMap:
         mode=t.text("mode", d.mode, choices=("split", "strike", "rub")),
         split_velocity=t.integer("split_velocity", 1, 127, default=d.split_velocity),
         bank=t.texts("bank", d.bank),
+        bowl=_bowl_choice(t, t.texts("bank", d.bank), d.bowl),
         puja=t.text("puja", d.puja),
         strike_puja=t.text("strike_puja", d.strike_puja),
         max_shift_semitones=t.number("max_shift_semitones", 0.0, 12.0, default=d.max_shift_semitones,
@@ -168,6 +178,13 @@ def _map_from_table(t: Table) -> MidiMap:
         slide_high=t.number("slide_high", 1.0, 4.0, default=d.slide_high, unit="x the bowl's speed"),
         release_velocity=t.boolean("release_velocity", d.release_velocity),
     )
+
+
+def _bowl_choice(t: Table, bank, default) -> str:
+    name = t.text("bowl", default)
+    if name != "bank" and name not in bank:
+        raise t.error("bowl", name, f"must be \"bank\" or one of the bank's bowls ({', '.join(bank)})")
+    return name
 
 
 def load_midi_map(path=None) -> MidiMap:
@@ -255,43 +272,69 @@ class MidiBank:
             hz = load_tuning(self.map.tuning_scl, self.map.keyboard_map, self.map.tuning_a4_hz)
             with np.errstate(invalid="ignore"):
                 self.key_notes = 69 + 12 * np.log2(hz / self.map.tuning_a4_hz)
+        # the bowl choices (0: the keyboard bank, k: the bank's bowl k on every key) and the pujas of rubs
+        # (0: each bowl's own; j: the j-th of the presets' pujas; the map's puja chooses one)
+        self.choices = ("bank", *self.map.bank)
+        self.pujas = ("", *sorted(set(available("pujas")) | ({self.map.puja} - {""})))
         self.presets = []  # (bowl name, puja, semitones) of each preset some note plays
-        self.note_preset = np.full((2, 128), -1, dtype=np.int64)  # struck (row 0), rubbed (row 1)
+        self.note_table = np.full((len(self.choices) * len(self.pujas) * 2, 128), -1, dtype=np.int64)
         index = {}
-        for row, strike in enumerate((True, False)):
-            for note in range(128):
-                tuned = self.tune(note, strike)
-                if tuned is None:
-                    continue
-                name, shift = tuned
-                bowl = next(b.bowl for b in self.bank if b.name == name)
-                puja = self.map.strike_puja if strike else (self.map.puja or bowl.play_puja)
-                key = (name, puja, round(shift, 6))
-                if key not in index:
-                    index[key] = len(self.presets)
-                    self.presets.append((name, puja, float(shift)))
-                self.note_preset[row, note] = index[key]
+        for c in range(len(self.choices)):
+            for row, strike in enumerate((True, False)):
+                tuned = [self.tune(note, strike, c) for note in range(128)]
+                for j, puja_choice in enumerate(self.pujas):
+                    for note, hit in enumerate(tuned):
+                        if hit is None:
+                            continue
+                        name, shift = hit
+                        if strike:
+                            puja = self.map.strike_puja
+                        else:
+                            puja = puja_choice or self._bowl(name).play_puja
+                        key = (name, puja, round(shift, 6))
+                        if key not in index:
+                            index[key] = len(self.presets)
+                            self.presets.append((name, puja, float(shift)))
+                        self.note_table[(c * len(self.pujas) + j) * 2 + row, note] = index[key]
+        self.choice = self.choices.index(self.map.bowl)
+        self.puja_choice = self.pujas.index(self.map.puja) if self.map.puja else 0
+
+    @property
+    def note_preset(self) -> np.ndarray:
+        """The bank preset of each note struck (row 0) and rubbed (row 1) with the map's bowl choice and
+        puja, -1: not played (a view of :attr:`note_table`)."""
+        row = (self.choice * len(self.pujas) + self.puja_choice) * 2
+        return self.note_table[row:row + 2]
+
+    def _bowl(self, name):
+        return next(b.bowl for b in self.bank if b.name == name)
 
     def _note(self, hz: float) -> float:
         """The (fractional) MIDI note of a frequency at the map's tuning."""
         return 69 + 12 * math.log2(hz / self.map.tuning_a4_hz)
 
-    def tune(self, note: int, strike: bool = True):
+    def tune(self, note: int, strike: bool = True, choice: int = 0):
         """``(bank bowl, semitones)`` for a key struck or rubbed, or None when out of the bank's
         range (or not mapped). The key asks for its pitch in the map's tuning (twelve-tone equal
         temperament at ``tuning_a4_hz``, or a Scala scale). A struck note is tuned by the pitch heard of its (2,0)
         pair (:func:`strike_pitch`), a rubbed one by the frequency it sings at
-        (:func:`rub_pitch`)."""
+        (:func:`rub_pitch`). ``choice`` 0: the bank bowl nearest the key (or, with ``keys = "natural"``,
+        the bowl on its own key); ``k``: the bank's bowl k on every key within
+        :data:`SOLO_RANGE_SEMITONES` of its pitch."""
         key = (lambda b: b.strike_note) if strike else (lambda b: b.rub_note)
-        if self.map.keys == "natural":  # each bowl untransposed, on the key nearest its own pitch
+        if choice == 0 and self.map.keys == "natural":  # each bowl untransposed, on the key nearest its own pitch
             here = [b for b in self.bank if round(key(b)) == note]
             return (here[0].name, 0.0) if here else None
         target = float(self.key_notes[note])
         if not math.isfinite(target):
             return None  # not mapped by the keyboard map
-        b = min(self.bank, key=lambda b: abs(target - key(b)))
+        if choice == 0:
+            b = min(self.bank, key=lambda b: abs(target - key(b)))
+            limit = self.map.max_shift_semitones
+        else:
+            b, limit = self.bank[choice - 1], SOLO_RANGE_SEMITONES
         shift = target - key(b)
-        if abs(shift) > self.map.max_shift_semitones:
+        if abs(shift) > limit:
             return None
         if not strike and b.bowl.play_rub_tuning:
             # a transposed bowl does not sing exactly its pitch times the transposition: the
@@ -323,30 +366,59 @@ class MidiBank:
         cfg[M.CF_SLIDE_CC], cfg[M.CF_SLIDE_TO] = m.slide_cc, M.SLIDES[m.slide]
         cfg[M.CF_SLIDE_LOW], cfg[M.CF_SLIDE_HIGH] = m.slide_low, m.slide_high
         cfg[M.CF_RELEASE] = 1.0 if m.release_velocity else 0.0
+        cfg[M.CF_BOWL], cfg[M.CF_PUJA] = self.choice, self.puja_choice
+        cfg[M.CF_N_CHOICES], cfg[M.CF_N_PUJAS] = len(self.choices), len(self.pujas)
         return cfg
 
-    def preset_rows(self, pool):
-        """Every preset's rows for ``pool`` (its sample rate, width and listener):
-        ``(coefs, orders, params, works, weights, play)``, stacked by preset; ``play``
-        holds each bowl's playing force (N) and speed (m/s)."""
+    def preset_tables(self, pool):
+        """What the compiled map loads every preset from, for ``pool`` (its width, sub-steps and
+        listener; the rows themselves are computed at each load for the pool's rate,
+        :func:`singingbowl.synth.midimap.fill_preset`): ``(p_desc, p_audible, bank_modal, bank_orders,
+        pair_params, play)`` (:mod:`singingbowl.synth.midimap`'s arrays)."""
         from singingbowl import load_puja
+        from singingbowl.engine import kernel_params
+        from singingbowl.layout import P_HAND_GAP
+        from singingbowl.microphones import REFERENCE
+        from singingbowl.model import semitone_ratio
 
         from .control import transposed
+        from .pool import HAND_GAP_M
 
-        key = (pool.sample_rate, pool.n_modes, pool.substeps, tuple(pool.listener.azimuths_deg),
-               tuple(self.presets))
-        if key not in _ROWS:
-            rows = [pool.engine_rows(transposed(name, shift), load_puja(puja), "external")
-                    for name, puja, shift in self.presets]
-            stacked = [np.ascontiguousarray(np.stack([r[k] for r in rows])) for k in range(5)]
-            play = np.array([[transposed(name, shift).play_force_n, transposed(name, shift).play_speed_m_per_s]
-                             for name, puja, shift in self.presets], dtype=np.float64)
-            _ROWS.clear()  # one shape at a time is what a process uses
-            _ROWS[key] = (*stacked, play)
-        return _ROWS[key]
-
-
-_ROWS = {}  # MidiBank.preset_rows, by instrument shape and presets (shared, never written)
+        n = pool.n_modes
+        names = [b.name for b in self.bank]
+        modal = np.zeros((len(self.bank), 2, 3, n))
+        orders = np.zeros((len(self.bank), n), dtype=np.int64)
+        for k, b in enumerate(self.bank):
+            bowl, m = b.bowl, b.bowl.n_modes
+            if m > n:
+                raise ValueError(f"bowl {bowl.name!r} has {m} mode pairs; this instrument was prepared for at "
+                                 f"most {n} (max_modes)")
+            modal[k, 0, :, :m] = bowl.frequency_a_hz, bowl.damping_a, bowl.mass_a_kg
+            modal[k, 1, :, :m] = bowl.frequency_b_hz, bowl.damping_b, bowl.mass_b_kg
+            orders[k, :m] = bowl.orders
+            orders[k, m:] = int(bowl.orders[-1]) + 1 + np.arange(n - m)  # inert padding modes
+        pairs, pair_rows = {}, []
+        desc = np.zeros((len(self.presets), 3))
+        audible = np.zeros((len(self.presets), n))
+        play = np.zeros((len(self.presets), 3))
+        h = 1.0 / (pool.sample_rate * pool.substeps)
+        for p, (name, puja, shift) in enumerate(self.presets):
+            k = names.index(name)
+            if (k, puja) not in pairs:
+                params = kernel_params(self.bank[k].bowl, load_puja(puja), h, pool.substeps)
+                params[P_HAND_GAP] = HAND_GAP_M
+                pairs[(k, puja)] = len(pair_rows)
+                pair_rows.append(params)
+            bowl = self.bank[k].bowl
+            desc[p] = k, pairs[(k, puja)], shift
+            # before the Nyquist cut; at the reference pair (or rim listeners) the microphones' gains are 1
+            # whatever the pitch, else they depend on it (the transposed bowl's)
+            audible[p, :bowl.n_modes] = (bowl.radiation_weight if pool.listener.mic in (None, REFERENCE) else
+                                         pool.listener.mode_weights(transposed(name, shift), math.inf))
+            # (the lowest frequency transposed: min(a, b) * x is min(a * x, b * x) to the bit)
+            play[p] = (bowl.play_force_n, bowl.play_speed_m_per_s,
+                       min(bowl.frequency_a_hz[0], bowl.frequency_b_hz[0]) * semitone_ratio(shift))
+        return desc, audible, modal, orders, np.array(pair_rows), play
 
 
 class MidiMapper:
@@ -372,8 +444,11 @@ class MidiMapper:
         self.bank = MidiBank(mapping, processor.listener.azimuths_deg)
         self.map = self.bank.map
         self.cfg = self.bank.config()
+        self.cfg[M.CF_RATE], self.cfg[M.CF_H] = self.pool.sample_rate, 1.0 / (self.pool.sample_rate *
+                                                                            self.pool.substeps)
+        self.cfg[M.CF_FRACTION] = self.pool.listener.max_fraction_of_nyquist
         self.st, self.vs, self.chan = M.new_state(processor.n_voices, M.MPES[self.map.mpe])
-        *self.rows, self.play = self.bank.preset_rows(self.pool)
+        *self.rows, self.play = self.bank.preset_tables(self.pool)
         self.out = np.zeros((M.out_rows(processor.n_voices), 3))
         self.live = live
         self._log = RateLimitedLog(log, "MIDI")
@@ -405,7 +480,7 @@ class MidiMapper:
         """Map one message into :attr:`out` (nothing posted); returns the commands' count."""
         M = self._M
         before = self.st[M.ST_OUT_OF_RANGE]
-        count = M.map_event(self.cfg, self.st, self.vs, self.chan, self.bank.note_preset, self.play,
+        count = M.map_event(self.cfg, self.st, self.vs, self.chan, self.bank.note_table, self.play,
                             int(status), int(d1), int(d2), self.out)
         if self.st[M.ST_OUT_OF_RANGE] != before:
             self._log.warning("note outside the bank", f"note {int(self.st[M.ST_LAST_OUT_OF_RANGE])} is outside "
@@ -438,7 +513,7 @@ class MidiMapper:
         deadline = time.monotonic() + SLOT_WAIT_S
         while True:
             with pool.lock:
-                done = M.post_mapped(pool.arrays, *self.rows, self.out, count, not self.live)
+                done = M.post_mapped(pool.arrays, self.cfg, *self.rows, self.out, count, not self.live)
             if done >= 0:
                 return
             if time.monotonic() > deadline:

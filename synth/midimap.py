@@ -22,23 +22,47 @@ The arrays (names of their columns below):
 - ``chan`` (float64, 16 x ``N_CHAN``): per channel, the last MSB of each controller (columns
   0-127, for 14-bit pairs and registered parameters) and its wheel, bend range, pressure and slide
   (``CH_*``: what MPE keeps per member channel);
-- ``note_preset`` (int64, 2 x 128): the bank preset of each note struck (row 0) and
-  rubbed (row 1), -1: outside the bank's range;
-- ``preset_play`` (float64, presets x 2): each bank preset's playing force (N) and speed (m/s);
+- ``note_preset`` (int64, choices x pujas x 2 rows, 128): the bank preset of each note struck
+  (row 0) and rubbed (row 1) for each bowl choice (``CF_BOWL``) and puja (``CF_PUJA``), row
+  ``(bowl * pujas + puja) * 2 + rubbed``; -1: outside the bank's range;
+- ``preset_play`` (float64, presets x 3): each bank preset's playing force (N) and speed (m/s), and
+  its lowest mode frequency (Hz: at or above the Nyquist frequency, the note is not played);
+- ``p_desc`` (float64, presets x 3): each preset's bank bowl, its (bowl, puja) parameter row and its
+  transposition (semitones); ``p_audible`` (presets x modes): its radiation weights with the
+  listener's (before the cut at the Nyquist frequency); ``bank_modal`` (float64, bowls x 2 x 3 x
+  modes): each bank bowl's mode frequencies (Hz), damping ratios and modal masses (kg), per family,
+  0 for padding modes; ``bank_orders`` (int64, bowls x modes); ``pair_params`` (float64, bowl x puja
+  rows, ``P_*``): from these a load computes the preset's rows at ``CF_RATE`` (:func:`fill_preset`);
 - ``out`` (float64, >= :func:`out_rows` x 3): the commands of one event.
 """
 
 from __future__ import annotations
 
-import math
+from pathlib import Path
 
-import numpy as np
-from numba import njit
+from singingbowl.cache_guard import _PACKAGE, ensure_fresh_cache
 
-from . import commands as C
-from .block import apply_commands, copy_rows
-from .sync import claim_slot, publish_command
-from singingbowl.engine import LIFT_S
+from .block import BLOCK_SOURCES
+
+_HERE = Path(__file__).resolve().parent
+# the map's compiled functions call the block's and the physics' preparation (exact_step, set_step,
+# silence_above): Numba's cache follows only this file, the guard all of them
+ensure_fresh_cache(_HERE, ("midimap",), BLOCK_SOURCES + (_HERE / "midimap.py",) + tuple(
+    _PACKAGE / f for f in ("integrator.py", "engine.py", "model.py")), "synth-midimap")
+
+import math  # noqa: E402
+
+import numpy as np  # noqa: E402
+from numba import njit  # noqa: E402
+
+from singingbowl.engine import LIFT_S, set_step  # noqa: E402
+from singingbowl.integrator import exact_step  # noqa: E402
+from singingbowl.layout import C_DAMP, C_MASS, C_STIFF, W_INV_N, W_N  # noqa: E402
+from singingbowl.model import audible_limit_hz, semitone_ratio, silence_above  # noqa: E402
+
+from . import commands as C  # noqa: E402
+from .block import apply_commands  # noqa: E402
+from .sync import claim_slot, publish_command  # noqa: E402
 
 # --- settings: cfg[index] -----------------------------------------------------
 (
@@ -70,8 +94,15 @@ from singingbowl.engine import LIFT_S
     CF_SLIDE_LOW,  # an MPE note's speed at slide 0 and 127, fractions of its bowl's playing speed (64: 1)
     CF_SLIDE_HIGH,
     CF_RELEASE,  # 1: a note-off's release velocity sets how quickly the puja lifts
-) = range(28)
-N_CFG = 28
+    CF_BOWL,  # the bowl choice: 0 the keyboard bank, k >= 1 the bank's bowl k played across the keyboard
+    CF_PUJA,  # the puja of rubs: 0 each bowl's own, j >= 1 puja j of the map's list (MidiBank.pujas)
+    CF_N_CHOICES,  # bowl choices (1 + bank bowls) and pujas (1 + pujas) in the note table
+    CF_N_PUJAS,
+    CF_RATE,  # the sample rate the presets are loaded for, Hz
+    CF_H,  # its sub-step, s
+    CF_FRACTION,  # the listener's fraction of the Nyquist frequency heard (modes above it are silent)
+) = range(35)
+N_CFG = 35
 MODE_SPLIT, MODE_STRIKE, MODE_RUB = 0.0, 1.0, 2.0
 MPE_OFF, MPE_LOWER, MPE_UPPER, MPE_BOTH = 0.0, 1.0, 2.0, 3.0
 MPES = {"off": MPE_OFF, "lower": MPE_LOWER, "upper": MPE_UPPER, "both": MPE_BOTH}
@@ -283,7 +314,9 @@ def _allocate(vs, note, channel):
 def _note_on(cfg, st, vs, chan, note_preset, preset_play, channel, note, velocity, out):
     mode = cfg[CF_MODE]
     strike = mode == MODE_STRIKE or (mode == MODE_SPLIT and velocity >= cfg[CF_SPLIT_VELOCITY])
-    p = note_preset[0 if strike else 1, note]
+    p = note_preset[int((cfg[CF_BOWL] * cfg[CF_N_PUJAS] + cfg[CF_PUJA]) * 2.0) + (0 if strike else 1), note]
+    if p >= 0 and preset_play[p, 2] >= 0.5 * cfg[CF_RATE]:
+        p = -1  # its (2,0) pair above the Nyquist frequency: it cannot sound at this rate
     if p < 0:
         st[ST_IGNORED] += 1
         st[ST_OUT_OF_RANGE] += 1
@@ -509,7 +542,12 @@ def _control(cfg, st, vs, chan, preset_play, channel, cc, value, out):
         st[ST_ANGLE] = -180.0 + 360.0 * value / 127.0
         return n  # taken by the next note: a pressing puja is not moved
     if cc == cfg[CF_SIDE_CC]:
-        return _rubbing_voices(st, vs, channel, C.CMD_SIDE, -1.0 if value >= 64 else 1.0, out, n)
+        # every voice that hears it, rubbing or not: the side holds for the notes played next (as the
+        # plugin's Side parameter); a rubbing puja lifts, goes round and presses again
+        for v in range(vs.shape[0]):
+            if _hears(st, vs, v, channel):
+                n = _emit(out, n, C.CMD_SIDE, v, -1.0 if value >= 64 else 1.0)
+        return n
     if cc < 32:
         chan[channel, cc] = value
     return n
@@ -571,10 +609,14 @@ def map_event(cfg, st, vs, chan, note_preset, preset_play, status, d1, d2, out):
             if vs[v, VS_NOTE] >= 0 and _hears(st, vs, v, channel):
                 n = _emit(out, n, C.CMD_BEND, v, 2.0 ** (_voice_bend(st, vs, chan, v) / 12.0))
         return n
-    # program change does nothing in this map (a bowl is chosen by the note): counted as ignored
+    if kind == 0xC0 and d1 < cfg[CF_N_CHOICES]:
+        # program k chooses the bowl the next notes play (0: the keyboard bank, k: the bank's bowl k
+        # across the keyboard); the sounding notes ring on with theirs
+        cfg[CF_BOWL] = float(d1)
+        return 0
     st[ST_IGNORED] += 1
     if kind == 0xC0:
-        st[ST_PROGRAM] += 1
+        st[ST_PROGRAM] += 1  # beyond the bowl choices
     else:
         st[ST_OTHER] += 1
     return 0
@@ -611,9 +653,54 @@ def free_slots(slot_busy) -> int:
 
 
 @njit(cache=True, error_model="numpy")
-def post_mapped(a, p_coefs, p_orders, p_params, p_works, p_weights, out, count, drain) -> int:
+def fill_preset(cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, p, coefs, orders, params, works,
+                weights):
+    """Bank preset ``p``'s rows at the map's rate (``CF_RATE``, sub-step ``CF_H``): its bank bowl's modes
+    transposed by its semitones (frequencies times 2^(s/12), masses and damping ratios kept, as
+    :func:`singingbowl.synth.control.transposed`), their exact-step coefficients
+    (:func:`singingbowl.integrator.exact_step`) and m, c, k (as :meth:`singingbowl.model.Bowl.coefficients`),
+    its (bowl, puja) parameters with the step's (:func:`singingbowl.engine.set_step`), and its radiation
+    weights, 0 above the listener's limit (:func:`singingbowl.model.silence_above`). What Python's
+    :meth:`singingbowl.synth.pool.VoicePool.engine_rows` gives for the same bowl, to the bit
+    (``tests/test_midi.py``); computed at each load, in compiled code, for any rate."""
+    b = int(p_desc[p, 0])
+    k = semitone_ratio(p_desc[p, 2])
+    h = cfg[CF_H]
+    for f in range(2):
+        for row in range(coefs.shape[1]):
+            for i in range(coefs.shape[2]):
+                coefs[f, row, i] = 0.0
+        for i in range(coefs.shape[2]):
+            m = bank_modal[b, f, 2, i]
+            if m > 0.0:
+                omega = 2.0 * math.pi * (bank_modal[b, f, 0, i] * k)
+                zeta = bank_modal[b, f, 1, i]
+                coefs[f, C_STIFF, i] = exact_step(coefs[f], i, omega, zeta, m, h)
+                coefs[f, C_MASS, i] = m
+                coefs[f, C_DAMP, i] = 2.0 * m * omega * zeta
+    for i in range(orders.shape[0]):
+        orders[i] = bank_orders[b, i]
+    for r in range(works.shape[0]):
+        for i in range(works.shape[1]):
+            works[r, i] = 0.0
+    for i in range(orders.shape[0]):
+        works[W_N, i] = orders[i]
+        works[W_INV_N, i] = 1.0 / orders[i]
+    pair = int(p_desc[p, 1])
+    for j in range(params.shape[0]):
+        params[j] = pair_params[pair, j]
+    set_step(params, h)
+    for i in range(weights.shape[0]):
+        weights[i] = p_audible[p, i]
+    silence_above(weights, bank_modal[b, 0, 0], bank_modal[b, 1, 0], k, audible_limit_hz(cfg[CF_FRACTION],
+                                                                                      cfg[CF_RATE]))
+
+
+@njit(cache=True, error_model="numpy")
+def post_mapped(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, out, count, drain) -> int:
     """Post ``out[:count]`` (from :func:`map_event`) to the block's ring; a load fills
-    a free preset slot with the bank preset's rows first (the block gives it the voice's side).
+    a free preset slot with the bank preset's rows first (:func:`fill_preset`; the block gives it the
+    voice's side).
 
     ``drain``: the caller is the audio thread itself (offline, the plugin), which may
     apply the ring's commands to free a slot. Otherwise (a live producer, holding the
@@ -634,8 +721,8 @@ def post_mapped(a, p_coefs, p_orders, p_params, p_works, p_weights, out, count, 
             if slot < 0:
                 a.stats[C.S_DROPPED] += 1
                 continue
-            copy_rows(p_coefs[p], p_orders[p], p_params[p], p_works[p], p_weights[p], a.slot_coefs[slot],
-                      a.slot_orders[slot], a.slot_params[slot], a.slot_works[slot], a.slot_weights[slot])
+            fill_preset(cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, p, a.slot_coefs[slot],
+                        a.slot_orders[slot], a.slot_params[slot], a.slot_works[slot], a.slot_weights[slot])
             value = float(slot)
         if publish_command(a.cmds, a.ring, float(code), float(v), value):
             posted += 1

@@ -81,7 +81,8 @@ def test_fourteen_bit_force_and_aftertouch(mapper):
     assert (code, voice) == (C.CMD_FORCE, 0) and force == pytest.approx(MidiMap().force_max_n)
     (_, _, f2), = mapper.handle(mido.Message("aftertouch", value=0))
     assert f2 == pytest.approx(0.5)
-    assert mapper.handle(cc(4, 100)) == [(C.CMD_SIDE, 0, -1.0)]
+    assert mapper.handle(cc(4, 100)) == [(C.CMD_SIDE, v, -1.0) for v in range(4)], \
+        "every voice: the rubbing one goes round, the next notes rub inside"
 
 
 def test_same_note_reuses_its_ringing_voice_and_new_notes_get_others(mapper):
@@ -269,7 +270,63 @@ def test_channel_mode_messages_do_what_the_midi_spec_says(mapper):
     assert mapper.handle(cc(120, 0)) == [(C.CMD_PANIC, -1, 0.0)]
     before = mapper.ignored
     mapper.handle(mido.Message("program_change", program=3))
-    assert mapper.ignored == before + 1 and mapper.ignored_kinds["program_change"] == 1
+    assert mapper.ignored == before, "a program change chooses a bowl"
+    mapper.handle(mido.Message("program_change", program=len(mapper.bank.choices)))
+    assert mapper.ignored == before + 1 and mapper.ignored_kinds["program_change"] == 1, "beyond the bowls"
+
+
+def _bowl_played(mapper, note, velocity):
+    out = mapper.handle(on(note, velocity))
+    loads = [value for code, _, value in out if code == C.CMD_LOAD]
+    mapper.handle(mido.Message("note_off", note=note))
+    return mapper.preset(loads[0]) if loads else None
+
+
+def test_a_program_change_or_the_maps_bowl_plays_one_bowl_on_every_key(instrument):
+    """Program 0 is the keyboard bank (each key the nearest bank bowl); program k, or ``bowl`` in the map,
+    the bank's k-th bowl on every key within 24 semitones of its pitch, transposed by the key; the notes
+    sounding ring on with theirs. A puja chosen in the map rubs every bowl; strikes keep the strike puja."""
+    from singingbowl.synth.midi import SOLO_RANGE_SEMITONES
+
+    mapper = MidiMapper(instrument)
+    k = mapper.bank.choices.index("inacio-bowl1")
+    assert _bowl_played(mapper, 45, 100)[0] != "inacio-bowl1"
+    mapper.handle(mido.Message("program_change", program=k))
+    played = {note: _bowl_played(mapper, note, 100) for note in range(128)}
+    keys = [note for note, hit in played.items() if hit is not None]
+    assert {played[n][0] for n in keys} == {"inacio-bowl1"}
+    shifts = [played[n][2] for n in keys]
+    assert np.allclose(np.diff(shifts), 1.0) and max(map(abs, shifts)) <= SOLO_RANGE_SEMITONES
+    assert len(keys) >= 2 * SOLO_RANGE_SEMITONES, "four octaves round its pitch"
+    mapper.handle(mido.Message("program_change", program=0))
+    assert _bowl_played(mapper, 45, 100)[0] != "inacio-bowl1", "program 0: the bank again"
+
+    solo = MidiMapper(instrument, MidiMap(bowl="inacio-bowl1", puja="felt"))
+    bowl, puja, _ = _bowl_played(solo, 60, 30)
+    assert (bowl, puja) == ("inacio-bowl1", "felt"), "rubbed with the map's puja"
+    assert _bowl_played(solo, 60, 100)[1] == MidiMap().strike_puja
+    with pytest.raises(ValueError, match="bowl"):
+        MidiMap(bowl="no-such-bowl").validate()
+
+
+def test_a_preset_load_computes_the_rows_python_prepares(instrument):
+    """Every preset of the map (every bowl choice and puja), loaded by the compiled map at the
+    instrument's rate, has the rows that Python's engine prepares for the transposed bowl and its puja
+    (:meth:`VoicePool.engine_rows`), to the bit."""
+    from singingbowl.synth import midimap as M
+    from singingbowl.synth.control import transposed
+
+    mapper = MidiMapper(instrument)
+    pool = instrument.pool
+    presets = mapper.bank.presets
+    assert len(presets) > 1000
+    for p in range(0, len(presets), 37):
+        name, puja, shift = presets[p]
+        want = pool.engine_rows(transposed(name, shift), sb.load_puja(puja), "external")
+        got = [np.zeros_like(x) for x in want]
+        M.fill_preset(mapper.cfg, *mapper.rows, p, *got)
+        for x, y in zip(got, want):
+            assert np.array_equal(x, y), (name, puja, shift)
 
 
 def test_midi_over_jack_beside_the_audio_stream_uses_one_libjack_or_says_how(jack_server, capsys):

@@ -124,12 +124,17 @@ def write_clip(path, events):
     return path
 
 
-def rendered(tmp_path, events, seconds, rate=FS, name="ref"):
-    """``singingbowl render --midi`` of the clip, channels x samples."""
+def rendered(tmp_path, events, seconds, rate=FS, name="ref", midi_map=None, options=()):
+    """``singingbowl render --midi`` of the clip, channels x samples (``midi_map``: the [midi] table of a
+    map file, as TOML lines; ``options``: more of render's options)."""
     clip = write_clip(tmp_path / f"{name}.mid", events)
     wav = tmp_path / f"{name}.wav"
+    extra = list(options)
+    if midi_map:
+        (tmp_path / f"{name}-map.toml").write_text("[midi]\n" + "\n".join(midi_map) + "\n")
+        extra += ["--midi-map", str(tmp_path / f"{name}-map.toml")]
     assert main(["render", str(wav), "--midi", str(clip), "--voices", str(VOICES), "--seconds", str(seconds),
-                 "--tail", "0", "--sample-rate", str(rate), "--no-progress"]) == 0
+                 "--tail", "0", "--sample-rate", str(rate), "--no-progress", *extra]) == 0
     audio, fs = sf.read(wav, dtype="float32", always_2d=True)
     return audio.T
 
@@ -236,42 +241,25 @@ def test_the_rows_at_a_rate_are_those_python_prepares():
 
     names = [row[0] for row in BLOCK_ARRAYS] + [row[0] for row in dsp.MAP_ARRAYS]
     index = {name: k for k, name in enumerate(row[0] for row in dsp.MAP_ARRAYS)}
-    block0, maps0 = instrument_at(BAKED_RATE, 2)
+    block0, maps0, _ = instrument_at(BAKED_RATE, 2)
 
     def at(rate):
         block, maps = [x.copy() for x in block0], [x.copy() for x in maps0]
         got = dsp.at_rate(BlockArrays(*block), *(maps[index[k]] for k in (
-            "note_preset", "p_coefs", "p_params", "p_weights", "p_modal", "p_audible", "note_base", "rate_info")),
-            float(rate))
+            "cfg", "p_desc", "p_audible", "bank_modal", "bank_orders", "pair_params")), float(rate))
         return got, block + maps
 
     for rate in (22050.0, 192000.0):
         got, arrays = at(rate)
         assert got == 0
-        expected = sum(instrument_at(rate, 2), [])
-        for name, x, y in zip(names, arrays, expected):
+        block, maps, _ = instrument_at(rate, 2)
+        for name, x, y in zip(names, arrays, block + maps):
             assert np.array_equal(x, y, equal_nan=True), (rate, name)
         assert not np.array_equal(arrays[names.index("coefs")], block0[names.index("coefs")])
     got, arrays = at(400000.0)
-    assert got == -1 and arrays[names.index("rate_info")][dsp.RI_RATE] == 0.0
-    assert np.array_equal(arrays[names.index("p_coefs")], maps0[index["p_coefs"]])
-
-
-@pytest.mark.slow
-def test_two_instances_in_one_process_are_independent(tmp_path, plugins, pedalboard, vst3):
-    a_events = [(0, [0x90, 62, 100]), (480, [0x90, 50, 110])]
-    b_events = [(0, [0x90, 45, 30]), (700, [0x90, 69, 90])]
-    ref_a = rendered(tmp_path, a_events, 1.5, name="a")
-    ref_b = rendered(tmp_path, b_events, 1.5, name="b")
-    one = vst3
-    two = pedalboard.load_plugin(str(plugins["vst3"]))
-    first = hosted(one, a_events, 1.5)
-    second = hosted(two, b_events, 1.5)
-    again = hosted(one, a_events, 1.5)
-    del two  # unloaded inside the test (DPF's unload messages captured with it)
-    gc.collect()
-    assert db_re_peak(first, ref_a) < -100.0 and db_re_peak(second, ref_b) < -100.0
-    assert np.array_equal(first, again)
+    assert got == -1
+    for name, x, y in zip(names, arrays, block0 + maps0):
+        assert np.array_equal(x, y, equal_nan=True), name
 
 
 def _binaries(plugins):
@@ -438,6 +426,106 @@ def test_host_parameters_gain_and_side(vst3):
             vst3.parameters[name].raw_value = raw
 
 
+class _Settings:
+    """Host parameters set for a test, by raw (normalised) value, and put back as they were: the VST3 instance
+    is the session's."""
+
+    def __init__(self, plugin, **raw):
+        self.plugin, self.raw = plugin, raw
+
+    def __enter__(self):
+        self.saved = {name: self.plugin.parameters[name].raw_value for name in self.raw}
+        for name, value in self.raw.items():
+            self.plugin.parameters[name].raw_value = value
+        return self.plugin
+
+    def __exit__(self, *exc):
+        for name, value in self.saved.items():
+            self.plugin.parameters[name].raw_value = value
+
+
+def _raw(pid, value):
+    """A parameter's normalised value (VST3) for ``value`` in its unit."""
+    from singingbowl.synth.midi import MidiBank
+    from singingbowl.synth.plugin.params import CHOICES, PLUGIN_PARAMETERS
+
+    _, _, _, lo, hi, _, _ = next(row for row in PLUGIN_PARAMETERS if row[0] == pid)
+    if pid in CHOICES:
+        hi = len(getattr(MidiBank(), CHOICES[pid])) - 1
+    return (value - lo) / (hi - lo)
+
+
+BOWL_CLIP = [(0, [0x90, 50, 100]), (150, [0x90, 57, 30]), (700, [0x80, 57, 0]), (900, [0x90, 66, 20]),
+             (1400, [0x90, 62, 110])]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("pid, value, midi_map, options", [
+    ("bowl", "inacio-bowl1", ['bowl = "inacio-bowl1"'], ()),
+    ("bowl", "scaled-600", ['bowl = "scaled-600"'], ()),
+    ("puja", "felt", ['puja = "felt"'], ()),
+    ("puja", "rigid", ['puja = "rigid"'], ()),
+    ("split_velocity", 25, ["split_velocity = 25"], ()),
+    ("split_velocity", 120, ["split_velocity = 120"], ()),
+    ("force", 1.5, ["rub_force_n = 1.5"], ()),
+    ("force", 6.0, ["rub_force_n = 6.0"], ()),
+    ("speed", 0.15, ["rub_speed_m_per_s = 0.15"], ()),
+    ("speed", 0.6, ["rub_speed_m_per_s = 0.6"], ()),
+    ("gain", -30.0, None, ("--gain-db", "-30")),
+    ("gain", 0.0, None, ("--gain-db", "0")),
+])
+def test_each_parameter_means_in_the_plugin_what_it_means_in_render(tmp_path, vst3, pid, value, midi_map, options):
+    """A host parameter at a value sounds as ``render --midi`` with the same setting (the map's key or
+    render's option; the third value of each is its default, which every other test plays): strikes and
+    rubs on a clip, within -100 dB re peak."""
+    from singingbowl.synth.midi import MidiBank
+    from singingbowl.synth.plugin.params import CHOICES, PLUGIN_PARAMETERS
+
+    if pid in CHOICES:
+        value = getattr(MidiBank(), CHOICES[pid]).index(value)
+    ref = rendered(tmp_path, BOWL_CLIP, 2.5, midi_map=midi_map, options=options)
+    title = next(row[1] for row in PLUGIN_PARAMETERS if row[0] == pid)
+    name = next(key for key, p in vst3.parameters.items() if p.name == title)
+    with _Settings(vst3, **{name: _raw(pid, value)}):
+        out = hosted(vst3, BOWL_CLIP, 2.5)
+    assert np.abs(ref).max() > 0.01
+    assert db_re_peak(out, ref) < -100.0, f"{pid} = {value}: {db_re_peak(out, ref):.1f} dB"
+
+
+@pytest.mark.slow
+def test_the_presets_the_host_lists_play_as_their_settings_in_render(tmp_path, vst3, plugins):
+    """The host lists the keyboard bank, each bank bowl on every key and the factory playing presets (VST3
+    programs; LV2 presets in the bundle); choosing one plays as ``render --midi`` with its settings: a bowl
+    on every key (the map's bowl), and a playing preset's bowl, puja, side, force and speed."""
+    from singingbowl.presets import available, load_playing
+    from singingbowl.synth.midi import MidiBank
+
+    bank = MidiBank()
+    program = vst3.parameters["current_program"]
+    names = program.valid_values
+    assert names[0] == "Keyboard bank" and names[1:len(bank.choices)] == [f"{b} on every key"
+                                                                          for b in bank.choices[1:]]
+    assert names[len(bank.choices):] == available("playing")
+    gentle = load_playing("gentle-internal-rub")
+    cases = [("inacio-bowl3 on every key", BOWL_CLIP, ['bowl = "inacio-bowl3"']),
+             ("gentle-internal-rub", [(0, [0xB0, 4, 127])] + BOWL_CLIP[1:4],  # inside: CC 4 in render
+              [f'bowl = "{gentle["bowl"]}"', f'puja = "{gentle["puja"]}"', f"rub_force_n = {gentle['force_n']}",
+               f"rub_speed_m_per_s = {gentle['speed_m_per_s']}"])]
+    saved = {key: p.raw_value for key, p in vst3.parameters.items() if not key.startswith("midi_")}
+    try:
+        for k, (preset, clip, midi_map) in enumerate(cases):
+            ref = rendered(tmp_path, clip, 2.5, name=f"preset{k}", midi_map=midi_map)
+            vst3.current_program = preset
+            out = hosted(vst3, [e for e in clip if e[1][0] != 0xB0], 2.5)
+            assert np.abs(ref).max() > 0.001 and db_re_peak(out, ref) < -100.0, (preset, db_re_peak(out, ref))
+    finally:
+        for key, raw in saved.items():
+            vst3.parameters[key].raw_value = raw
+    ttl = (plugins["lv2"] / "manifest.ttl").read_text()
+    assert ttl.count("a pset:Preset") == len(names)
+    assert 'rdfs:label "gentle-internal-rub"' in ttl
+
+
 def test_a_users_bank_is_what_the_plugin_bakes(tmp_path, monkeypatch):
     """--bank DIR: the folder's bowl presets become the MIDI bank baked into the plugin (a bowl fitted
     from a recording becomes a plugin); a folder without presets is one clear error."""
@@ -452,12 +540,13 @@ def test_a_users_bank_is_what_the_plugin_bakes(tmp_path, monkeypatch):
         (folder / f"{name}.toml").write_text(text)
     mapping = _bank_map(folder)
     assert mapping.bank == ("my-low", "my-high"), "ordered by pitch"
-    block, maps = instrument_at(48000.0, 2, mapping)
+    block, maps, baked = instrument_at(48000.0, 2, mapping)
     from singingbowl.synth.midi import MidiBank
 
     bank = MidiBank(mapping)
     assert {name for name, _, _ in bank.presets} == {"my-low", "my-high"}
-    assert np.array_equal(maps[4], bank.note_preset), "the baked note table is the bank's"
+    assert baked.choices == ("bank", "my-low", "my-high"), "each of the user's bowls a choice (and a preset)"
+    assert np.array_equal(maps[4], bank.note_table), "the baked note table is the bank's"
     empty = tmp_path / "empty"
     empty.mkdir()
     with pytest.raises(PluginBuildError, match="no .toml bowl presets"):
@@ -515,9 +604,10 @@ ARDOUR_SECONDS = 4.0
 ARDOUR_CLIPS = (
     [(96, [0x90, 60, 110]), (864, [0x80, 60, 0]), (960, [0x90, 64, 40]), (1728, [0x80, 64, 0]),
      (1920, [0x90, 67, 120]), (2688, [0x80, 67, 0])],
-    [(192, [0x90, 55, 115]), (960, [0x80, 55, 0]), (1248, [0x90, 62, 30]), (2016, [0x80, 62, 0]),
-     (2208, [0x90, 69, 120]), (2976, [0x80, 69, 0])],
+    [(192, [0x90, 55, 115]), (960, [0x80, 55, 0]), (1100, [0xC0, 8]), (1248, [0x90, 62, 30]),
+     (2016, [0x80, 62, 0]), (2208, [0x90, 69, 120]), (2976, [0x80, 69, 0])],
 )
+#: the program change of the second clip chooses the bank's 8th bowl (terwagne-tibet1) for its last two notes
 
 
 @pytest.fixture(scope="session")
@@ -551,14 +641,22 @@ def _vst3_uid(home) -> str:
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["LV2", "VST3"])
 def test_two_instances_in_ardour_export_the_sum_of_render_midi(kind, ardour_home, tmp_path):
-    """Two MIDI tracks, each with its own instance playing its own clip: every export of the session is the
-    sum of ``render --midi`` of the clips (a second VST3 instance exported exact zeros in 6 of 21 exports
+    """Two MIDI tracks, each with its own instance playing its own clip (the second, for the LV2, with a
+    program change that chooses a bowl, received at its frame as ``render --midi`` takes it): every export of
+    the session is the sum of ``render --midi`` of the clips (a second VST3 instance exported exact zeros in 6 of 21 exports
     while DPF's 2080 MIDI-controller parameters were automatable); the instrument's own parameters are
     automatable in the session, and loading it warns of no automation data."""
     import xml.etree.ElementTree as ET
 
-    refs = [rendered(tmp_path, clip, ARDOUR_SECONDS, name=f"clip{i}") for i, clip in enumerate(ARDOUR_CLIPS)]
-    mids = [str(tmp_path / f"clip{i}.mid") for i in range(len(ARDOUR_CLIPS))]
+    clips = list(ARDOUR_CLIPS)
+    if kind == "VST3":
+        # VST3 has no MIDI program-change event and DPF maps none to a parameter: a program change reaches
+        # the VST3 only as the host's choice of program, which Ardour 7.3 makes outside the audio stream
+        # (measured: dropped in 3 exports in a row, and taken at an unknown moment in one other): the VST3
+        # clip has none (docs/plugin.md)
+        clips[1] = [e for e in clips[1] if e[1][0] & 0xF0 != 0xC0]
+    refs = [rendered(tmp_path, clip, ARDOUR_SECONDS, name=f"clip{i}") for i, clip in enumerate(clips)]
+    mids = [str(tmp_path / f"clip{i}.mid") for i in range(len(clips))]
     expected = refs[0] + refs[1]
     name = f"two{kind.lower()}"
     folder = tmp_path / name

@@ -102,11 +102,18 @@ def midi_map_table() -> str:
 
 
 def plugin_table() -> str:
-    from singingbowl.synth.plugin.params import PLUGIN_PARAMETERS
+    from singingbowl.synth.midi import MidiBank
+    from singingbowl.synth.plugin.params import CHOICE_LABELS, CHOICES, PLUGIN_PARAMETERS
 
+    bank = MidiBank()  # the factory bank's bowls and pujas: the lists of a plugin built without --bank
     lines = ["| parameter | unit | range | default | what it does |", "|---|---|---|---|---|"]
     for pid, name, unit, lo, hi, default, what in PLUGIN_PARAMETERS:
-        lines.append(f"| {name} (`{pid}`) | {unit or '-'} | {_num(lo)} to {_num(hi)} | {_num(default)} | {what} |")
+        if pid in CHOICES:
+            names = [CHOICE_LABELS[pid](x) for x in getattr(bank, CHOICES[pid])]
+            span = f"{_num(lo)} to {len(names) - 1}: " + ", ".join(f"{k} {x}" for k, x in enumerate(names))
+        else:
+            span = f"{_num(lo)} to {_num(hi)}"
+        lines.append(f"| {name} (`{pid}`) | {unit or '-'} | {span} | {_num(default)} | {what} |")
     return "\n".join(lines)
 
 

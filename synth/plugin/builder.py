@@ -141,6 +141,15 @@ def _c_number(x, integer):
     return x.hex()
 
 
+def _c_text(text) -> str:
+    """A C string literal of ``text`` (UTF-8; quotes, backslashes and controls escaped)."""
+    out = []
+    for byte in str(text).encode("utf-8"):
+        ch = chr(byte)
+        out.append("\\" + ch if ch in '"\\' else ch if 32 <= byte < 127 else f"\\{byte:03o}")
+    return '"' + "".join(out) + '"'
+
+
 def _c_array(name, array):
     integer = np.issubdtype(array.dtype, np.integer)
     ctype = "int64_t" if integer else "double"
@@ -150,55 +159,56 @@ def _c_array(name, array):
 
 
 def instrument_at(rate, voices, mapping=None):
-    """The instrument as ``play`` prepares it at ``rate`` (Hz) and its MIDI map, with what its rows at
-    any other rate are computed from: ``(block arrays, map arrays)`` in the orders of the two tables
-    (:data:`singingbowl.synth.arrays.BLOCK_ARRAYS`, :data:`singingbowl.synth.plugin.dsp.MAP_ARRAYS`)."""
-    from ..control import transposed
+    """The instrument as ``play`` prepares it at ``rate`` (Hz) and its MIDI map: ``(block arrays, map
+    arrays, bank)`` in the orders of the two tables (:data:`singingbowl.synth.arrays.BLOCK_ARRAYS`,
+    :data:`singingbowl.synth.plugin.dsp.MAP_ARRAYS`), the map's tables ending with the voices' bowl
+    at rest (what :func:`singingbowl.synth.plugin.dsp.at_rate` fills them from at another rate); and the
+    :class:`singingbowl.synth.midi.MidiBank` (the names of its bowls and pujas)."""
+    from singingbowl.engine import kernel_params
+    from singingbowl.layout import P_HAND_GAP
+
     from ..midi import MidiMapper
+    from ..pool import HAND_GAP_M
     from ..processor import Processor
-    from . import dsp
 
     proc = Processor(voices=voices)
     proc.prepare(rate, MAX_BLOCK)
     pool = proc.pool
     mapper = MidiMapper(proc, mapping)
-    block = list(pool.arrays)
-    coefs, orders, params, works, weights = mapper.rows
-    # the voices' bowl at rest, as a last preset row (never played by a note)
-    bowl, puja = pool.presets[0]
-    bowls = [transposed(name, shift) for name, _, shift in mapper.bank.presets] + [bowl]
-    own = pool.engine_rows(bowl, puja, "external")
-    coefs, orders, params, works, weights = (np.ascontiguousarray(np.concatenate([rows, one[None]]))
-                                             for rows, one in zip((coefs, orders, params, works, weights), own))
-    n = pool.n_modes
-    modal = np.zeros((len(bowls), 2, 3, n))
-    audible = np.zeros((len(bowls), n))
-    for p, b in enumerate(bowls):
-        m = b.n_modes
-        modal[p, 0, :, :m] = b.frequency_a_hz, b.damping_a, b.mass_a_kg
-        modal[p, 1, :, :m] = b.frequency_b_hz, b.damping_b, b.mass_b_kg
-        audible[p, :m] = pool.listener.mode_weights(b, math.inf)  # no mode above an infinite Nyquist
-    rate_info = np.zeros(dsp.N_RATE_INFO)
-    rate_info[dsp.RI_RATE] = rate
-    rate_info[dsp.RI_FRACTION] = pool.listener.max_fraction_of_nyquist
-    rate_info[dsp.RI_VOICE_PRESET] = len(bowls) - 1
-    maps = [mapper.cfg, mapper.st, mapper.vs, mapper.chan, mapper.bank.note_preset.copy(), mapper.play,
-            coefs, orders, params, works, weights, mapper.out, modal, audible, mapper.bank.note_preset.copy(),
-            rate_info]
-    return block, maps
+    desc, audible, modal, orders, pairs = mapper.rows
+    bowl, puja = pool.presets[0]  # the voices' bowl at rest
+    n, m = pool.n_modes, bowl.n_modes
+    one_modal = np.zeros((1, 2, 3, n))
+    one_modal[0, 0, :, :m] = bowl.frequency_a_hz, bowl.damping_a, bowl.mass_a_kg
+    one_modal[0, 1, :, :m] = bowl.frequency_b_hz, bowl.damping_b, bowl.mass_b_kg
+    one_orders = pool.arrays.orders[:1].copy()
+    params = kernel_params(bowl, puja, 1.0 / (pool.sample_rate * pool.substeps), pool.substeps)
+    params[P_HAND_GAP] = HAND_GAP_M
+    one_audible = np.zeros((1, n))
+    one_audible[0, :m] = pool.listener.mode_weights(bowl, math.inf)
+    one_play = np.array([[bowl.play_force_n, bowl.play_speed_m_per_s,
+                          min(bowl.frequency_a_hz[0], bowl.frequency_b_hz[0])]])
+    stack = lambda a, b: np.ascontiguousarray(np.concatenate([a, b]))  # noqa: E731
+    desc = stack(desc, [[len(modal), len(pairs), 0.0]])
+    maps = [mapper.cfg, mapper.st, mapper.vs, mapper.chan, mapper.bank.note_table, stack(mapper.play, one_play),
+            desc, stack(audible, one_audible), stack(modal, one_modal), stack(orders, one_orders),
+            stack(pairs, params[None]), mapper.out]
+    return list(pool.arrays), maps, mapper.bank
 
 
 def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
     """``singingbowl_dsp.h`` and ``singingbowl_data.cpp`` in ``folder``."""
     from ..arrays import BLOCK_ARRAYS, FIELD
     from .dsp import MAP_ARRAYS
-    from .params import PLUGIN_PARAMETERS
+    from .. import commands as C
     from ..table import SLOTS, TABLE_LEN
+    from .dsp import RATE_RANGE
+    from .params import CHOICE_LABELS, CHOICES, INTEGERS, PLUGIN_PARAMETERS, TOGGLES
+    from .programs import programs
 
     folder = Path(folder)
-    from .dsp import RATE_RANGE
 
-    block0, map0 = instrument_at(BAKED_RATE, voices, mapping)
+    block0, map0, bank = instrument_at(BAKED_RATE, voices, mapping)
 
     def info(arrays, names):
         rows = []
@@ -209,8 +219,19 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
 
     block_names = [row[0] for row in BLOCK_ARRAYS]
     map_names = [row[0] for row in MAP_ARRAYS]
-    params = "\n".join(f'    {{"{name}", "{pid}", "{unit}", {lo!r}f, {hi!r}f, {default!r}f, {int(pid == "side")}}},'
-                       f"  /* {what} */" for pid, name, unit, lo, hi, default, what in PLUGIN_PARAMETERS)
+    params, labels = [], []
+    for pid, name, unit, lo, hi, default, what in PLUGIN_PARAMETERS:
+        names = [CHOICE_LABELS[pid](x) for x in getattr(bank, CHOICES[pid])] if pid in CHOICES else []
+        if names:
+            hi = float(len(names) - 1)
+            labels.append(f"static const char* const SB_LABELS_{pid}[] = {{{', '.join(_c_text(x) for x in names)}}};")
+        params.append(f'    {{"{name}", "{pid}", "{unit}", {lo!r}f, {hi!r}f, {default!r}f, {int(pid in TOGGLES)}, '
+                      f'{int(pid in INTEGERS)}, {len(names)}, {f"SB_LABELS_{pid}" if names else "0"}}},'
+                      f"  /* {what} */")
+    params = "\n".join(params)
+    presets = programs(bank)
+    program_names = ", ".join(_c_text(name) for name, _ in presets)
+    program_values = ",\n".join("    {" + ", ".join(f"{v!r}f" for v in values) + "}" for _, values in presets)
     header = f"""/* Generated by `singingbowl plugin build` from the instrument's tables: do not edit. */
 #ifndef SINGINGBOWL_DSP_H
 #define SINGINGBOWL_DSP_H
@@ -228,11 +249,19 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
 #define SB_RATE_MIN {RATE_RANGE[0]!r}
 #define SB_RATE_MAX {RATE_RANGE[1]!r}
 #define SB_N_PARAMS {len(PLUGIN_PARAMETERS)}
+#define SB_N_PROGRAMS {len(presets)}
+/* the global controls (commands.G_*): the smoothed gain and its target */
+#define SB_GLOB_ARRAY {FIELD.glob}
+#define SB_G_GAIN {C.G_GAIN}
+#define SB_G_GAIN_T {C.G_GAIN_T}
 
 /* one array: elements (8 bytes each), dimensions, shape */
 typedef struct {{ int64_t count; int ndim; int64_t dims[4]; }} SbArray;
-/* one host parameter */
-typedef struct {{ const char* name; const char* symbol; const char* unit; float min, max, def; int is_toggle; }} SbParam;
+/* one host parameter; a list parameter's values are 0 .. n_labels - 1, named by labels */
+typedef struct {{ const char* name; const char* symbol; const char* unit; float min, max, def; int is_toggle;
+                 int is_integer; int n_labels; const char* const* labels; }} SbParam;
+
+{chr(10).join(labels)}
 
 static const SbArray SB_BLOCK_ARRAYS[SB_N_BLOCK_ARRAYS] = {{
 {info(block0, block_names)}
@@ -242,6 +271,11 @@ static const SbArray SB_MAP_ARRAYS[SB_N_MAP_ARRAYS] = {{
 }};
 static const SbParam SB_PARAMS[SB_N_PARAMS] = {{
 {params}
+}};
+/* the presets the host lists: their names and every parameter's value */
+static const char* const SB_PROGRAM_NAMES[SB_N_PROGRAMS] = {{{program_names}}};
+static const float SB_PROGRAM_VALUES[SB_N_PROGRAMS][SB_N_PARAMS] = {{
+{program_values}
 }};
 
 #ifdef __cplusplus
@@ -341,6 +375,20 @@ def _patched_dpf(dest) -> Path:
     return dest
 
 
+#: extension interfaces DPF lists in the LV2 TTL whose ontology Debian does not ship: declared in the TTL, so
+#: that lv2_validate finds them in range (KXStudio's programs interface: hosts such as Carla switch the
+#: plugin's presets through it)
+UNDECLARED_EXTENSIONS = ("http://kxstudio.sf.net/ns/lv2ext/programs#Interface",)
+
+
+def _declare_extensions(ttl: Path) -> None:
+    text = ttl.read_text()
+    for uri in UNDECLARED_EXTENSIONS:
+        if f"<{uri}>" in text and f"<{uri}> a lv2:ExtensionData" not in text:
+            text += f"\n<{uri}> a lv2:ExtensionData .\n"
+    ttl.write_text(text)
+
+
 def _bank_map(bank_dir):
     """The MIDI map whose bank is every bowl preset in ``bank_dir`` (which is searched first)."""
     from singingbowl import load_bowl
@@ -431,6 +479,7 @@ def _build_in(work, out_dir, voices, bank_dir, log) -> dict:
                    check=True, capture_output=True)
     lv2 = out_dir / "singingbowl.lv2"
     subprocess.run([str(gen), "./singingbowl_dsp.so"], cwd=lv2, check=True, capture_output=True)
+    _declare_extensions(lv2 / "singingbowl_dsp.ttl")
     built = {"lv2": lv2, "vst3": out_dir / "singingbowl.vst3", "clap": out_dir / "singingbowl.clap"}
     for kind, path in built.items():
         if not path.exists():

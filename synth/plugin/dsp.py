@@ -15,8 +15,8 @@ LLVM IR into one native object.
 - ``sb_midi(table, mtable, status, d1, d2)``: one MIDI message, mapped and posted;
 - ``sb_param(table, mtable, index, value)``: a host parameter (:data:`PLUGIN_PARAMETERS`);
 - ``sb_rate(table, mtable, rate)``: the instrument at rest at the host's sample rate (:func:`at_rate`):
-  the arrays are baked once, at :data:`singingbowl.synth.plugin.builder.BAKED_RATE`, with what every
-  sample rate is computed from.
+  the arrays are baked once, at :data:`singingbowl.synth.plugin.builder.BAKED_RATE`; a preset's rows are
+  computed at each load for the rate (as in ``play`` and ``render``).
 
 Each returns 0 (``sb_rate``: -1 for a rate it does not serve). They allocate nothing, take no
 lock and call no Python: the build checks the object's undefined symbols (libm's, memcpy, memset
@@ -31,52 +31,51 @@ import numpy as np
 from numba import carray, cfunc, njit, types
 
 from singingbowl.engine import set_step
-from singingbowl.integrator import exact_step
 from singingbowl.layout import P_SUBSTEPS
-from singingbowl.model import audible_limit_hz, silence_above
 
 from .. import commands as C
 from .. import midimap as M
 from ..block import listener_weights, render_block
 from ..pool import set_rate_controls
 from .params import (  # noqa: F401  (PLUGIN_PARAMETERS: read from here by older callers)
-    PARAM_ANGLE, PARAM_FORCE, PARAM_GAIN, PARAM_LISTENER_L, PARAM_LISTENER_R, PARAM_SIDE, PARAM_SPEED,
-    PLUGIN_PARAMETERS)
-from ..table import N_ARRAYS, SLOTS, TABLE_LEN, _f1, _f2, _f3, _f4, _i2, unpack_table
+    PARAM_ANGLE, PARAM_BOWL, PARAM_FORCE, PARAM_GAIN, PARAM_LISTENER_L, PARAM_LISTENER_R, PARAM_PUJA, PARAM_SIDE,
+    PARAM_SPEED, PARAM_SPLIT, PLUGIN_PARAMETERS)
+from ..table import N_ARRAYS, SLOTS, TABLE_LEN, _f1, _f2, _f4, _i2, unpack_table
 
 #: the MIDI map's arrays in the order of the map table: name, dtype, number of dimensions
+#: (:mod:`singingbowl.synth.midimap`). The tables it loads presets from hold, after the bank's, the voices'
+#: bowl at rest as a last bowl, (bowl, puja) row and preset (:func:`at_rate` fills the voices from it).
 MAP_ARRAYS = (
     ("cfg", np.float64, 1), ("st", np.float64, 1), ("vs", np.float64, 2), ("chan", np.float64, 2),
-    ("note_preset", np.int64, 2), ("preset_play", np.float64, 2), ("p_coefs", np.float64, 4),
-    ("p_orders", np.int64, 2), ("p_params", np.float64, 2), ("p_works", np.float64, 3),
-    ("p_weights", np.float64, 2), ("out", np.float64, 2),
-    # what the rows at any sample rate are computed from (:func:`at_rate`): per preset (the bank's, then
-    # the voices' bowl at rest) each family's mode frequencies (Hz), damping ratios and modal masses (kg),
-    # 0 for padding modes; the radiation weights before the cut at the rate's Nyquist frequency; the map's
-    # note presets as built; and the rate served (Hz, 0: none), the listener's fraction of the Nyquist
-    # frequency heard, the voices' preset
-    ("p_modal", np.float64, 4), ("p_audible", np.float64, 2), ("note_base", np.int64, 2),
-    ("rate_info", np.float64, 1),
+    ("note_preset", np.int64, 2), ("preset_play", np.float64, 2), ("p_desc", np.float64, 2),
+    ("p_audible", np.float64, 2), ("bank_modal", np.float64, 4), ("bank_orders", np.int64, 2),
+    ("pair_params", np.float64, 2), ("out", np.float64, 2),
 )
-RI_RATE, RI_FRACTION, RI_VOICE_PRESET = range(3)
-N_RATE_INFO = 3
+MAP_TABLE_LEN = len(MAP_ARRAYS) * SLOTS
 #: the sample rates the plugin serves, Hz (those of ``render --sample-rate``)
 RATE_RANGE = (8000.0, 384000.0)
-MAP_TABLE_LEN = len(MAP_ARRAYS) * SLOTS
 
 
 @njit(error_model="numpy")
 def param_event(cfg, st, vs, preset_play, index, value, out):
     """The commands of a host parameter change, into ``out``; returns how many.
 
-    Force and speed set the map's rub force and speed (0: each bowl's own) and move
-    every rubbing voice to them; a controller (CC 1, CC 2, pressure) still wins
-    over them, as it does over the bowls' own. Side moves every voice (a rubbing
-    one lifts, goes round and presses again). The contact angle is taken by the
-    next notes. Gain (dB) and the listeners (deg) act on the whole instrument.
+    The bowl, the puja and the velocity split are the map's settings (``CF_BOWL``, ``CF_PUJA``,
+    ``CF_SPLIT_VELOCITY``), taken by the next notes (the sounding ones ring on with theirs, as
+    after a program change). Force and speed set the map's rub force and speed (0: each bowl's
+    own) and move every rubbing voice to them; a controller (CC 1, CC 2, pressure) still wins
+    over them, as it does over the bowls' own. Side moves every voice (a rubbing one lifts, goes
+    round and presses again). The contact angle is taken by the next notes. Gain (dB) and the
+    listeners (deg) act on the whole instrument.
     """
     n = 0
-    if index == PARAM_FORCE or index == PARAM_SPEED:
+    if index == PARAM_BOWL:
+        cfg[M.CF_BOWL] = min(cfg[M.CF_N_CHOICES] - 1.0, max(0.0, math.floor(value + 0.5)))
+    elif index == PARAM_PUJA:
+        cfg[M.CF_PUJA] = min(cfg[M.CF_N_PUJAS] - 1.0, max(0.0, math.floor(value + 0.5)))
+    elif index == PARAM_SPLIT:
+        cfg[M.CF_SPLIT_VELOCITY] = min(127.0, max(1.0, math.floor(value + 0.5)))
+    elif index == PARAM_FORCE or index == PARAM_SPEED:
         col = M.CF_RUB_FORCE if index == PARAM_FORCE else M.CF_RUB_SPEED
         ctl = M.ST_FORCE if index == PARAM_FORCE else M.ST_SPEED
         code = C.CMD_FORCE if index == PARAM_FORCE else C.CMD_SPEED
@@ -102,65 +101,34 @@ def param_event(cfg, st, vs, preset_play, index, value, out):
 
 
 @njit(error_model="numpy")
-def at_rate(a, note_preset, p_coefs, p_params, p_weights, p_modal, p_audible, note_base, rate_info, rate):
-    """The instrument's rows for sample ``rate`` (Hz), in place, computed by the code that
-    prepares them in Python (:func:`singingbowl.integrator.exact_step`,
-    :func:`singingbowl.engine.set_step`, :func:`singingbowl.model.silence_above`,
-    :func:`singingbowl.synth.pool.set_rate_controls`, :func:`singingbowl.synth.block.listener_weights`):
-    every preset's exact-step coefficients, step parameters and radiation weights; the voices'
-    (at rest: the plugin calls this on activation, on the arrays as baked); the smoothers and
-    lengths in samples; a note whose bowl's lowest pair is at or above the Nyquist frequency
-    is not played (as a preset of it cannot be loaded in Python). Returns 0, or -1 (nothing
-    changed) for a rate outside :data:`RATE_RANGE`."""
+def at_rate(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, rate):
+    """The instrument at rest at sample ``rate`` (Hz), in place, computed by the code that prepares it
+    in Python: the map's rate and sub-step (every preset load computes its rows for them,
+    :func:`singingbowl.synth.midimap.fill_preset`); the voices' rows (their bowl at rest: the last
+    preset) and listener weights (:func:`singingbowl.synth.block.listener_weights`); the smoothers and
+    lengths in samples (:func:`singingbowl.synth.pool.set_rate_controls`). The plugin calls it on
+    activation, on the arrays as baked. Returns 0, or -1 (nothing changed) for a rate outside
+    :data:`RATE_RANGE`."""
     if not (rate >= RATE_RANGE[0] and rate <= RATE_RANGE[1]):
-        rate_info[RI_RATE] = 0.0
         return -1
-    h = 1.0 / (rate * p_params[0, P_SUBSTEPS])
-    limit = audible_limit_hz(rate_info[RI_FRACTION], rate)
-    n_presets, n_modes = p_coefs.shape[0], p_coefs.shape[3]
-    for p in range(n_presets):
-        for f in range(2):
-            for i in range(n_modes):
-                mass = p_modal[p, f, 2, i]
-                if mass > 0.0:
-                    exact_step(p_coefs[p, f], i, 2.0 * math.pi * p_modal[p, f, 0, i], p_modal[p, f, 1, i], mass, h)
-        set_step(p_params[p], h)
-        for i in range(n_modes):
-            p_weights[p, i] = p_audible[p, i]
-        silence_above(p_weights[p], p_modal[p, 0, 0], p_modal[p, 1, 0], limit)
-    nyquist = 0.5 * rate
-    for row in range(note_base.shape[0]):
-        for note in range(note_base.shape[1]):
-            p = note_base[row, note]
-            if p >= 0 and min(p_modal[p, 0, 0, 0], p_modal[p, 1, 0, 0]) >= nyquist:
-                p = -1
-            note_preset[row, note] = p
-    d = int(rate_info[RI_VOICE_PRESET])
-    for v in range(a.coefs.shape[0]):  # element by element: a slice assignment may allocate a copy
-        for f in range(2):
-            for row in range(p_coefs.shape[2]):
-                for i in range(n_modes):
-                    a.coefs[v, f, row, i] = p_coefs[d, f, row, i]
-        set_step(a.params[v], h)
-        for i in range(n_modes):
-            a.weights[v, i] = p_weights[d, i]
+    cfg[M.CF_RATE] = rate
+    cfg[M.CF_H] = 1.0 / (rate * pair_params[0, P_SUBSTEPS])
+    for r in range(pair_params.shape[0]):
+        set_step(pair_params[r], cfg[M.CF_H])  # as Python prepares them (a load sets them again)
+    d = p_desc.shape[0] - 1
+    for v in range(a.coefs.shape[0]):
+        M.fill_preset(cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, d, a.coefs[v], a.orders[v],
+                      a.params[v], a.works[v], a.weights[v])
         listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
     set_rate_controls(a.glob, rate)
-    rate_info[RI_RATE] = rate
     return 0
 
 
 @njit(inline="always")
 def _map_arrays(m):
-    # the views of the real-time callback's table, one per (dtype, ndim) of MAP_ARRAYS
-    return (_f1(m, 0), _f1(m, 1), _f2(m, 2), _f2(m, 3), _i2(m, 4), _f2(m, 5), _f4(m, 6), _i2(m, 7),
-            _f2(m, 8), _f3(m, 9), _f2(m, 10), _f2(m, 11))
-
-
-@njit(inline="always")
-def _rate_arrays(m):
-    # the views of MAP_ARRAYS' rate description (after the map's)
-    return _f4(m, 12), _f2(m, 13), _i2(m, 14), _f1(m, 15)
+    # the views of the map table, one per (dtype, ndim) of MAP_ARRAYS
+    return (_f1(m, 0), _f1(m, 1), _f2(m, 2), _f2(m, 3), _i2(m, 4), _f2(m, 5), _f2(m, 6), _f2(m, 7), _f4(m, 8),
+            _i2(m, 9), _f2(m, 10), _f2(m, 11))
 
 
 @cfunc(types.int32(types.voidptr, types.voidptr, types.int64), error_model="numpy")
@@ -175,34 +143,33 @@ def sb_render(table, outp, frames):
 @cfunc(types.int32(types.voidptr, types.voidptr, types.int64, types.int64, types.int64), error_model="numpy")
 def sb_midi(table, mtable, status, d1, d2):
     a = unpack_table(carray(table, (TABLE_LEN,), np.int64))
-    cfg, st, vs, chan, note_preset, play, p_coefs, p_orders, p_params, p_works, p_weights, out = \
+    cfg, st, vs, chan, note_preset, play, p_desc, p_audible, bank_modal, bank_orders, pair_params, out = \
         _map_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
     count = M.map_event(cfg, st, vs, chan, note_preset, play, status, d1, d2, out)
     if count > 0:
-        M.post_mapped(a, p_coefs, p_orders, p_params, p_works, p_weights, out, count, True)
+        M.post_mapped(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, out, count, True)
     return 0
 
 
 @cfunc(types.int32(types.voidptr, types.voidptr, types.int64, types.float64), error_model="numpy")
 def sb_param(table, mtable, index, value):
     a = unpack_table(carray(table, (TABLE_LEN,), np.int64))
-    cfg, st, vs, chan, note_preset, play, p_coefs, p_orders, p_params, p_works, p_weights, out = \
+    cfg, st, vs, chan, note_preset, play, p_desc, p_audible, bank_modal, bank_orders, pair_params, out = \
         _map_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
     if not (value == value):
         return 0  # a NaN from a host is ignored
     count = param_event(cfg, st, vs, play, index, value, out)
     if count > 0:
-        M.post_mapped(a, p_coefs, p_orders, p_params, p_works, p_weights, out, count, True)
+        M.post_mapped(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, out, count, True)
     return 0
 
 
 @cfunc(types.int32(types.voidptr, types.voidptr, types.float64), error_model="numpy")
 def sb_rate(table, mtable, rate):
     a = unpack_table(carray(table, (TABLE_LEN,), np.int64))
-    cfg, st, vs, chan, note_preset, play, p_coefs, p_orders, p_params, p_works, p_weights, out = \
+    cfg, st, vs, chan, note_preset, play, p_desc, p_audible, bank_modal, bank_orders, pair_params, out = \
         _map_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
-    p_modal, p_audible, note_base, rate_info = _rate_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
-    return at_rate(a, note_preset, p_coefs, p_params, p_weights, p_modal, p_audible, note_base, rate_info, rate)
+    return at_rate(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, rate)
 
 
 ENTRIES = {"sb_render": sb_render, "sb_midi": sb_midi, "sb_param": sb_param, "sb_rate": sb_rate}

@@ -26,7 +26,7 @@ class SingingBowlPlugin : public Plugin
 {
 public:
     SingingBowlPlugin()
-        : Plugin(SB_N_PARAMS + 1, 0, 0)
+        : Plugin(SB_N_PARAMS + 1, SB_N_PROGRAMS, 0)
     {
         for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
             fBlock[k] = lineAligned(SB_BLOCK_ARRAYS[k].count);
@@ -85,13 +85,36 @@ protected:
             return;
         }
         const SbParam& d = SB_PARAMS[index];
-        p.hints = kParameterIsAutomatable | (d.is_toggle ? (kParameterIsBoolean | kParameterIsInteger) : 0);
+        p.hints = kParameterIsAutomatable | (d.is_toggle ? kParameterIsBoolean : 0)
+                  | (d.is_integer ? kParameterIsInteger : 0);
         p.name = d.name;
         p.symbol = d.symbol;
         p.unit = d.unit;
         p.ranges.def = d.def;
         p.ranges.min = d.min;
         p.ranges.max = d.max;
+        if (d.n_labels > 0)
+        {
+            // a list (the bowl, the puja): the host shows the names, and only they can be chosen
+            ParameterEnumerationValue* const values = new ParameterEnumerationValue[d.n_labels];
+            for (int k = 0; k < d.n_labels; ++k)
+            {
+                values[k].value = (float)k;
+                values[k].label = d.labels[k];
+            }
+            p.enumValues.count = (uint8_t)d.n_labels;
+            p.enumValues.restrictedMode = true;
+            p.enumValues.values = values;
+        }
+    }
+
+    void initProgramName(uint32_t index, String& name) override { name = SB_PROGRAM_NAMES[index]; }
+
+    void loadProgram(uint32_t index) override
+    {
+        // every parameter of the preset, taken at the start of the next block (as the host's own changes)
+        for (uint32_t i = 0; i < SB_N_PARAMS; ++i)
+            fParams[i] = SB_PROGRAM_VALUES[index][i];
     }
 
     float getParameterValue(uint32_t index) const override
@@ -127,6 +150,15 @@ protected:
                 fSent[i] = value;
                 sb_param(fTable, fMapTable, (int64_t)i, (double)value);
             }
+        }
+        if (fFresh)
+        {
+            // the first block after activation starts at the host's gain, not on a ramp from the default
+            // (as render --gain-db and play --gain-db start): the commands applied, the smoothed gain set
+            fFresh = false;
+            sb_render(fTable, fOut, 0);
+            double* glob = reinterpret_cast<double*>(fBlock[SB_GLOB_ARRAY]);
+            glob[SB_G_GAIN] = glob[SB_G_GAIN_T];
         }
         uint32_t pos = 0;
         for (uint32_t e = 0; e < count; ++e)
@@ -217,6 +249,7 @@ private:
             return;
         }
         fRate = rate;
+        fFresh = true;
         for (uint32_t i = 0; i < SB_N_PARAMS; ++i)
         {
             fSent[i] = SB_PARAMS[i].def;  // the baked instrument holds the defaults; the next block sends the rest
@@ -231,6 +264,7 @@ private:
     float fParams[SB_N_PARAMS];
     float fSent[SB_N_PARAMS];
     double fRate = 0.0;  // the rate served, Hz; 0: none (silent)
+    bool fFresh = true;  // no block rendered since the instrument was loaded at this rate
 
     DISTRHO_DECLARE_NON_COPYABLE_WITH_LEAK_DETECTOR(SingingBowlPlugin)
 };
