@@ -686,3 +686,83 @@ def test_two_instances_in_ardour_export_the_sum_of_render_midi(kind, ardour_home
         n = min(got.shape[1], expected.shape[1]) - int(0.010 * FS)
         assert n > 3.5 * FS
         assert db_re_peak(got[:, :n], expected[:, :n]) < -100.0, f"export {attempt}"
+
+
+#: what a saved session holds for the second instance in the restore test: the LV2 port / VST3 state values
+#: (written with as many characters as the defaults, so that the VST3 state's sizes hold), and the same
+#: setting for render --midi
+RESTORED = {"bowl": ("7", 'bowl = "inacio-bowl1"'), "puja": ("2", 'puja = "felt"'),
+            "force": ("3", "rub_force_n = 3.0"), "gain": ("-20", None)}
+
+
+def _restore_in_session(path, kind):
+    """Set :data:`RESTORED` in the second instance of the session file, as a host would have saved it."""
+    import base64
+    import xml.etree.ElementTree as ET
+
+    from singingbowl.synth.plugin.params import PLUGIN_PARAMETERS
+
+    tree = ET.parse(path)
+    titles = {pid: title for pid, title, *_ in PLUGIN_PARAMETERS}
+    index = {pid: k for k, (pid, *_) in enumerate(PLUGIN_PARAMETERS)}
+    procs = [p for p in tree.getroot().iter("Processor") if p.find(kind.lower()) is not None]
+    assert len(procs) == 2
+    proc = procs[1]
+    state = proc.find(kind.lower())
+    for c in proc.iter("Controllable"):
+        for pid, (value, _) in RESTORED.items():
+            if c.get("name") == titles[pid]:
+                c.set("value", value)
+    ports = state.findall("Port")
+    for pid, (value, _) in RESTORED.items():
+        if kind == "LV2":
+            next(p for p in ports if p.get("symbol") == pid).set("value", value)
+        else:
+            ports[index[pid]].set("value", value)  # the instrument's ports, in the parameters' order
+    if kind == "VST3":
+        chunk = state.find("chunk")
+        raw = base64.b64decode(chunk.text)
+        for pid, (value, _) in RESTORED.items():
+            default = "0" if pid != "gain" else "-12"
+            old, new = f"{pid}\0{default}\0".encode(), f"{pid}\0{value}\0".encode()
+            assert raw.count(old) == 1 and len(old) == len(new), pid
+            raw = raw.replace(old, new)
+        chunk.text = base64.b64encode(raw).decode()
+    tree.write(path, encoding="UTF-8", xml_declaration=True)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["LV2"])
+def test_a_saved_session_restores_the_instruments_parameters(kind, ardour_home, tmp_path):
+    """A session saved with the second instance's Bowl, Puja, Force and Gain changed exports, when loaded,
+    as ``render --midi`` with the same settings (the map's bowl, puja and rub_force_n, --gain-db): the host
+    restores the instrument with the project. (The VST3 is left out: in Ardour 7.3's headless export it
+    restores the Gain but not Bowl, Puja or Force, -9.6 dB from render with them, every time; open, issue
+    30's note.)"""
+    clips = [ARDOUR_CLIPS[0], [e for e in ARDOUR_CLIPS[1] if e[1][0] & 0xF0 != 0xC0]]
+    refs = [rendered(tmp_path, clips[0], ARDOUR_SECONDS, name="clip0"),
+            rendered(tmp_path, clips[1], ARDOUR_SECONDS, name="clip1",
+                     midi_map=[m for _, m in RESTORED.values() if m],
+                     options=("--gain-db", RESTORED["gain"][0]))]
+    plain = rendered(tmp_path, clips[1], ARDOUR_SECONDS, name="plain")
+    name = f"restore{kind.lower()}"
+    folder = tmp_path / name
+    env = dict(os.environ, HOME=str(ardour_home), SB_SESSION_DIR=str(folder), SB_SESSION_NAME=name,
+               SB_NTRACKS="2", SB_PTYPE=kind,
+               SB_URI="urn:singingbowl:instrument" if kind == "LV2" else _vst3_uid(ardour_home))
+    made = subprocess.run(["ardour7-lua", str(ARDOUR_TOOLS / "create_session.lua")], env=env, capture_output=True,
+                          text=True, timeout=300)
+    assert made.returncode == 0, made.stdout[-2000:] + made.stderr[-2000:]
+    subprocess.run([sys.executable, str(ARDOUR_TOOLS / "inject_midi.py"), str(folder), name,
+                    f"{tmp_path / 'clip0.mid'},{tmp_path / 'clip1.mid'}", str(ARDOUR_SECONDS)], check=True,
+                   capture_output=True, timeout=60)
+    _restore_in_session(folder / f"{name}.ardour", kind)
+    out = tmp_path / "export.wav"
+    done = subprocess.run(["ardour7-export", "-b", "float", "-o", str(out), str(folder), name], env=env,
+                          capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    got = sf.read(out, dtype="float32", always_2d=True)[0].T
+    expected = refs[0] + refs[1]
+    n = min(got.shape[1], expected.shape[1]) - int(0.010 * FS)
+    assert db_re_peak(got[:, :n], expected[:, :n]) < -100.0
+    assert db_re_peak(refs[1], plain) > -20.0, "the restored settings change the sound"
