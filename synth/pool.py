@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 from numba import njit
 
 from singingbowl import BowlEngine, Listener, load_bowl, load_puja
+from singingbowl.cache_guard import _PACKAGE, ensure_fresh_cache
 from singingbowl.contracts import check_array
 from singingbowl.engine import DEFAULT_SUBSTEPS, GAP_M, LIFT_S, side_sign
 from singingbowl.layout import N_COEF_ROWS, P_SIDE, W_INV_N, W_N
@@ -29,6 +31,11 @@ from .arrays import allocate, check_block_arrays, dimensions
 from .block import listener_weights
 from .callback import OFFLINE, compiled_callback
 from .sync import claim_slot, publish_command
+
+# set_rate_controls (compiled, cached) calls params.one_pole_coefficient: Numba's cache follows only this file
+_HERE = Path(__file__).resolve().parent
+ensure_fresh_cache(_HERE, ("pool",), (_HERE / "pool.py", _HERE / "commands.py", _PACKAGE / "params.py",
+                                      _PACKAGE / "engine.py"), "synth-pool")
 
 FADE_S = 0.020  # a voice fades out over this time before a preset load or a panic reset
 HAND_GAP_M = 0.005  # a bouncing puja is held within this gap of the rim (the player's hand)

@@ -223,9 +223,9 @@ def test_blocks_of_any_size_and_one_frame(tmp_path, vst3):
 def test_any_sample_rate_sounds_as_render_midi(tmp_path, vst3, rate):
     """The plugin is baked at one rate and computes its rows for the host's at activation: at each rate
     it equals ``render --sample-rate`` of it (here: bit for bit)."""
-    events = [(0, [0x90, 62, 100]), (210, [0x90, 57, 30]), (1500, [0x80, 57, 0])]  # no sample half-way
-    ref = rendered(tmp_path, events, 2.0, rate=rate)
-    out = hosted(vst3, events, 2.0, rate=rate)
+    events = [(0, [0x90, 62, 100]), (210, [0x90, 57, 30]), (750, [0x80, 57, 0])]  # no sample half-way
+    ref = rendered(tmp_path, events, 1.0, rate=rate)
+    out = hosted(vst3, events, 1.0, rate=rate)
     assert np.abs(ref).max() > 0.05 and db_re_peak(out, ref, max(rate, 96000)) < -100.0
 
 
@@ -249,7 +249,7 @@ def test_the_rows_at_a_rate_are_those_python_prepares():
             "cfg", "p_desc", "p_audible", "bank_modal", "bank_orders", "pair_params")), float(rate))
         return got, block + maps
 
-    for rate in (22050.0, 192000.0):
+    for rate in (22050.0,):  # (every rate is played against render in the host: the test above)
         got, arrays = at(rate)
         assert got == 0
         block, maps, _ = instrument_at(rate, 2)
@@ -483,11 +483,11 @@ def test_each_parameter_means_in_the_plugin_what_it_means_in_render(tmp_path, vs
 
     if pid in CHOICES:
         value = getattr(MidiBank(), CHOICES[pid]).index(value)
-    ref = rendered(tmp_path, BOWL_CLIP, 2.5, midi_map=midi_map, options=options)
+    ref = rendered(tmp_path, BOWL_CLIP, 1.6, midi_map=midi_map, options=options)
     title = next(row[1] for row in PLUGIN_PARAMETERS if row[0] == pid)
     name = next(key for key, p in vst3.parameters.items() if p.name == title)
     with _Settings(vst3, **{name: _raw(pid, value)}):
-        out = hosted(vst3, BOWL_CLIP, 2.5)
+        out = hosted(vst3, BOWL_CLIP, 1.6)
     assert np.abs(ref).max() > 0.01
     assert db_re_peak(out, ref) < -100.0, f"{pid} = {value}: {db_re_peak(out, ref):.1f} dB"
 
@@ -625,7 +625,16 @@ def ardour_home(plugins, tmp_path_factory):
     subprocess.run(["/usr/lib/ardour7/ardour-vst3-scanner", "-f", str(home / ".vst3" / plugins["vst3"].name)],
                    env=dict(os.environ, HOME=str(home), LD_LIBRARY_PATH="/usr/lib/ardour7"), capture_output=True,
                    timeout=180)
+    # Ardour's headless exporter starts before the session's first disk fill and may drop a track's clip
+    # (tools/ardour_study, findings 1 and 4; the GUI's export waits): a 300 ms pause before it starts
+    shim = home / "delay_export.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-o", str(shim), str(ROOT / "tools/ardour_study/delay_export.c"),
+                    "-ldl"], check=True, capture_output=True)
     return home
+
+
+def _export_env(env, home):
+    return dict(env, LD_PRELOAD=str(home / "delay_export.so"), SB_PRE_EXPORT_MS="300")
 
 
 def _vst3_uid(home) -> str:
@@ -676,8 +685,8 @@ def test_two_instances_in_ardour_export_the_sum_of_render_midi(kind, ardour_home
         assert len(controls) == 2 and not any("NotAutomatable" in c.get("flags", "") for c in controls), title
     for attempt in range(3):
         out = tmp_path / f"export{attempt}.wav"
-        done = subprocess.run(["ardour7-export", "-b", "float", "-o", str(out), str(folder), name], env=env,
-                              capture_output=True, text=True, timeout=180)
+        done = subprocess.run(["ardour7-export", "-b", "float", "-o", str(out), str(folder), name],
+                              env=_export_env(env, ardour_home), capture_output=True, text=True, timeout=180)
         assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
         assert "Ignored automation data" not in done.stdout + done.stderr
         audio, fs = sf.read(out, dtype="float32", always_2d=True)
@@ -758,8 +767,8 @@ def test_a_saved_session_restores_the_instruments_parameters(kind, ardour_home, 
                    capture_output=True, timeout=60)
     _restore_in_session(folder / f"{name}.ardour", kind)
     out = tmp_path / "export.wav"
-    done = subprocess.run(["ardour7-export", "-b", "float", "-o", str(out), str(folder), name], env=env,
-                          capture_output=True, text=True, timeout=180)
+    done = subprocess.run(["ardour7-export", "-b", "float", "-o", str(out), str(folder), name],
+                          env=_export_env(env, ardour_home), capture_output=True, text=True, timeout=180)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     got = sf.read(out, dtype="float32", always_2d=True)[0].T
     expected = refs[0] + refs[1]

@@ -123,7 +123,7 @@ def main(argv=None) -> int:
         best_r, best_p = min(t_render), min(t_plugin)
         khz = f"{fs / 1000:g} kHz"
         lines += [
-            f"## {khz}: 60 s, 16 notes, 16 voices: the VST3 in pedalboard against `render --midi`",
+            f"## 60 s, 16 notes, 16 voices at {khz}: the VST3 in pedalboard against `render --midi`",
             "",
             "| | best of rounds (s) | all rounds (s) | real time |",
             "|---|---|---|---|",
@@ -136,7 +136,7 @@ def main(argv=None) -> int:
             + ("The two outputs are bit for bit the same." if diff == 0 else
                f"The two outputs differ by {same_db:.0f} dB re peak."),
             "",
-            f"## {khz}: 64 voices singing, host blocks of 128 frames (budget {budget * 1e3:.2f} ms)",
+            f"## 64 voices singing at {khz}, host blocks of 128 frames (budget {budget * 1e3:.2f} ms)",
             "",
             f"Each host call timed from Python (pedalboard's own overhead per call included): p50 **{p50:.1f} %**, "
             f"p99 **{p99:.1f} %** of the block's budget (target at 48 kHz: under 50 %), over 5 s once every voice "
