@@ -647,14 +647,28 @@ def _vst3_uid(home) -> str:
     pytest.fail("Ardour's VST3 scanner did not list the plugin")
 
 
+def _ardour_session(home, folder, name, kind, mids):
+    """A headless Ardour session ``folder/name`` with one MIDI track and instance of the ``kind`` plugin per
+    clip of ``mids`` (each injected on its track); returns the environment its tools run in."""
+    env = dict(os.environ, HOME=str(home), SB_SESSION_DIR=str(folder), SB_SESSION_NAME=name,
+               SB_NTRACKS=str(len(mids)), SB_PTYPE=kind,
+               SB_URI="urn:singingbowl:instrument" if kind == "LV2" else _vst3_uid(home))
+    made = subprocess.run(["ardour7-lua", str(ARDOUR_TOOLS / "create_session.lua")], env=env, capture_output=True,
+                          text=True, timeout=300)
+    assert made.returncode == 0 and (folder / f"{name}.ardour").exists(), made.stdout[-2000:] + made.stderr[-2000:]
+    subprocess.run([sys.executable, str(ARDOUR_TOOLS / "inject_midi.py"), str(folder), name, ",".join(mids),
+                    str(ARDOUR_SECONDS)], check=True, capture_output=True, timeout=60)
+    return env
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["LV2", "VST3"])
 def test_two_instances_in_ardour_export_the_sum_of_render_midi(kind, ardour_home, tmp_path):
     """Two MIDI tracks, each with its own instance playing its own clip (the second, for the LV2, with a
     program change that chooses a bowl, received at its frame as ``render --midi`` takes it): every export of
-    the session is the sum of ``render --midi`` of the clips (a second VST3 instance exported exact zeros in 6 of 21 exports
-    while DPF's 2080 MIDI-controller parameters were automatable); the instrument's own parameters are
-    automatable in the session, and loading it warns of no automation data."""
+    the session is the sum of ``render --midi`` of the clips (a second VST3 instance exported exact zeros in 6
+    of 21 exports while DPF's 2080 MIDI-controller parameters were automatable); the instrument's own
+    parameters are automatable in the session, and loading it warns of no automation data."""
     import xml.etree.ElementTree as ET
 
     clips = list(ARDOUR_CLIPS)
@@ -669,14 +683,7 @@ def test_two_instances_in_ardour_export_the_sum_of_render_midi(kind, ardour_home
     expected = refs[0] + refs[1]
     name = f"two{kind.lower()}"
     folder = tmp_path / name
-    env = dict(os.environ, HOME=str(ardour_home), SB_SESSION_DIR=str(folder), SB_SESSION_NAME=name,
-               SB_NTRACKS="2", SB_PTYPE=kind,
-               SB_URI="urn:singingbowl:instrument" if kind == "LV2" else _vst3_uid(ardour_home))
-    made = subprocess.run(["ardour7-lua", str(ARDOUR_TOOLS / "create_session.lua")], env=env, capture_output=True,
-                          text=True, timeout=300)
-    assert made.returncode == 0 and (folder / f"{name}.ardour").exists(), made.stdout[-2000:] + made.stderr[-2000:]
-    subprocess.run([sys.executable, str(ARDOUR_TOOLS / "inject_midi.py"), str(folder), name, ",".join(mids),
-                    str(ARDOUR_SECONDS)], check=True, capture_output=True, timeout=60)
+    env = _ardour_session(ardour_home, folder, name, kind, mids)
     session = ET.parse(folder / f"{name}.ardour").getroot()
     from singingbowl.synth.plugin.params import PLUGIN_PARAMETERS
 
@@ -756,15 +763,7 @@ def test_a_saved_session_restores_the_instruments_parameters(kind, ardour_home, 
     plain = rendered(tmp_path, clips[1], ARDOUR_SECONDS, name="plain")
     name = f"restore{kind.lower()}"
     folder = tmp_path / name
-    env = dict(os.environ, HOME=str(ardour_home), SB_SESSION_DIR=str(folder), SB_SESSION_NAME=name,
-               SB_NTRACKS="2", SB_PTYPE=kind,
-               SB_URI="urn:singingbowl:instrument" if kind == "LV2" else _vst3_uid(ardour_home))
-    made = subprocess.run(["ardour7-lua", str(ARDOUR_TOOLS / "create_session.lua")], env=env, capture_output=True,
-                          text=True, timeout=300)
-    assert made.returncode == 0, made.stdout[-2000:] + made.stderr[-2000:]
-    subprocess.run([sys.executable, str(ARDOUR_TOOLS / "inject_midi.py"), str(folder), name,
-                    f"{tmp_path / 'clip0.mid'},{tmp_path / 'clip1.mid'}", str(ARDOUR_SECONDS)], check=True,
-                   capture_output=True, timeout=60)
+    env = _ardour_session(ardour_home, folder, name, kind, [str(tmp_path / f"clip{i}.mid") for i in range(2)])
     _restore_in_session(folder / f"{name}.ardour", kind)
     out = tmp_path / "export.wav"
     done = subprocess.run(["ardour7-export", "-b", "float", "-o", str(out), str(folder), name],
