@@ -1,5 +1,6 @@
 """Growth rates from the time domain agree with the linearised eigenvalues."""
 
+import numpy as np
 import pytest
 
 import singingbowl as sb
@@ -57,3 +58,14 @@ def test_the_linear_check_lists_every_unstable_mode(bowl2, soft):
     assert rates == sorted(rates, reverse=True) and rates[0] == pytest.approx(out.growth_rate)
     assert all(u.frequency_hz > 0 for u in out.unstable)
     assert sb.steady_sliding_stability(bowl2, soft, "internal", 5.0, 0.4).unstable == []
+
+
+def test_each_unstable_mode_is_listed_once(bowl2, soft, rigid):
+    """One entry per conjugate pair, whichever member the sort puts first (issue 34: the rigid puja's
+    (2,0) and (5,0) were listed twice)."""
+    for puja, orders in ((rigid, [2, 3, 4, 5]), (soft, [2, 3, 4, 5, 6])):
+        lin = sb.steady_sliding_stability(bowl2, puja, "external", 3.0, 0.3)
+        assert [u.order for u in lin.unstable] == orders
+        growing = lin.eigenvalues[lin.eigenvalues.real > 0]
+        assert len(lin.unstable) == np.count_nonzero(growing.imag >= 0)
+        assert len({(u.frequency_hz, u.growth_rate) for u in lin.unstable}) == len(lin.unstable)
