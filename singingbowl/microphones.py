@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 SPEED_OF_SOUND = 343.0  # m/s, air at 20 C
 
@@ -75,39 +76,115 @@ class MicPair:
     def spacing(self) -> float:
         return PAIRS[self.kind][0] if self.spacing_m is None else float(self.spacing_m)
 
+    def geometry(self):
+        """``(left_deg, right_deg, polar_deg, range_m)``: what :func:`pair_geometry` says of this pair
+        (the compiled code the plugin runs too)."""
+        return pair_geometry(self.spacing, self.distance_m, self.height_m, self.azimuth_deg)
+
     def azimuths_deg(self) -> tuple:
         """``(left, right)``: the azimuths (deg, bowl frame) from which the two capsules hear the bowl."""
-        half = math.degrees(math.atan2(0.5 * self.spacing, self.distance_m))
-        return (self.azimuth_deg - half, self.azimuth_deg + half)
+        left, right, _, _ = self.geometry()
+        return (left, right)
 
     def polar_deg(self) -> float:
         """Polar angle of the pair seen from the bowl's centre, deg (90: in the rim's plane)."""
-        return math.degrees(math.atan2(self.distance_m, self.height_m))
+        return self.geometry()[2]
 
     def range_m(self) -> float:
         """Distance from the bowl's centre to each capsule, m."""
-        return math.sqrt(self.distance_m ** 2 + self.height_m ** 2 + (0.5 * self.spacing) ** 2)
+        return self.geometry()[3]
 
     def mode_gains(self, bowl) -> np.ndarray:
         """Per mode of ``bowl``: the pressure this pair hears relative to the reference position,
         ``(J_n(k a sin theta) / r) / (J_n(k a sin theta_ref) / r_ref)``, the mean of the pair's
-        members (for split pairs nearly one number)."""
-        return 0.5 * (_gain(self, bowl, bowl.frequency_a_hz) + _gain(self, bowl, bowl.frequency_b_hz))
+        members (for split pairs nearly one number). :func:`mode_gains_into`, as the plugin computes it."""
+        _, _, polar, rng = self.geometry()
+        gains = np.ones(bowl.n_modes)
+        mode_gains_into(gains, np.asarray(bowl.orders, dtype=np.int64),
+                        np.asarray(bowl.frequency_a_hz, dtype=np.float64),
+                        np.asarray(bowl.frequency_b_hz, dtype=np.float64), 1.0, float(bowl.radius_m), polar, rng)
+        return gains
+
+
+@njit(cache=True, error_model="numpy")
+def pair_geometry(spacing_m, distance_m, height_m, azimuth_deg):
+    """Where a pair aimed at the bowl's centre hears it from: ``(left_deg, right_deg, polar_deg, range_m)``.
+
+    The capsules, ``spacing_m`` apart at ``distance_m`` (m) from the bowl's axis and ``height_m`` (m)
+    above the rim's plane, centred on azimuth ``azimuth_deg`` (deg), hear the bowl from the azimuths
+    ``azimuth_deg -+ atan(spacing / 2 distance)`` (deg), at the polar angle ``atan2(distance, height)``
+    (deg; 90: in the rim's plane) and the range ``sqrt(distance^2 + height^2 + (spacing / 2)^2)`` (m).
+    Compiled, and the one place they are computed: ``render --mic`` and the plugin's microphone
+    parameters agree to the bit."""
+    half = math.degrees(math.atan2(0.5 * spacing_m, distance_m))
+    polar = math.degrees(math.atan2(distance_m, height_m))
+    rng = math.sqrt(distance_m ** 2 + height_m ** 2 + (0.5 * spacing_m) ** 2)
+    return azimuth_deg - half, azimuth_deg + half, polar, rng
+
+
+@njit(cache=True, error_model="numpy")
+def bessel_j(n, x):
+    """The Bessel function of the first kind of integer order ``n >= 0``, ``J_n(x)`` for ``x >= 0``.
+
+    Miller's backward recurrence ``J_(k-1) = (2 k / x) J_k - J_(k+1)`` from an order well above
+    ``max(n, x)``, normalised by ``J_0 + 2 (J_2 + J_4 + ...) = 1`` and rescaled on the way against
+    overflow: accurate to a few units in the last place of the largest ``J_k`` (``tests/test_listener.py``
+    checks it against SciPy's ``jv``), with no table and no allocation, so that the plugin computes the
+    microphones' gains at a preset load as ``render`` does."""
+    if x == 0.0:
+        return 1.0 if n == 0 else 0.0
+    top = max(n, int(x)) + 20 + int(math.sqrt(40.0 * max(n, int(x) + 1)))
+    top += top % 2  # even: the normalisation sums the even orders
+    bj_next = 0.0
+    bj = 1.0e-300
+    total = 0.0
+    result = 0.0
+    for k in range(top, 0, -1):
+        bj_prev = 2.0 * k / x * bj - bj_next  # J_(k-1), unnormalised
+        bj_next = bj
+        bj = bj_prev
+        if abs(bj) > 1.0e250:  # rescale what the normalisation and the result hold
+            bj *= 1.0e-250
+            bj_next *= 1.0e-250
+            total *= 1.0e-250
+            result *= 1.0e-250
+        if k - 1 == n:
+            result = bj
+        if (k - 1) % 2 == 0 and k - 1 > 0:
+            total += bj
+    if n == 0:
+        result = bj
+    return result / (bj + 2.0 * total)
+
+
+@njit(cache=True, error_model="numpy")
+def _pressure(order, freq_hz, radius_m, polar_deg, range_m):
+    # |J_n(k a sin theta)| / r: what a capsule hears of an (n,0) rim pattern, up to the common factors
+    k = 2.0 * math.pi * freq_hz / SPEED_OF_SOUND
+    return abs(bessel_j(order, k * radius_m * math.sin(math.radians(polar_deg)))) / range_m
+
+
+@njit(cache=True, error_model="numpy")
+def mode_gains_into(gains, orders, freq_a_hz, freq_b_hz, scale, radius_m, polar_deg, range_m):
+    """Multiply ``gains[i]`` (per mode) by what a pair at ``polar_deg`` (deg) and ``range_m`` (m) hears of
+    mode ``i`` relative to the reference pair (:data:`REFERENCE`): the mean over the A and B members
+    (frequencies ``freq_a_hz * scale``, ``freq_b_hz * scale``, Hz) of ``(J_n(k a sin theta) / r) /
+    (J_n(k a sin theta_ref) / r_ref)`` (0 where the reference hears nothing), for a rim of radius
+    ``radius_m`` (m). At the reference position the factor is 1 exactly. Modes whose gain is 0 are
+    left alone (padding modes)."""
+    for i in range(gains.shape[0]):
+        if gains[i] == 0.0:
+            continue
+        g = 0.0
+        for f in range(2):
+            hz = (freq_a_hz[i] if f == 0 else freq_b_hz[i]) * scale
+            ref = _pressure(orders[i], hz, radius_m, _REF_POLAR_DEG, _REF_RANGE_M)
+            if ref > 0.0:
+                g += _pressure(orders[i], hz, radius_m, polar_deg, range_m) / ref
+        gains[i] *= 0.5 * g
 
 
 REFERENCE = MicPair()  # where the presets' radiation weights give the balance heard
+_, _, _REF_POLAR_DEG, _REF_RANGE_M = pair_geometry(REFERENCE.spacing, REFERENCE.distance_m, REFERENCE.height_m,
+                                                   REFERENCE.azimuth_deg)
 
-
-def _pressure(pair, bowl, freqs):
-    from scipy.special import jv
-
-    n = np.asarray(bowl.orders, dtype=np.float64)
-    k = 2 * np.pi * np.asarray(freqs, dtype=np.float64) / SPEED_OF_SOUND
-    x = k * bowl.radius_m * math.sin(math.radians(pair.polar_deg()))
-    return np.abs(jv(n, x)) / pair.range_m()
-
-
-def _gain(pair, bowl, freqs):
-    ref = _pressure(REFERENCE, bowl, freqs)
-    here = _pressure(pair, bowl, freqs)
-    return np.where(ref > 0, here / np.where(ref > 0, ref, 1.0), 0.0)

@@ -281,7 +281,7 @@ class Listener:
         if self.azimuths_deg is None:
             mic = self.mic if self.mic is not None else MicPair()
             object.__setattr__(self, "mic", mic)
-            object.__setattr__(self, "azimuths_deg", tuple(round(a, 6) for a in mic.azimuths_deg()))
+            object.__setattr__(self, "azimuths_deg", mic.azimuths_deg())
         else:
             object.__setattr__(self, "azimuths_deg", tuple(float(a) for a in self.azimuths_deg))
             object.__setattr__(self, "mic", None)

@@ -103,7 +103,7 @@ class ParamInfo:
 def _default_pair():
     from .microphones import MicPair
 
-    return tuple(round(a, 6) for a in MicPair().azimuths_deg())
+    return MicPair().azimuths_deg()
 
 
 _DEFAULT_PAIR = _default_pair()

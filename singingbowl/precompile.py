@@ -140,7 +140,7 @@ def compile_midi() -> None:
     cfg = np.zeros(M.N_CFG)
     M.map_event(cfg, st, vs, chan, np.zeros((2, 128), dtype=np.int64), np.zeros((1, 3)), 0x90, 60, 100, out)
     pool = _scratch_pool(voices=2)
-    *rows, _ = MidiBank(None, pool.listener.azimuths_deg).preset_tables(pool)
+    *rows, _ = MidiBank(None).preset_tables(pool)
     _wait("commands")
     M.post_mapped.compile(tuple(numba.typeof(x) for x in (pool.arrays, cfg, *rows, out, 0, True)))
     _wait("block")

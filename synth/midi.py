@@ -89,6 +89,9 @@ class MidiMap:
     contact_angle_deg: float = 9.0  # where strikes land and rubs start, in the bowl's frame
     angle_cc: int = 3  # controller for the contact angle (-180 to 180 deg over 0 to 127)
     tuning_a4_hz: float = 440.0  # a note sounds its equal-tempered pitch at this A4
+    # every note transposed so that A4 sounds here, Hz (0: at tuning_a4_hz); the keys keep the bowls the
+    # tuning gives them (midimap.reference_shift): the plugin's Reference pitch, which moves live
+    reference_pitch_hz: float = 0.0
     tuning_scl: str = ""  # a Scala scale (.scl): each key sounds its pitch in it; "": 12-TET at tuning_a4_hz
     keyboard_map: str = ""  # a Scala keyboard mapping (.kbm) for tuning_scl; "": degree 0 on key 60
     keys: str = "tuned"  # "tuned": every key the bank bowl nearest its pitch, transposed to it;
@@ -162,6 +165,7 @@ def _map_from_table(t: Table) -> MidiMap:
                                    unit="deg"),
         angle_cc=t.integer("angle_cc", 0, 127, default=d.angle_cc),
         tuning_a4_hz=t.number("tuning_a4_hz", 400.0, 480.0, default=d.tuning_a4_hz, unit="Hz"),
+        reference_pitch_hz=_reference_pitch(t, d),
         tuning_scl=t.text("tuning_scl", d.tuning_scl),
         keyboard_map=t.text("keyboard_map", d.keyboard_map),
         keys=t.text("keys", d.keys, choices=("tuned", "natural")),
@@ -178,6 +182,14 @@ def _map_from_table(t: Table) -> MidiMap:
         slide_high=t.number("slide_high", 1.0, 4.0, default=d.slide_high, unit="x the bowl's speed"),
         release_velocity=t.boolean("release_velocity", d.release_velocity),
     )
+
+
+def _reference_pitch(t: Table, d) -> float:
+    """``reference_pitch_hz``: 0 (none: A4 at the tuning's) or 400 to 480 Hz."""
+    value = t.number("reference_pitch_hz", 0.0, 480.0, default=d.reference_pitch_hz, unit="Hz (0: tuning_a4_hz)")
+    if 0.0 < value < 400.0:
+        raise t.error("reference_pitch_hz", value, "must be 0 (A4 at tuning_a4_hz) or 400 to 480 Hz")
+    return value
 
 
 def _bowl_choice(t: Table, bank, default) -> str:
@@ -246,23 +258,24 @@ class MidiBank:
     Parameters
     ----------
     mapping : MidiMap, optional
-    listener_deg : sequence of float, optional
-        Listener azimuths (deg): a strike is tuned by the pitch heard there.
+
+    A strike is tuned by the pitch heard of it at the reference listeners (:data:`STRIKE_MEASURED_AT`,
+    the default microphone pair's), wherever the instrument's microphones are: moving them changes what
+    is heard of a note, not which note a key plays (as moving a microphone in front of a real bowl),
+    so that ``render --mic ...`` and the plugin's microphone parameters, which a player moves while
+    notes sound, play the same notes.
     """
 
-    def __init__(self, mapping: MidiMap | None = None, listener_deg=None):
+    def __init__(self, mapping: MidiMap | None = None):
         self.map = (mapping or MidiMap()).validate()
-        if listener_deg is None:
-            listener_deg = (BY_ID["listener_left"].default, BY_ID["listener_right"].default)
         self.bank = []  # BankBowl per bowl of the map's bank
         # the presets' play.strike_hz was measured (tools/choose_playing.py) at the default contact angle
-        # with rim listeners at STRIKE_MEASURED_AT; elsewhere the pitch heard is estimated
-        measured = (self.map.contact_angle_deg == BY_ID["contact_angle"].default
-                    and tuple(listener_deg) == STRIKE_MEASURED_AT)
+        # with rim listeners at STRIKE_MEASURED_AT; at another angle the pitch heard there is estimated
+        measured = self.map.contact_angle_deg == BY_ID["contact_angle"].default
         for name in self.map.bank:
             bowl = load_bowl(name)
             struck = bowl.play_strike_hz if measured and math.isfinite(bowl.play_strike_hz) else \
-                strike_pitch(bowl, self.map.contact_angle_deg, listener_deg)
+                strike_pitch(bowl, self.map.contact_angle_deg, STRIKE_MEASURED_AT)
             self.bank.append(BankBowl(name, bowl, self._note(struck), self._note(rub_pitch(bowl))))
         # the (fractional) note each key asks for, at the map's A4 (NaN: the key is not mapped)
         self.key_notes = np.arange(128, dtype=np.float64)
@@ -368,6 +381,8 @@ class MidiBank:
         cfg[M.CF_RELEASE] = 1.0 if m.release_velocity else 0.0
         cfg[M.CF_BOWL], cfg[M.CF_PUJA] = self.choice, self.puja_choice
         cfg[M.CF_N_CHOICES], cfg[M.CF_N_PUJAS] = len(self.choices), len(self.pujas)
+        cfg[M.CF_A4] = m.tuning_a4_hz
+        cfg[M.CF_TRANSPOSE] = M.reference_shift(m.reference_pitch_hz, m.tuning_a4_hz)
         return cfg
 
     def preset_tables(self, pool):
@@ -378,10 +393,8 @@ class MidiBank:
         from singingbowl import load_puja
         from singingbowl.engine import kernel_params
         from singingbowl.layout import P_HAND_GAP
-        from singingbowl.microphones import REFERENCE
         from singingbowl.model import semitone_ratio
 
-        from .control import transposed
         from .pool import HAND_GAP_M
 
         n = pool.n_modes
@@ -398,7 +411,7 @@ class MidiBank:
             orders[k, :m] = bowl.orders
             orders[k, m:] = int(bowl.orders[-1]) + 1 + np.arange(n - m)  # inert padding modes
         pairs, pair_rows = {}, []
-        desc = np.zeros((len(self.presets), 3))
+        desc = np.zeros((len(self.presets), 4))
         audible = np.zeros((len(self.presets), n))
         play = np.zeros((len(self.presets), 3))
         h = 1.0 / (pool.sample_rate * pool.substeps)
@@ -410,15 +423,25 @@ class MidiBank:
                 pairs[(k, puja)] = len(pair_rows)
                 pair_rows.append(params)
             bowl = self.bank[k].bowl
-            desc[p] = k, pairs[(k, puja)], shift
-            # before the Nyquist cut; at the reference pair (or rim listeners) the microphones' gains are 1
-            # whatever the pitch, else they depend on it (the transposed bowl's)
-            audible[p, :bowl.n_modes] = (bowl.radiation_weight if pool.listener.mic in (None, REFERENCE) else
-                                         pool.listener.mode_weights(transposed(name, shift), math.inf))
+            desc[p] = k, pairs[(k, puja)], shift, bowl.radius_m
+            # the load multiplies them by the microphones' gains at its pitch (midimap.preset_weights)
+            audible[p, :bowl.n_modes] = bowl.radiation_weight
             # (the lowest frequency transposed: min(a, b) * x is min(a * x, b * x) to the bit)
             play[p] = (bowl.play_force_n, bowl.play_speed_m_per_s,
                        min(bowl.frequency_a_hz[0], bowl.frequency_b_hz[0]) * semitone_ratio(shift))
         return desc, audible, modal, orders, np.array(pair_rows), play
+
+
+def listener_config(cfg, listener) -> None:
+    """The map's settings (``midimap.CF_MIC*``) for ``listener``: its microphone pair, whose gains per order a
+    load computes (:func:`singingbowl.synth.midimap.preset_weights`), or none (rim listeners)."""
+    from . import midimap as M
+
+    mic = listener.mic
+    cfg[M.CF_MIC] = 0.0 if mic is None else 1.0
+    if mic is not None:
+        cfg[M.CF_MIC_SPACING], cfg[M.CF_MIC_DISTANCE] = mic.spacing, mic.distance_m
+        cfg[M.CF_MIC_HEIGHT], cfg[M.CF_MIC_AZIMUTH] = mic.height_m, mic.azimuth_deg
 
 
 class MidiMapper:
@@ -441,12 +464,13 @@ class MidiMapper:
         self._M = M
         self.processor = processor
         self.pool = processor.pool
-        self.bank = MidiBank(mapping, processor.listener.azimuths_deg)
+        self.bank = MidiBank(mapping)
         self.map = self.bank.map
         self.cfg = self.bank.config()
         self.cfg[M.CF_RATE], self.cfg[M.CF_H] = self.pool.sample_rate, 1.0 / (self.pool.sample_rate *
                                                                             self.pool.substeps)
         self.cfg[M.CF_FRACTION] = self.pool.listener.max_fraction_of_nyquist
+        listener_config(self.cfg, self.pool.listener)
         self.st, self.vs, self.chan = M.new_state(processor.n_voices, M.MPES[self.map.mpe])
         *self.rows, self.play = self.bank.preset_tables(self.pool)
         self.out = np.zeros((M.out_rows(processor.n_voices), 3))

@@ -27,9 +27,10 @@ The arrays (names of their columns below):
   ``(bowl * pujas + puja) * 2 + rubbed``; -1: outside the bank's range;
 - ``preset_play`` (float64, presets x 3): each bank preset's playing force (N) and speed (m/s), and
   its lowest mode frequency (Hz: at or above the Nyquist frequency, the note is not played);
-- ``p_desc`` (float64, presets x 3): each preset's bank bowl, its (bowl, puja) parameter row and its
-  transposition (semitones); ``p_audible`` (presets x modes): its radiation weights with the
-  listener's (before the cut at the Nyquist frequency); ``bank_modal`` (float64, bowls x 2 x 3 x
+- ``p_desc`` (float64, presets x 4): each preset's bank bowl, its (bowl, puja) parameter row, its
+  transposition (semitones) and its bowl's rim radius (m); ``p_audible`` (presets x modes): its radiation
+  weights (a load multiplies them by the microphones' gains, ``CF_MIC``, and cuts them at the Nyquist
+  frequency); ``bank_modal`` (float64, bowls x 2 x 3 x
   modes): each bank bowl's mode frequencies (Hz), damping ratios and modal masses (kg), per family,
   0 for padding modes; ``bank_orders`` (int64, bowls x modes); ``pair_params`` (float64, bowl x puja
   rows, ``P_*``): from these a load computes the preset's rows at ``CF_RATE`` (:func:`fill_preset`);
@@ -46,9 +47,9 @@ from .block import BLOCK_SOURCES
 
 _HERE = Path(__file__).resolve().parent
 # the map's compiled functions call the block's and the physics' preparation (exact_step, set_step,
-# silence_above): Numba's cache follows only this file, the guard all of them
+# silence_above, the microphones' gains): Numba's cache follows only this file, the guard all of them
 ensure_fresh_cache(_HERE, ("midimap",), BLOCK_SOURCES + (_HERE / "midimap.py",) + tuple(
-    _PACKAGE / f for f in ("integrator.py", "engine.py", "model.py")), "synth-midimap")
+    _PACKAGE / f for f in ("integrator.py", "engine.py", "model.py", "microphones.py")), "synth-midimap")
 
 import math  # noqa: E402
 
@@ -58,10 +59,11 @@ from numba import njit  # noqa: E402
 from singingbowl.engine import LIFT_S, set_step  # noqa: E402
 from singingbowl.integrator import exact_step  # noqa: E402
 from singingbowl.layout import C_DAMP, C_MASS, C_STIFF, W_INV_N, W_N  # noqa: E402
+from singingbowl.microphones import mode_gains_into, pair_geometry  # noqa: E402
 from singingbowl.model import audible_limit_hz, semitone_ratio, silence_above  # noqa: E402
 
 from . import commands as C  # noqa: E402
-from .block import apply_commands  # noqa: E402
+from .block import apply_commands, listener_weights  # noqa: E402
 from .sync import claim_slot, publish_command  # noqa: E402
 
 # --- settings: cfg[index] -----------------------------------------------------
@@ -101,8 +103,15 @@ from .sync import claim_slot, publish_command  # noqa: E402
     CF_RATE,  # the sample rate the presets are loaded for, Hz
     CF_H,  # its sub-step, s
     CF_FRACTION,  # the listener's fraction of the Nyquist frequency heard (modes above it are silent)
-) = range(35)
-N_CFG = 35
+    CF_MIC,  # 1: a microphone pair (its gains per order at each load), 0: rim listeners (none)
+    CF_MIC_SPACING,  # the pair: spacing of the capsules, m; distance from the bowl's axis, m; height above
+    CF_MIC_DISTANCE,  # the rim, m; azimuth, deg (singingbowl.microphones.MicPair)
+    CF_MIC_HEIGHT,
+    CF_MIC_AZIMUTH,
+    CF_A4,  # the map's tuning_a4_hz, Hz (its note table's)
+    CF_TRANSPOSE,  # every load transposed by this many semitones (the reference pitch: reference_shift)
+) = range(42)
+N_CFG = 42
 MODE_SPLIT, MODE_STRIKE, MODE_RUB = 0.0, 1.0, 2.0
 MPE_OFF, MPE_LOWER, MPE_UPPER, MPE_BOTH = 0.0, 1.0, 2.0, 3.0
 MPES = {"off": MPE_OFF, "lower": MPE_LOWER, "upper": MPE_UPPER, "both": MPE_BOTH}
@@ -146,8 +155,9 @@ BEND_RANGE_SEMITONES = 2.0  # the pitch wheel's range until RPN 0 changes it (MI
     VS_RELEASED,  # 1: its note is off
     VS_CHANNEL,  # the channel (0-15) of an MPE zone its note was played on; -1: a conventional channel
     VS_TOUCHED,  # 1: an MPE note's pressure has risen above 0 (from then on pressure sets its force)
-) = range(7)
-N_VS = 7
+    VS_TRANSPOSE,  # the map's transposition (CF_TRANSPOSE, semitones) its preset was loaded with
+) = range(8)
+N_VS = 8
 
 # --- per channel: chan[channel, column] --------------------------------------
 CH_BEND = 128  # the channel's wheel, semitones
@@ -315,7 +325,7 @@ def _note_on(cfg, st, vs, chan, note_preset, preset_play, channel, note, velocit
     mode = cfg[CF_MODE]
     strike = mode == MODE_STRIKE or (mode == MODE_SPLIT and velocity >= cfg[CF_SPLIT_VELOCITY])
     p = note_preset[int((cfg[CF_BOWL] * cfg[CF_N_PUJAS] + cfg[CF_PUJA]) * 2.0) + (0 if strike else 1), note]
-    if p >= 0 and preset_play[p, 2] >= 0.5 * cfg[CF_RATE]:
+    if p >= 0 and preset_play[p, 2] * semitone_ratio(cfg[CF_TRANSPOSE]) >= 0.5 * cfg[CF_RATE]:
         p = -1  # its (2,0) pair above the Nyquist frequency: it cannot sound at this rate
     if p < 0:
         st[ST_IGNORED] += 1
@@ -332,12 +342,14 @@ def _note_on(cfg, st, vs, chan, note_preset, preset_play, channel, note, velocit
     vs[v, VS_CHANNEL] = ch
     vs[v, VS_TOUCHED] = 0.0
     n = 0
-    if vs[v, VS_PRESET] != p:
-        # a bowl loaded comes with its playing force and speed (as /bowl/<i>/preset does)
+    if vs[v, VS_PRESET] != p or vs[v, VS_TRANSPOSE] != cfg[CF_TRANSPOSE]:
+        # a bowl loaded comes with its playing force and speed (as /bowl/<i>/preset does); a preset
+        # loaded at another reference pitch is loaded again
         n = _emit(out, n, C.CMD_LOAD, v, p)
         n = _emit(out, n, C.CMD_FORCE, v, preset_play[p, 0])
         n = _emit(out, n, C.CMD_SPEED, v, preset_play[p, 1])
         vs[v, VS_PRESET] = p
+        vs[v, VS_TRANSPOSE] = cfg[CF_TRANSPOSE]
     # the note sounds at the wheel's bend (an MPE note: its channel's and its manager's)
     n = _emit(out, n, C.CMD_BEND, v, 2.0 ** (_voice_bend(st, vs, chan, v) / 12.0))
     angle = st[ST_ANGLE] if st[ST_ANGLE] == st[ST_ANGLE] else cfg[CF_ANGLE_DEG]
@@ -660,11 +672,12 @@ def fill_preset(cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, p,
     :func:`singingbowl.synth.control.transposed`), their exact-step coefficients
     (:func:`singingbowl.integrator.exact_step`) and m, c, k (as :meth:`singingbowl.model.Bowl.coefficients`),
     its (bowl, puja) parameters with the step's (:func:`singingbowl.engine.set_step`), and its radiation
-    weights, 0 above the listener's limit (:func:`singingbowl.model.silence_above`). What Python's
+    weights as the map's listener hears them (:func:`preset_weights`). What Python's
     :meth:`singingbowl.synth.pool.VoicePool.engine_rows` gives for the same bowl, to the bit
-    (``tests/test_midi.py``); computed at each load, in compiled code, for any rate."""
+    (``tests/test_midi.py``); computed at each load, in compiled code, for any rate. The map's
+    transposition (``CF_TRANSPOSE``, the reference pitch) adds to the preset's."""
     b = int(p_desc[p, 0])
-    k = semitone_ratio(p_desc[p, 2])
+    k = semitone_ratio(p_desc[p, 2] + cfg[CF_TRANSPOSE])
     h = cfg[CF_H]
     for f in range(2):
         for row in range(coefs.shape[1]):
@@ -690,10 +703,63 @@ def fill_preset(cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, p,
     for j in range(params.shape[0]):
         params[j] = pair_params[pair, j]
     set_step(params, h)
+    preset_weights(cfg, p_desc, p_audible, bank_modal, bank_orders, p, cfg[CF_TRANSPOSE], weights)
+
+
+@njit(cache=True, error_model="numpy")
+def preset_weights(cfg, p_desc, p_audible, bank_modal, bank_orders, p, transpose, weights):
+    """Preset ``p``'s radiation weights (per mode) as the map's listener hears them, into ``weights``: its
+    bowl's, times the microphone pair's gains for its modes transposed by its semitones and ``transpose``
+    (the map's when it was loaded) (``CF_MIC``:
+    :func:`singingbowl.microphones.mode_gains_into`, as :meth:`singingbowl.model.Listener.mode_weights`),
+    0 above the listener's limit (:func:`singingbowl.model.silence_above`)."""
+    b = int(p_desc[p, 0])
+    k = semitone_ratio(p_desc[p, 2] + transpose)
     for i in range(weights.shape[0]):
         weights[i] = p_audible[p, i]
+    if cfg[CF_MIC] != 0.0:
+        _, _, polar, rng = pair_geometry(cfg[CF_MIC_SPACING], cfg[CF_MIC_DISTANCE], cfg[CF_MIC_HEIGHT],
+                                         cfg[CF_MIC_AZIMUTH])
+        mode_gains_into(weights, bank_orders[b], bank_modal[b, 0, 0], bank_modal[b, 1, 0], k, p_desc[p, 3], polar,
+                        rng)
     silence_above(weights, bank_modal[b, 0, 0], bank_modal[b, 1, 0], k, audible_limit_hz(cfg[CF_FRACTION],
                                                                                       cfg[CF_RATE]))
+
+
+@njit(cache=True, error_model="numpy")
+def reference_shift(reference_hz, a4_hz):
+    """The transposition (semitones) that makes A4 sound at ``reference_hz`` (Hz) for a map tuned at
+    ``a4_hz`` (Hz): ``12 log2(reference / a4)``, 0 for a reference of 0 (none). Every note moves by it; which
+    bank bowl a key plays stays as the map's tuning chose it."""
+    if not (reference_hz > 0.0) or reference_hz == a4_hz:
+        return 0.0
+    return 12.0 * math.log2(reference_hz / a4_hz)
+
+
+@njit(cache=True, error_model="numpy")
+def set_microphones(a, cfg, vs, p_desc, p_audible, bank_modal, bank_orders):
+    """Every voice heard by the map's microphone pair as it is now set (``CF_MIC_*``), at once: the ring's
+    commands applied first (the caller is the audio thread: the plugin), then each voice's weights for the
+    preset it holds (a voice still fading out before a load keeps its old weights for the fade; the load
+    brings the new ones) and the channels' azimuths. The plugin's microphone parameters."""
+    apply_commands(a)
+    left, right, _, _ = pair_geometry(cfg[CF_MIC_SPACING], cfg[CF_MIC_DISTANCE], cfg[CF_MIC_HEIGHT],
+                                      cfg[CF_MIC_AZIMUTH])
+    a.azimuths[0] = math.radians(left)
+    if a.azimuths.shape[0] > 1:
+        a.azimuths[1] = math.radians(right)
+    rest = p_desc.shape[0] - 1
+    for v in range(vs.shape[0]):
+        p = int(vs[v, VS_PRESET])
+        s = a.pending[v]
+        shift = vs[v, VS_TRANSPOSE] if p >= 0 else 0.0
+        if s >= 0:
+            preset_weights(cfg, p_desc, p_audible, bank_modal, bank_orders, p if p >= 0 else rest, shift,
+                           a.slot_weights[s])
+        else:
+            preset_weights(cfg, p_desc, p_audible, bank_modal, bank_orders, p if p >= 0 else rest, shift,
+                           a.weights[v])
+        listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
 
 
 @njit(cache=True, error_model="numpy")

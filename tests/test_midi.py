@@ -329,6 +329,39 @@ def test_a_preset_load_computes_the_rows_python_prepares(instrument):
             assert np.array_equal(x, y), (name, puja, shift)
 
 
+@pytest.mark.parametrize("listener", ["pair far and low", "rim listeners"])
+def test_a_load_hears_the_preset_as_python_s_listener_does(listener):
+    """The microphones' gains are computed at each load for the transposed bowl (midimap.preset_weights):
+    for a pair away from the reference position and for rim listeners (no gains), every 61st preset's
+    weights equal what Python's listener gives (:meth:`singingbowl.model.Listener.mode_weights`), to the
+    bit; and the transposition of the reference pitch moves the rows as a transposed bowl."""
+    from singingbowl.microphones import MicPair
+    from singingbowl.synth import midimap as M
+    from singingbowl.synth.control import transposed
+
+    lis = (sb.Listener(mic=MicPair(kind="ab", distance_m=2.5, height_m=0.25, azimuth_deg=-40.0))
+           if listener == "pair far and low" else sb.Listener(azimuths_deg=(0.0, 90.0)))
+    proc = Processor(voices=2, listener=lis)
+    proc.prepare(FS, 256)
+    mapper = MidiMapper(proc, MidiMap(reference_pitch_hz=432.0))
+    shift = M.reference_shift(432.0, 440.0)
+    assert mapper.cfg[M.CF_TRANSPOSE] == shift and -0.32 < shift < -0.31
+    presets = mapper.bank.presets
+    for p in range(0, len(presets), 61):
+        name, puja, semitones = presets[p]
+        want = proc.pool.engine_rows(transposed(name, semitones + shift), sb.load_puja(puja), "external")
+        got = [np.zeros_like(x) for x in want]
+        M.fill_preset(mapper.cfg, *mapper.rows, p, *got)
+        for x, y in zip(got, want):
+            assert np.array_equal(x, y), (name, puja, semitones)
+    bowl = transposed(name, semitones + shift)
+    heard = got[-1][:bowl.n_modes]
+    if listener == "pair far and low":  # the gains are not 1: the test sees them
+        assert np.all(np.abs(heard - bowl.radiation_weight)[heard > 0] > 1e-3 * bowl.radiation_weight[heard > 0])
+    else:
+        assert np.array_equal(heard[heard > 0], bowl.radiation_weight[heard > 0])
+
+
 def test_midi_over_jack_beside_the_audio_stream_uses_one_libjack_or_says_how(jack_server, capsys):
     """Issue 10: python-rtmidi's wheel brings a libjack of its own beside the system's that PortAudio
     loads. Built from source (what .ci/run does) rtmidi links the system's: one copy; with the wheel,

@@ -306,7 +306,8 @@ def test_lv2_bundle_lists_its_ports_and_parameters_with_units(plugins, tmp_path)
     assert "urn:singingbowl:instrument" in listed
     info = subprocess.run(["lv2info", "urn:singingbowl:instrument"], env=env, capture_output=True, text=True).stdout
     assert "lv2:InstrumentPlugin" in (plugins["lv2"] / "singingbowl_dsp.ttl").read_text()
-    for symbol in ("force", "speed", "side", "contact_angle", "gain", "listener_left", "listener_right"):
+    for symbol in ("force", "speed", "side", "contact_angle", "gain", "mic", "mic_distance", "mic_height",
+                   "mic_azimuth", "reference_pitch"):
         assert f"Symbol:      {symbol}" in info, symbol
     ttl = (plugins["lv2"] / "singingbowl_dsp.ttl").read_text()
     for unit in ('unit:symbol "N"', 'unit:symbol "m/s"', "unit:unit unit:db", 'unit:symbol "deg"'):
@@ -451,7 +452,7 @@ def _raw(pid, value):
 
     _, _, _, lo, hi, _, _ = next(row for row in PLUGIN_PARAMETERS if row[0] == pid)
     if pid in CHOICES:
-        hi = len(getattr(MidiBank(), CHOICES[pid])) - 1
+        hi = len(CHOICES[pid](MidiBank())) - 1
     return (value - lo) / (hi - lo)
 
 
@@ -473,6 +474,13 @@ BOWL_CLIP = [(0, [0x90, 50, 100]), (150, [0x90, 57, 30]), (700, [0x80, 57, 0]), 
     ("speed", 0.6, ["rub_speed_m_per_s = 0.6"], ()),
     ("gain", -30.0, None, ("--gain-db", "-30")),
     ("gain", 0.0, None, ("--gain-db", "0")),
+    ("mic", "ab", None, ("--mic", "ab")),
+    ("mic", "xy", None, ("--mic", "xy")),
+    ("mic_distance", 3.5, None, ("--mic-distance", "3.5")),
+    ("mic_height", -0.25, None, ("--mic-height", "-0.25")),
+    ("mic_azimuth", -40.0, None, ("--mic-azimuth", "-40")),
+    ("reference_pitch", 432.0, None, ("--reference-pitch", "432")),
+    ("reference_pitch", 466.0, ['reference_pitch_hz = 466.0'], ()),
 ])
 def test_each_parameter_means_in_the_plugin_what_it_means_in_render(tmp_path, vst3, pid, value, midi_map, options):
     """A host parameter at a value sounds as ``render --midi`` with the same setting (the map's key or
@@ -482,7 +490,7 @@ def test_each_parameter_means_in_the_plugin_what_it_means_in_render(tmp_path, vs
     from singingbowl.synth.plugin.params import CHOICES, PLUGIN_PARAMETERS
 
     if pid in CHOICES:
-        value = getattr(MidiBank(), CHOICES[pid]).index(value)
+        value = CHOICES[pid](MidiBank()).index(value)
     ref = rendered(tmp_path, BOWL_CLIP, 1.6, midi_map=midi_map, options=options)
     title = next(row[1] for row in PLUGIN_PARAMETERS if row[0] == pid)
     name = next(key for key, p in vst3.parameters.items() if p.name == title)

@@ -103,13 +103,12 @@ def midi_map_table() -> str:
 
 def plugin_table() -> str:
     from singingbowl.synth.midi import MidiBank
-    from singingbowl.synth.plugin.params import CHOICE_LABELS, CHOICES, PLUGIN_PARAMETERS
+    from singingbowl.synth.plugin.params import plugin_parameters
 
     bank = MidiBank()  # the factory bank's bowls and pujas: the lists of a plugin built without --bank
     lines = ["| parameter | unit | range | default | what it does |", "|---|---|---|---|---|"]
-    for pid, name, unit, lo, hi, default, what in PLUGIN_PARAMETERS:
-        if pid in CHOICES:
-            names = [CHOICE_LABELS[pid](x) for x in getattr(bank, CHOICES[pid])]
+    for pid, name, unit, lo, hi, default, what, names in plugin_parameters(bank):
+        if names:
             span = f"{_num(lo)} to {len(names) - 1}: " + ", ".join(f"{k} {x}" for k, x in enumerate(names))
         else:
             span = f"{_num(lo)} to {_num(hi)}"

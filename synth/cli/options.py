@@ -76,7 +76,11 @@ def _tuning_options(parser):
     parser.add_argument("--keyboard-map", metavar="FILE.kbm", help="a Scala keyboard mapping for --tuning "
                                                                   "(default: degree 0 on key 60)")
     parser.add_argument("--a4", type=_ranged("--a4 (Hz)", 400.0, 480.0), default=None, metavar="HZ",
-                        help="reference pitch of A4, Hz (default 440; 432 for many healing bowls)")
+                        help="the tuning's A4, Hz: which bank bowl each key plays and its pitch (default 440; 432 "
+                             "for many healing bowls)")
+    parser.add_argument("--reference-pitch", type=_ranged("--reference-pitch (Hz)", 400.0, 480.0), default=None,
+                        metavar="HZ", help="transpose every note so that A4 sounds at HZ, the keys keeping the bowls "
+                                           "the tuning gives them (the plugin's Reference pitch, which moves live)")
     parser.add_argument("--keys", choices=["tuned", "natural"], default=None,
                         help="tuned (default): each key plays the nearest bank bowl transposed to its pitch; "
                              "natural: each bank bowl at its own pitch on its nearest key, the others silent")
@@ -87,7 +91,8 @@ def _tuning_options(parser):
 
 
 def _midi_map(args):
-    """The MIDI map of --midi-map with --tuning, --keyboard-map, --a4, --keys and --mpe applied."""
+    """The MIDI map of --midi-map with --tuning, --keyboard-map, --a4, --reference-pitch, --keys and --mpe
+    applied."""
     from dataclasses import replace
 
     from singingbowl.synth.midi import load_midi_map
@@ -96,7 +101,8 @@ def _midi_map(args):
 
     mapping = load_midi_map(args.midi_map)
     changes = {k: v for k, v in (("tuning_scl", args.tuning), ("keyboard_map", args.keyboard_map),
-                                 ("tuning_a4_hz", args.a4), ("keys", args.keys), ("mpe", args.mpe))
+                                 ("tuning_a4_hz", args.a4), ("reference_pitch_hz", args.reference_pitch),
+                                 ("keys", args.keys), ("mpe", args.mpe))
                if v is not None}
     mapping = replace(mapping, **changes).validate() if changes else mapping
     if mapping.tuning_scl or mapping.keyboard_map:  # the files read now: a bad one is said before anything starts

@@ -93,7 +93,8 @@ def run(args, parser) -> int:
     except (MidiMapError, TuningError) as exc:
         return _error(str(exc))
     map_options = [o for o, v in (("--midi-map", args.midi_map), ("--tuning", args.tuning),
-                                  ("--keyboard-map", args.keyboard_map), ("--a4", args.a4), ("--keys", args.keys),
+                                  ("--keyboard-map", args.keyboard_map), ("--a4", args.a4),
+                                  ("--reference-pitch", args.reference_pitch), ("--keys", args.keys),
                                   ("--mpe", args.mpe)) if v is not None]
     if map_options and not (args.midi_port or args.midi_virtual):
         print(f"singingbowl: warning: {', '.join(map_options)} act on MIDI input: give --midi-port or "

@@ -230,9 +230,10 @@ def run(args, parser) -> int:
             check_output_path(args.diagnostics, "--diagnostics")
     except RenderError as exc:
         return _error(str(exc))
-    if not args.midi and any(v is not None for v in (args.tuning, args.keyboard_map, args.a4, args.keys, args.mpe)):
-        parser.error("--tuning, --keyboard-map, --a4, --keys and --mpe set the MIDI map: they go with --midi "
-                     "(or play)")
+    if not args.midi and any(v is not None for v in (args.tuning, args.keyboard_map, args.a4, args.reference_pitch,
+                                                     args.keys, args.mpe)):
+        parser.error("--tuning, --keyboard-map, --a4, --reference-pitch, --keys and --mpe set the MIDI map: they go "
+                     "with --midi (or play)")
     if args.score or args.midi:
         given = [opt for opt, value in (("--preset", args.preset), ("--force", args.force), ("--speed", args.speed),
                                         ("--side", args.side), ("--strike", args.strike),

@@ -185,11 +185,11 @@ def instrument_at(rate, voices, mapping=None):
     params = kernel_params(bowl, puja, 1.0 / (pool.sample_rate * pool.substeps), pool.substeps)
     params[P_HAND_GAP] = HAND_GAP_M
     one_audible = np.zeros((1, n))
-    one_audible[0, :m] = pool.listener.mode_weights(bowl, math.inf)
+    one_audible[0, :m] = bowl.radiation_weight  # a load multiplies them by the microphones' gains
     one_play = np.array([[bowl.play_force_n, bowl.play_speed_m_per_s,
                           min(bowl.frequency_a_hz[0], bowl.frequency_b_hz[0])]])
     stack = lambda a, b: np.ascontiguousarray(np.concatenate([a, b]))  # noqa: E731
-    desc = stack(desc, [[len(modal), len(pairs), 0.0]])
+    desc = stack(desc, [[len(modal), len(pairs), 0.0, bowl.radius_m]])
     maps = [mapper.cfg, mapper.st, mapper.vs, mapper.chan, mapper.bank.note_table, stack(mapper.play, one_play),
             desc, stack(audible, one_audible), stack(modal, one_modal), stack(orders, one_orders),
             stack(pairs, params[None]), mapper.out]
@@ -203,7 +203,7 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
     from .. import commands as C
     from ..table import SLOTS, TABLE_LEN
     from .dsp import RATE_RANGE
-    from .params import CHOICE_LABELS, CHOICES, INTEGERS, PLUGIN_PARAMETERS, TOGGLES
+    from .params import INTEGERS, PLUGIN_PARAMETERS, TOGGLES, plugin_parameters
     from .programs import programs
 
     folder = Path(folder)
@@ -220,10 +220,8 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
     block_names = [row[0] for row in BLOCK_ARRAYS]
     map_names = [row[0] for row in MAP_ARRAYS]
     params, labels = [], []
-    for pid, name, unit, lo, hi, default, what in PLUGIN_PARAMETERS:
-        names = [CHOICE_LABELS[pid](x) for x in getattr(bank, CHOICES[pid])] if pid in CHOICES else []
+    for pid, name, unit, lo, hi, default, what, names in plugin_parameters(bank):
         if names:
-            hi = float(len(names) - 1)
             labels.append(f"static const char* const SB_LABELS_{pid}[] = {{{', '.join(_c_text(x) for x in names)}}};")
         params.append(f'    {{"{name}", "{pid}", "{unit}", {lo!r}f, {hi!r}f, {default!r}f, {int(pid in TOGGLES)}, '
                       f'{int(pid in INTEGERS)}, {len(names)}, {f"SB_LABELS_{pid}" if names else "0"}}},'

@@ -37,9 +37,11 @@ from .. import commands as C
 from .. import midimap as M
 from ..block import listener_weights, render_block
 from ..pool import set_rate_controls
+from singingbowl.microphones import PAIRS
+
 from .params import (  # noqa: F401  (PLUGIN_PARAMETERS: read from here by older callers)
-    PARAM_ANGLE, PARAM_BOWL, PARAM_FORCE, PARAM_GAIN, PARAM_LISTENER_L, PARAM_LISTENER_R, PARAM_PUJA, PARAM_SIDE,
-    PARAM_SPEED, PARAM_SPLIT, PLUGIN_PARAMETERS)
+    MIC_KINDS, PARAM_ANGLE, PARAM_BOWL, PARAM_FORCE, PARAM_GAIN, PARAM_MIC, PARAM_MIC_AZIMUTH, PARAM_MIC_DISTANCE,
+    PARAM_MIC_HEIGHT, PARAM_PUJA, PARAM_REFERENCE, PARAM_SIDE, PARAM_SPEED, PARAM_SPLIT, PLUGIN_PARAMETERS)
 from ..table import N_ARRAYS, SLOTS, TABLE_LEN, _f1, _f2, _f4, _i2, unpack_table
 
 #: the MIDI map's arrays in the order of the map table: name, dtype, number of dimensions
@@ -52,6 +54,8 @@ MAP_ARRAYS = (
     ("pair_params", np.float64, 2), ("out", np.float64, 2),
 )
 MAP_TABLE_LEN = len(MAP_ARRAYS) * SLOTS
+#: the spacing of each kind of microphone pair, m, in the order of the Microphones list
+MIC_SPACINGS = tuple(float(PAIRS[kind][0]) for kind in MIC_KINDS)
 #: the sample rates the plugin serves, Hz (those of ``render --sample-rate``)
 RATE_RANGE = (8000.0, 384000.0)
 
@@ -65,8 +69,10 @@ def param_event(cfg, st, vs, preset_play, index, value, out):
     after a program change). Force and speed set the map's rub force and speed (0: each bowl's
     own) and move every rubbing voice to them; a controller (CC 1, CC 2, pressure) still wins
     over them, as it does over the bowls' own. Side moves every voice (a rubbing one lifts, goes
-    round and presses again). The contact angle is taken by the next notes. Gain (dB) and the
-    listeners (deg) act on the whole instrument.
+    round and presses again). The contact angle and the reference pitch (Hz: a transposition,
+    :func:`singingbowl.synth.midimap.reference_shift`) are taken by the next notes. Gain (dB) acts on the
+    whole instrument. The microphones (the pair's kind, distance and height in m, azimuth in deg) set the
+    map's pair (``CF_MIC_*``): the caller then hears every voice with it (:func:`set_microphones`).
     """
     n = 0
     if index == PARAM_BOWL:
@@ -94,9 +100,16 @@ def param_event(cfg, st, vs, preset_play, index, value, out):
         cfg[M.CF_ANGLE_DEG] = min(180.0, max(-180.0, value))
     elif index == PARAM_GAIN:
         n = M._emit(out, n, C.CMD_GAIN, -1, math.pow(10.0, min(24.0, max(-80.0, value)) / 20.0))
-    elif index == PARAM_LISTENER_L or index == PARAM_LISTENER_R:
-        channel = 0 if index == PARAM_LISTENER_L else 1
-        n = M._emit(out, n, C.CMD_LISTENER, channel, math.radians(min(180.0, max(-180.0, value))))
+    elif index == PARAM_MIC:
+        cfg[M.CF_MIC_SPACING] = MIC_SPACINGS[min(len(MIC_SPACINGS) - 1, max(0, int(math.floor(value + 0.5))))]
+    elif index == PARAM_MIC_DISTANCE:
+        cfg[M.CF_MIC_DISTANCE] = min(100.0, max(0.05, value))
+    elif index == PARAM_MIC_HEIGHT:
+        cfg[M.CF_MIC_HEIGHT] = min(50.0, max(-5.0, value))
+    elif index == PARAM_MIC_AZIMUTH:
+        cfg[M.CF_MIC_AZIMUTH] = min(180.0, max(-180.0, value))
+    elif index == PARAM_REFERENCE:
+        cfg[M.CF_TRANSPOSE] = M.reference_shift(min(480.0, max(400.0, value)), cfg[M.CF_A4])
     return n
 
 
@@ -161,6 +174,8 @@ def sb_param(table, mtable, index, value):
     count = param_event(cfg, st, vs, play, index, value, out)
     if count > 0:
         M.post_mapped(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, out, count, True)
+    if index >= PARAM_MIC and index <= PARAM_MIC_AZIMUTH:
+        M.set_microphones(a, cfg, vs, p_desc, p_audible, bank_modal, bank_orders)
     return 0
 
 

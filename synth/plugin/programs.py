@@ -5,13 +5,13 @@ programs): the keyboard bank, each bank bowl on every key, and the factory playi
 
 from __future__ import annotations
 
-from .params import PLUGIN_PARAMETERS
+from .params import PLUGIN_PARAMETERS, plugin_parameters
 
 PARAMETER_IDS = [row[0] for row in PLUGIN_PARAMETERS]
 
 
-def _values(**changes) -> list:
-    values = {pid: default for pid, _, _, _, _, default, _ in PLUGIN_PARAMETERS}
+def _values(bank, **changes) -> list:
+    values = {row[0]: row[5] for row in plugin_parameters(bank)}
     for key, value in changes.items():
         if key not in values:
             raise KeyError(f"no plugin parameter {key!r}")
@@ -26,7 +26,7 @@ def playing_program(preset: dict, bank) -> tuple:
     bowl = bank.choices.index(preset["bowl"]) if preset["bowl"] in bank.choices[1:] else 0
     puja = bank.pujas.index(preset["puja"]) if preset["puja"] in bank.pujas[1:] else 0
     strike_only = preset["force_n"] == 0.0 and preset["strike_m_per_s"] > 0.0
-    values = _values(bowl=bowl, puja=puja, side=1.0 if preset["side"] == "internal" else 0.0,
+    values = _values(bank, bowl=bowl, puja=puja, side=1.0 if preset["side"] == "internal" else 0.0,
                      force=0.0 if strike_only else preset["force_n"],
                      speed=0.0 if strike_only else preset["speed_m_per_s"],
                      split_velocity=1.0 if strike_only else 64.0)
@@ -38,9 +38,9 @@ def programs(bank) -> list:
     each bank bowl on every key, then the factory playing presets."""
     from singingbowl.presets import available, load_playing
 
-    out = [("Keyboard bank", _values())]
+    out = [("Keyboard bank", _values(bank))]
     for k, name in enumerate(bank.choices[1:], start=1):
-        out.append((f"{name} on every key", _values(bowl=k)))
+        out.append((f"{name} on every key", _values(bank, bowl=k)))
     for name in available("playing"):
         out.append(playing_program(load_playing(name), bank))
     return out
