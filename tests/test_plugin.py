@@ -756,13 +756,13 @@ def _restore_in_session(path, kind):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", ["LV2"])
+@pytest.mark.parametrize("kind", ["LV2", "VST3"])
 def test_a_saved_session_restores_the_instruments_parameters(kind, ardour_home, tmp_path):
     """A session saved with the second instance's Bowl, Puja, Force and Gain changed exports, when loaded,
     as ``render --midi`` with the same settings (the map's bowl, puja and rub_force_n, --gain-db): the host
-    restores the instrument with the project. (The VST3 is left out: in Ardour 7.3's headless export it
-    restores the Gain but not Bowl, Puja or Force, -9.6 dB from render with them, every time; open, issue
-    30's note.)"""
+    restores the instrument with the project. (The VST3's Bowl, its first parameter, came back as the
+    keyboard bank until the build fixed DPF's off-by-one at the end of the MIDI-controller ids: builder.py,
+    DPF_VST3_PATCHES.)"""
     clips = [ARDOUR_CLIPS[0], [e for e in ARDOUR_CLIPS[1] if e[1][0] & 0xF0 != 0xC0]]
     refs = [rendered(tmp_path, clips[0], ARDOUR_SECONDS, name="clip0"),
             rendered(tmp_path, clips[1], ARDOUR_SECONDS, name="clip1",

@@ -356,6 +356,11 @@ DPF_VST3_PATCHES = (
      "        }\n        else\n            fPlugin.deactivateIfNeeded();",
      "setActive(true) on an active plugin is a no-op: JUCE (pedalboard) calls it again after setupProcessing, "
      "which DPF had reactivated itself, and DPF's assertion '! fIsActive' fired"),
+    ("rindex <= kVst3InternalParameterMidiCC_end)", "rindex < kVst3InternalParameterMidiCC_end)",
+     "the last MIDI-controller id is one before kVst3InternalParameterMidiCC_end, which is the first plugin "
+     "parameter's (the Bowl): DPF took it for a controller, so the edit controller read it as 0 and refused to "
+     "set it, and Ardour, which restores a session and reads the values back through the controller, put every "
+     "saved Bowl back to the keyboard bank (found with tools/ardour_study: Puja, Force and Gain came back)"),
 )
 
 
