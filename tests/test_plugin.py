@@ -782,3 +782,64 @@ def test_a_saved_session_restores_the_instruments_parameters(kind, ardour_home, 
     n = min(got.shape[1], expected.shape[1]) - int(0.010 * FS)
     assert db_re_peak(got[:, :n], expected[:, :n]) < -100.0
     assert db_re_peak(refs[1], plain) > -20.0, "the restored settings change the sound"
+
+
+#: the automation test's clip (ticks at 960 a second): a strike, a rub held through the lanes' changes,
+#: a strike after them
+AUTOMATED_CLIP = [(96, [0x90, 60, 110]), (288, [0x90, 64, 30]), (864, [0x80, 60, 0]), (1536, [0x90, 67, 120]),
+                  (2304, [0x80, 67, 0]), (3360, [0x80, 64, 0])]
+
+
+def _automate(env, folder, name, param, points):
+    """An automation lane in Play on parameter ``param`` of the session's instrument: ``points``
+    ``[(seconds, value)]`` (tools/ardour_study/automate.lua, Ardour's own Lua)."""
+    lane = dict(env, SB_TRACK="0", SB_PARAM=str(param),
+                SB_POINTS=",".join(f"{round(t * FS)}:{v}" for t, v in points))
+    done = subprocess.run(["ardour7-lua", str(ROOT / "tools/ardour_study/automate.lua")], env=lane,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and "automated" in done.stdout, done.stdout[-2000:] + done.stderr[-2000:]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["LV2", "VST3"])
+def test_automation_lanes_on_bowl_and_force_change_the_sound_where_they_should(kind, ardour_home, tmp_path):
+    """Issue 30: an automation lane in Ardour on the Bowl (the keyboard bank, then the bank's 8th bowl from
+    1.2 s) exports as ``render --midi`` of the clip with a program change 8 at that time (the Bowl is the
+    program change's setting), and one on Force (2 N, rising to 5 N from 0.9 to 1.0 s) exports as render
+    with ``rub_force_n = 2`` until the lane moves and differs from it after: the held rub follows the lane."""
+    from singingbowl.synth.plugin.params import PARAM_BOWL, PARAM_FORCE
+
+    name = f"lanes{kind.lower()}"
+    folder = tmp_path / name
+    clip = write_clip(tmp_path / "clip.mid", AUTOMATED_CLIP)
+    # a second, silent track: Ardour 7.3's Lua fails to make a session of one LV2 instrument track
+    # ("Port already exists: Bowl/audio_out 1")
+    rest = write_clip(tmp_path / "rest.mid", [(3000, [0x80, 40, 0])])
+    env = _ardour_session(ardour_home, folder, name, kind, [str(clip), str(rest)])
+    session = folder / f"{name}.ardour"
+    shutil.copy(session, tmp_path / "unautomated.ardour")
+
+    def export(tag):
+        out = tmp_path / f"{tag}.wav"
+        done = subprocess.run(["ardour7-export", "-b", "float", "-o", str(out), str(folder), name],
+                              env=_export_env(env, ardour_home), capture_output=True, text=True, timeout=180)
+        assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+        assert "Ignored automation data" not in done.stdout + done.stderr
+        return sf.read(out, dtype="float32", always_2d=True)[0].T
+
+    _automate(env, folder, name, PARAM_BOWL, [(0.0, 0), (1.2, 0), (1.21, 8)])
+    got = export("bowl")
+    changed = sorted(AUTOMATED_CLIP + [(1162, [0xC0, 8])])
+    want = rendered(tmp_path, changed, ARDOUR_SECONDS, name="program")
+    plain = rendered(tmp_path, AUTOMATED_CLIP, ARDOUR_SECONDS, name="plain")
+    n = min(got.shape[1], want.shape[1]) - int(0.010 * FS)
+    assert db_re_peak(got[:, :n], want[:, :n]) < -100.0, "the Bowl lane plays as the program change"
+    assert db_re_peak(want[:, int(1.6 * FS):n], plain[:, int(1.6 * FS):n]) > -20.0, "the lane changed the bowl"
+
+    shutil.copy(tmp_path / "unautomated.ardour", session)
+    _automate(env, folder, name, PARAM_FORCE, [(0.0, 2.0), (0.9, 2.0), (1.0, 5.0)])
+    got = export("force")
+    want = rendered(tmp_path, AUTOMATED_CLIP, ARDOUR_SECONDS, name="force2", midi_map=["rub_force_n = 2.0"])
+    before, after = int(0.85 * FS), int(1.1 * FS)
+    assert db_re_peak(got[:, :before], want[:, :before]) < -100.0, "2 N until the lane moves"
+    assert db_re_peak(got[:, after:n], want[:, after:n]) > -40.0, "the rub follows the lane to 5 N"
