@@ -167,9 +167,10 @@ def test_the_plugin_page_is_made_from_the_code():
     doc = _plugin_doc()
     current = (ROOT / "docs" / "plugin.md").read_text()
     assert doc.page(doc.symbols_on_page(current)) == current, "run python tools/plugin_doc.py"
-    from singingbowl.synth.plugin.params import PLUGIN_PARAMETERS
+    from singingbowl.synth.midi import MidiBank
+    from singingbowl.synth.plugin.params import plugin_parameters
 
-    for pid, name, unit, lo, hi, default, what in PLUGIN_PARAMETERS:
+    for pid, name, unit, lo, hi, default, what, labels in plugin_parameters(MidiBank()):
         assert f"| {name} (`{pid}`) |" in current and f"| {default:g} |" in current, pid
 
 
