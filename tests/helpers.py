@@ -39,14 +39,16 @@ def modal_block(engine_or_state, key, n=None):
     return state[start:start + n]
 
 
-def copy_package(tree):
-    """A copy of the package's sources (the instrument's folder and the bank included, no compiled code)
-    under ``tree``, importable with ``PYTHONPATH=tree``: for tests that edit or move an install."""
+def copy_package(tree, caches=False):
+    """A copy of the package's sources (the instrument's folder and the bank included) under ``tree``,
+    importable with ``PYTHONPATH=tree``: for tests that edit or move an install. No compiled code, or with
+    ``caches`` the checkout's ``__pycache__`` folders as they are now (what the tests before compiled:
+    Numba finds a cached function by its source file's name, line, size and time, which the copy keeps)."""
     import shutil
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    skip = shutil.ignore_patterns("__pycache__")
+    skip = None if caches else shutil.ignore_patterns("__pycache__")
     package = Path(tree) / "singingbowl"
     shutil.copytree(root / "singingbowl", package, ignore=skip)  # laid out as pip installs it
     shutil.copytree(root / "synth", package / "synth", ignore=skip)

@@ -75,7 +75,9 @@ def _callback(tree):
 def test_compiled_ahead_moved_nothing_compiles_and_an_edited_kernel_reaches_the_live_path(tmp_path):
     import mido
 
-    tree = copy_package(tmp_path / "built")
+    # the copy starts from what the suite has compiled in the checkout so far (the compile-ahead then adds
+    # the rest): all of it from nothing took 3 of the suite's 10 minutes on 2 cores
+    tree = copy_package(tmp_path / "built", caches=True)
     done = subprocess.run([sys.executable, "-m", "singingbowl.precompile"], cwd=tree,
                           env={**ENV, "PYTHONPATH": str(tree)}, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr[-3000:]
