@@ -114,6 +114,10 @@ SNAP = 1e-12
 #: a group of voices with at least this many runs side by side (singingbowl.lanes); fewer run one by one:
 #: a group of 8 lanes costs what 3.1-3.3 voices cost one by one (tools/bench_realtime.py, docs/reports/bench_realtime.md)
 LANES_MIN = 4
+#: a listener that moves while a voice sounds glides there over a load's fade (G_FADE_SAMPLES), its
+#: weights stepped every GLIDE_CHUNK samples (1.7 % of the move a step at 48 kHz): heard at once, a new
+#: microphone pair would put a step the size of the signal into the output, a click
+GLIDE_CHUNK = 16
 
 
 @njit(cache=True, error_model="numpy")
@@ -160,6 +164,50 @@ def listener_weights(weights, orders, azimuths, lis_c, lis_s):
         for i in range(orders.shape[0]):
             lis_c[c, i] = weights[i] * math.cos(orders[i] * azimuths[c])
             lis_s[c, i] = weights[i] * math.sin(orders[i] * azimuths[c])
+
+
+@njit(cache=True, error_model="numpy")
+def hear_at_once(a, v):
+    """Voice ``v`` heard at once through the listener as it is now (its weights, the azimuths): a
+    voice that is loaded, prepared or restored, whose sound starts from nothing."""
+    listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
+    for c in range(a.lis_c.shape[1]):
+        for i in range(a.lis_c.shape[2]):
+            a.lis_c_to[v, c, i] = a.lis_c[v, c, i]
+            a.lis_s_to[v, c, i] = a.lis_s[v, c, i]
+    a.lis_left[v] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def glide_listener(a, v):
+    """Voice ``v`` heard through the listener as it is now (its weights, the azimuths), gliding there
+    over a fade (``G_FADE_SAMPLES``) if it sounds, at once if its modes are at rest (nothing is heard)."""
+    listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c_to[v], a.lis_s_to[v])
+    st = a.states[v]
+    n = a.orders.shape[1]
+    still = True
+    for k in range(state_layout_jit(n).z):  # q_A, v_A, q_B, v_B
+        still = still and st[k] == 0.0
+    if still or not a.glob[G_FADE_SAMPLES] >= 1.0:
+        hear_at_once(a, v)
+    else:
+        a.lis_left[v] = a.glob[G_FADE_SAMPLES]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _glide_step(a, v, ns):
+    """Move voice ``v``'s listener weights ``ns`` samples along its glide (linear in time)."""
+    left = a.lis_left[v]
+    f = 1.0 if ns >= left else ns / left
+    for c in range(a.lis_c.shape[1]):
+        for i in range(a.lis_c.shape[2]):
+            if f == 1.0:
+                a.lis_c[v, c, i] = a.lis_c_to[v, c, i]
+                a.lis_s[v, c, i] = a.lis_s_to[v, c, i]
+            else:
+                a.lis_c[v, c, i] += f * (a.lis_c_to[v, c, i] - a.lis_c[v, c, i])
+                a.lis_s[v, c, i] += f * (a.lis_s_to[v, c, i] - a.lis_s[v, c, i])
+    a.lis_left[v] = 0.0 if f == 1.0 else left - ns
 
 
 @njit(cache=True, error_model="numpy")
@@ -239,7 +287,7 @@ def _load_slot(a, v):
     a.params[v, P_SIDE] = a.ctrl[v, K_SIDE_T]
     if a.ctrl[v, K_BEND] != 1.0:  # the new preset sounds at the voice's bend
         bend_coefficients(a.coefs[v], a.orders[v], a.ctrl[v, K_BEND], a.params[v, P_H])
-    listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
+    hear_at_once(a, v)  # the voice faded out for the load
     _release_slot(a, s)
 
 
@@ -268,7 +316,7 @@ def _apply_command(code, v, value, a):
             return
         a.azimuths[v] = value
         for u in range(n_voices):
-            listener_weights(a.weights[u], a.orders[u], a.azimuths, a.lis_c[u], a.lis_s[u])
+            glide_listener(a, u)
         return
     if v < 0 or v >= n_voices:
         stats[S_BAD_COMMANDS] += 1
@@ -555,7 +603,12 @@ def render_block(a, out, frames):
         for v in range(n_voices):
             if ctrl[v, K_PHASE] != PHASE_PLAY and ctrl[v, K_PHASE_LEFT] < stop - start:
                 stop = start + int(ctrl[v, K_PHASE_LEFT])
+            if a.lis_left[v] > 0.0 and GLIDE_CHUNK < stop - start:
+                stop = start + GLIDE_CHUNK
         if stop > start:
+            for v in range(n_voices):
+                if a.lis_left[v] > 0.0:
+                    _glide_step(a, v, stop - start)
             for v in range(n_voices):
                 _controls(v, start, stop, ctrl, glob, a.fbuf, a.sbuf, a.gbuf)
             for v0 in range(0, n_voices, LANES):

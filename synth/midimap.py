@@ -63,7 +63,7 @@ from singingbowl.microphones import mode_gains_into, pair_geometry  # noqa: E402
 from singingbowl.model import audible_limit_hz, semitone_ratio, silence_above  # noqa: E402
 
 from . import commands as C  # noqa: E402
-from .block import apply_commands, listener_weights  # noqa: E402
+from .block import apply_commands, glide_listener  # noqa: E402
 from .sync import claim_slot, publish_command  # noqa: E402
 
 # --- settings: cfg[index] -----------------------------------------------------
@@ -759,7 +759,7 @@ def set_microphones(a, cfg, vs, p_desc, p_audible, bank_modal, bank_orders):
         else:
             preset_weights(cfg, p_desc, p_audible, bank_modal, bank_orders, p if p >= 0 else rest, shift,
                            a.weights[v])
-        listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
+        glide_listener(a, v)  # a sounding voice glides to the new pair, no click
 
 
 @njit(cache=True, error_model="numpy")

@@ -28,7 +28,7 @@ from singingbowl.params import BY_ID, one_pole_coefficient
 
 from . import commands as C
 from .arrays import allocate, check_block_arrays, dimensions
-from .block import listener_weights
+from .block import hear_at_once
 from .callback import OFFLINE, compiled_callback
 from .sync import claim_slot, publish_command
 
@@ -158,7 +158,7 @@ class VoicePool:
         block runs), the puja held just off the rim until the first press."""
         a = self.arrays
         a.coefs[v], a.orders[v], a.params[v], a.works[v], a.weights[v] = self.engine_rows(bowl, puja, side)
-        listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
+        hear_at_once(a, v)
         reset_state(a.states[v], self.n_modes)
         angle = np.deg2rad(BY_ID["contact_angle"].default)
         a.ctrl[v, C.K_ANGLE] = angle

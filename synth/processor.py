@@ -22,7 +22,7 @@ from . import commands as C
 from .control import ControlError, parse, transposed
 from .events import PANIC, Event
 from singingbowl.params import BY_ID, PARAMETERS
-from .block import listener_weights
+from .block import hear_at_once
 from .pool import VoicePool
 
 STATE_VERSION = 2
@@ -462,7 +462,7 @@ class Processor:
             if k in arrays:
                 getattr(a, k)[:] = arrays[k].astype(getattr(a, k).dtype)
         for v in range(self.n_voices):
-            listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
+            hear_at_once(a, v)  # the saved state resumes heard as it was
         for v, rows in arrays["pending"].items():
             slot = self.pool.claim_slot()
             for k in _SLOT_ROWS:

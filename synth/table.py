@@ -88,7 +88,9 @@ def unpack_table(t):
     return BlockArrays(
         states=_f2(t, FIELD.states), coefs=_f4(t, FIELD.coefs), orders=_i2(t, FIELD.orders),
         params=_f2(t, FIELD.params), works=_f3(t, FIELD.works), weights=_f2(t, FIELD.weights),
-        lis_c=_f3(t, FIELD.lis_c), lis_s=_f3(t, FIELD.lis_s), azimuths=_f1(t, FIELD.azimuths),
+        lis_c=_f3(t, FIELD.lis_c), lis_s=_f3(t, FIELD.lis_s),
+        lis_c_to=_f3(t, FIELD.lis_c_to), lis_s_to=_f3(t, FIELD.lis_s_to), lis_left=_f1(t, FIELD.lis_left),
+        azimuths=_f1(t, FIELD.azimuths),
         slot_coefs=_f4(t, FIELD.slot_coefs), slot_orders=_i2(t, FIELD.slot_orders),
         slot_params=_f2(t, FIELD.slot_params), slot_works=_f3(t, FIELD.slot_works),
         slot_weights=_f2(t, FIELD.slot_weights), slot_busy=_i1(t, FIELD.slot_busy),

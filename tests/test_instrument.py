@@ -214,3 +214,26 @@ def test_glides_end_on_their_targets_not_on_subnormal_numbers():
     tiny = np.finfo(np.float64).tiny
     for name, x in (("ctrl", a.ctrl), ("glob", a.glob), ("states", a.states)):
         assert np.all((x == 0.0) | (np.abs(x) >= tiny)), name
+
+
+def test_a_listener_moved_while_a_bowl_sings_glides_there_without_a_click():
+    """/listener while a rub sings: the voice's listener weights glide to the new azimuths over a fade
+    (20 ms, block.GLIDE_CHUNK steps), so the output has no step; after the glide it is, sample for
+    sample, what a listener there from the start hears (the listener does not touch the physics)."""
+    at = int(2.0 * FS)
+    moved = RUB + [(at, "/listener", (100.0, -60.0))]
+    there = [(0, "/listener", (100.0, -60.0))] + RUB
+    outs = []
+    for events in (moved, there, RUB):
+        p = Processor(voices=1)
+        p.prepare(FS, 512)
+        outs.append(play(p, 2.2, events).astype(np.float64))
+    glided, ref, stayed = outs
+    fade = int(0.020 * FS) + 1
+    assert np.array_equal(glided[:at], stayed[:at])
+    assert np.array_equal(glided[at + fade:], ref[at + fade:]), "after the glide: the new listener's output"
+    step = np.abs(ref[at] - stayed[at]).max()  # what hearing the new listener at once would jump by
+    own = np.abs(np.diff(stayed[at - 4800:at], axis=0)).max()  # the sound's own largest step a sample
+    jumps = np.abs(np.diff(glided[at - 1:at + fade + 1], axis=0)).max()
+    assert step > 3 * own, "the test's move would click if heard at once"
+    assert jumps < 1.2 * own, (jumps, own, step)

@@ -35,7 +35,7 @@ from singingbowl.layout import P_SUBSTEPS
 
 from .. import commands as C
 from .. import midimap as M
-from ..block import listener_weights, render_block
+from ..block import hear_at_once, render_block
 from ..pool import set_rate_controls
 from singingbowl.microphones import PAIRS
 
@@ -118,7 +118,7 @@ def at_rate(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, rat
     """The instrument at rest at sample ``rate`` (Hz), in place, computed by the code that prepares it
     in Python: the map's rate and sub-step (every preset load computes its rows for them,
     :func:`singingbowl.synth.midimap.fill_preset`); the voices' rows (their bowl at rest: the last
-    preset) and listener weights (:func:`singingbowl.synth.block.listener_weights`); the smoothers and
+    preset) and listener weights (:func:`singingbowl.synth.block.hear_at_once`); the smoothers and
     lengths in samples (:func:`singingbowl.synth.pool.set_rate_controls`). The plugin calls it on
     activation, on the arrays as baked. Returns 0, or -1 (nothing changed) for a rate outside
     :data:`RATE_RANGE`."""
@@ -132,7 +132,7 @@ def at_rate(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, rat
     for v in range(a.coefs.shape[0]):
         M.fill_preset(cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, d, a.coefs[v], a.orders[v],
                       a.params[v], a.works[v], a.weights[v])
-        listener_weights(a.weights[v], a.orders[v], a.azimuths, a.lis_c[v], a.lis_s[v])
+        hear_at_once(a, v)
     set_rate_controls(a.glob, rate)
     return 0
 
