@@ -19,14 +19,19 @@ independent check of the time-domain kernel: it shares no code with it.
 :func:`power_split` splits each mode's growth rate by the force that does the
 work (friction through the normal force and through the slope of the friction
 law, the radial contact, the modal dampers): ``docs/physics.md``, section 8c.
+:func:`sliding_state` writes steady sliding, perturbed by one of those modes,
+as the kernel's state (its index layout is the one thing shared), so that a
+time-domain run can be started there (``tests/test_power_split.py`` compares
+the two).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from .layout import state_layout
 from .model import Bowl, Puja
 
 
@@ -265,6 +270,12 @@ class ModePower:
         ``-sigma (E_puja + E_spring)/E``, the share of the growth stored in the
         puja's kinetic and the contact spring's energy, 1/s.
 
+    shape : np.ndarray [complex, shape=(4 N + 2,)]
+        The eigenvector ``v``, in the turning frame: ``[a, b, a', b', Z, Z']``
+        (m, m/s; module docstring), scaled so that the perturbation
+        ``Re(v e^(lambda t))`` has a cycle-averaged modal energy ``<E>`` of 1 J
+        at t = 0. :func:`sliding_state` starts a run from it.
+
     ``friction + contact + modal_damping == growth_rate`` (to rounding).
     """
 
@@ -280,6 +291,7 @@ class ModePower:
     contact_damping_loss: float
     moving_load: float
     puja: float
+    shape: np.ndarray = field(default=None, repr=False, compare=False)
 
 
 def _modal_constants(bowl):
@@ -409,7 +421,8 @@ def _mode_power(vec, lam, n, m, k, c, puja, rows, forces):
     motion = "tangential" if abs(amp["v_t"]) > abs(amp["v_r"]) else "radial"
     return ModePower(order=_dominant_order(vec, n, nm), frequency_hz=float(lam.imag / (2 * np.pi)),
                      growth_rate=float(lam.real), motion=motion,
-                     friction=parts["friction_normal"] + parts["friction_slope"], **parts)
+                     friction=parts["friction_normal"] + parts["friction_slope"], **parts,
+                     shape=vec / np.sqrt(energy))
 
 
 def power_split(bowl: Bowl, puja: Puja, side: str = "external", force_n: float = 3.0,
@@ -469,3 +482,67 @@ def power_split(bowl: Bowl, puja: Puja, side: str = "external", force_n: float =
         if mode.order in orders and (key not in best or mode.growth_rate > best[key].growth_rate):
             best[key] = mode
     return sorted(best.values(), key=lambda mode: -mode.growth_rate)
+
+
+def sliding_state(bowl: Bowl, puja: Puja, side: str = "external", force_n: float = 3.0, speed_m_per_s: float = 0.3,
+                  convective: bool = True, mode: ModePower = None, amplitude: float = 0.0,
+                  contact_angle_deg: float = 0.0) -> np.ndarray:
+    """The kernel's state (:mod:`singingbowl.layout`) of steady sliding, perturbed by an eigenmode, to start a
+    run from: ``simulate(bowl.symmetric(), puja, side=side, force=force_n, speed=speed_m_per_s, state=...)``.
+
+    Steady sliding is the equilibrium of :func:`steady_sliding_stability` (the bowl made symmetric, in the
+    frame turning with the puja), written in the fixed frame at the contact angle theta_c: ``q_A - i q_B =
+    P e^(-i n theta_c)`` and ``q_A' - i q_B' = (u_a + i u_b) e^(-i n theta_c)`` with ``P = a + i b``,
+    ``u_a = a' + n Omega b``, ``u_b = b' - n Omega a``. It is an equilibrium of the time-domain kernel too,
+    to its discretisation (the O(h^2) difference is itself a small perturbation): run it on
+    ``bowl.symmetric()``; a split bowl has no steady sliding.
+
+    Parameters
+    ----------
+    bowl, puja : Bowl, Puja
+    side : {"external", "internal"}
+    force_n : float
+        Normal force F_N, N (> 0).
+    speed_m_per_s : float
+        Puja speed v_T, m/s.
+    convective : bool
+        The convective terms of Eq. 11, as the run will have them.
+    mode : ModePower, optional
+        An eigenmode of :func:`power_split` at the same bowl, puja, side, force, speed and convective
+        terms: the state adds ``amplitude * Re(mode.shape)``.
+    amplitude : float
+        sqrt(J): the perturbation's cycle-averaged modal energy is ``amplitude**2`` J; a negative
+        amplitude gives the same mode with the opposite sign (half a cycle on).
+    contact_angle_deg : float
+        theta_c at the start, degrees in the bowl's frame.
+
+    Returns
+    -------
+    np.ndarray [shape=(6 N + 4,)]
+        ``[q_A, q_A', q_B, q_B', Z, Z', cos theta_c, sin theta_c, cos n theta_c, sin n theta_c]``
+        (m, m/s, m, m/s, m, m/s, then the phasors).
+    """
+    if not force_n > 0:
+        raise ValueError(f"force_n: steady sliding needs a normal force > 0 N, got {force_n!r}")
+    s = 1.0 if side == "external" else -1.0
+    n = np.asarray(bowl.orders, dtype=np.float64)
+    nm = len(n)
+    x = _steady_state(bowl, puja, s, force_n, speed_m_per_s, convective)
+    if mode is not None:
+        if mode.shape is None or mode.shape.shape != x.shape:
+            raise ValueError("mode: an eigenmode of power_split for this bowl (its shape has "
+                             f"{x.shape[0]} entries)")
+        x = x + float(amplitude) * np.real(mode.shape)
+    big_omega = speed_m_per_s / bowl.radius_m
+    a, b, ad, bd = (x[j * nm:(j + 1) * nm] for j in range(4))
+    ua, ub = ad + n * big_omega * b, bd - n * big_omega * a
+    theta = np.deg2rad(contact_angle_deg)
+    c, sn = np.cos(n * theta), np.sin(n * theta)
+    lay = state_layout(nm)
+    state = np.zeros(lay.size)
+    state[lay.qa:lay.qa + nm], state[lay.qb:lay.qb + nm] = a * c + b * sn, a * sn - b * c
+    state[lay.va:lay.va + nm], state[lay.vb:lay.vb + nm] = ua * c + ub * sn, ua * sn - ub * c
+    state[lay.z], state[lay.zdot] = x[4 * nm], x[4 * nm + 1]
+    state[lay.cos_c], state[lay.sin_c] = np.cos(theta), np.sin(theta)
+    state[lay.cos_n:lay.cos_n + nm], state[lay.sin_n:lay.sin_n + nm] = c, sn
+    return state

@@ -10,6 +10,11 @@ time domain does: silent, sings (n,0), settling (not yet steady), chatter or irr
 the mode, frequency, steady level and time to speak; which mode sings is decided
 by mode competition as well (``docs/physics.md``, section 8a; ``docs/maps.md``).
 
+With ``power=True`` it also splits the growth rate of the singing mode (the tangential
+(2,0): its radial node at the puja) at every point by the force that does the work
+(:func:`singingbowl.linear.power_split`): :class:`PowerMap`, where friction feeds it and
+where it takes from it (``docs/physics.md``, section 8c; ``docs/why-internal.md``).
+
 Sweeps run on every local core by default, or on a Dask cluster (``dask=``), give
 the same numbers whatever the number of workers, and resume from a partial-results
 file (``partial=``) after an interruption (:mod:`singingbowl.sweep`).
@@ -23,7 +28,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .linear import steady_sliding_stability
+from .linear import power_split, steady_sliding_stability
 from .model import Bowl, Puja
 from .presets import load_bowl, load_puja
 from .regimes import FEATURES, REGIMES, RegimeThresholds, map_sample_rate, rub_regime
@@ -80,6 +85,58 @@ class TimeDomainMap:
         return out
 
 
+#: the parts of the singing mode's growth rate a :class:`PowerMap` holds, in this order (1/s)
+POWER_PARTS = ("growth_rate", "friction_normal", "friction_slope", "contact", "contact_damping_loss",
+               "modal_damping")
+#: the parts :meth:`PowerMap.dominant` chooses from
+DOMINANT_PARTS = ("friction_normal", "friction_slope", "contact", "modal_damping")
+
+
+@dataclass
+class PowerMap:
+    """The power split of the singing mode, the tangential (2,0), at every grid point
+    (:func:`singingbowl.linear.power_split`; arrays of shape (forces, speeds), 1/s; NaN where
+    the two (2,0) motions mix so that neither is tangential at the puja).
+
+    Attributes
+    ----------
+    growth_rate : np.ndarray
+        sigma of the singing mode, 1/s: ``friction_normal + friction_slope + contact + modal_damping``.
+    friction_normal : np.ndarray
+        What friction does through the oscillation of the normal force, ``mu(w) delta F_N``, 1/s.
+    friction_slope : np.ndarray
+        What it does through the slope of the friction curve, ``F_N mu'(w) delta w``, 1/s.
+    contact : np.ndarray
+        The radial contact force's work (spring K_c, damper C_c, moving load), 1/s.
+    contact_damping_loss : np.ndarray
+        The contact damper's loss, already inside ``contact`` (>= 0), 1/s.
+    modal_damping : np.ndarray
+        The modal dampers' work (<= 0), 1/s.
+    """
+
+    growth_rate: np.ndarray
+    friction_normal: np.ndarray
+    friction_slope: np.ndarray
+    contact: np.ndarray
+    contact_damping_loss: np.ndarray
+    modal_damping: np.ndarray
+
+    @property
+    def friction(self) -> np.ndarray:
+        """The friction's part of the singing mode's growth rate, ``mu delta F_N + F_N mu' delta w``
+        (1/s; > 0: friction feeds the singing mode, < 0: it takes from it)."""
+        return self.friction_normal + self.friction_slope
+
+    def dominant(self) -> np.ndarray:
+        """Per point, the index into :data:`DOMINANT_PARTS` of the part with the largest magnitude
+        (-1 where the singing mode is not defined)."""
+        stack = np.abs(np.stack([getattr(self, name) for name in DOMINANT_PARTS]))
+        return np.where(np.all(np.isfinite(stack), axis=0), np.argmax(np.nan_to_num(stack, nan=-1.0), axis=0), -1)
+
+    def to_json(self) -> dict:
+        return {f"{name}_per_s": getattr(self, name).tolist() for name in POWER_PARTS}
+
+
 @dataclass
 class PlayabilityMap:
     """The map of a bowl, a puja and a side.
@@ -98,6 +155,8 @@ class PlayabilityMap:
         Per point, every unstable mode as ``(order, frequency Hz, growth 1/s)``, fastest first.
     time_domain : TimeDomainMap or None
         What the time domain does, where it was run.
+    power : PowerMap or None
+        The power split of the singing mode, where it was asked for.
     """
 
     bowl: str
@@ -110,6 +169,7 @@ class PlayabilityMap:
     frequency_hz: np.ndarray
     unstable: list = field(default_factory=list)
     time_domain: TimeDomainMap | None = None
+    power: PowerMap | None = None
 
     def to_json(self) -> dict:
         out = {"bowl": self.bowl, "puja": self.puja, "side": self.side, "forces_n": self.forces_n.tolist(),
@@ -118,6 +178,8 @@ class PlayabilityMap:
                "unstable": self.unstable}
         if self.time_domain is not None:
             out["time_domain"] = self.time_domain.to_json()
+        if self.power is not None:
+            out["power"] = self.power.to_json()
         return out
 
 
@@ -125,6 +187,13 @@ def _linear_point(bowl, puja, side, force, speed):
     r = steady_sliding_stability(bowl, puja, side, force, speed)
     return [r.growth_rate, r.order, r.frequency_hz,
             [[u.order, u.frequency_hz, u.growth_rate] for u in (r.unstable or [])]]
+
+
+def _power_point(bowl, puja, side, force, speed):
+    """The singing mode's parts (:data:`POWER_PARTS`, 1/s) at one point; NaN where it is not defined."""
+    mode = next((m for m in power_split(bowl, puja, side, force, speed, orders=(2,))
+                 if m.motion == "tangential"), None)
+    return [float("nan") if mode is None else float(getattr(mode, name)) for name in POWER_PARTS]
 
 
 def _fingerprint(obj) -> str:
@@ -136,7 +205,7 @@ def _fingerprint(obj) -> str:
 
 def playability_map(bowl="inacio-bowl2", puja="soft", side="external", forces_n=None, speeds_m_per_s=None,
                     workers=None, progress=None, *, time_domain=False, seconds=6.0, sample_rate=None,
-                    thresholds=RegimeThresholds(), partial=None, dask=None) -> PlayabilityMap:
+                    thresholds=RegimeThresholds(), partial=None, dask=None, power=False) -> PlayabilityMap:
     """The playability map over ``forces_n`` x ``speeds_m_per_s`` (N, m/s).
 
     Parameters
@@ -162,6 +231,8 @@ def playability_map(bowl="inacio-bowl2", puja="soft", side="external", forces_n=
         again with the same arguments, resumes from it (:mod:`singingbowl.sweep`).
     dask : str or distributed.Client, optional
         Run the points on this Dask cluster instead of local processes.
+    power : bool
+        Also split the singing mode's growth rate at every point (:class:`PowerMap`, about 5 ms a point).
     """
     bowl = bowl if isinstance(bowl, Bowl) else load_bowl(bowl)
     puja = puja if isinstance(puja, Puja) else load_puja(puja)
@@ -178,6 +249,10 @@ def playability_map(bowl="inacio-bowl2", puja="soft", side="external", forces_n=
            "puja_hash": _fingerprint(puja), "side": side, "forces_n": forces.tolist(),
            "speeds_m_per_s": speeds.tolist(), "time_domain": bool(time_domain)}
     tasks = [(_linear_point, (bowl, puja, side, f, v)) for f, v in points]
+    if power:
+        key["power"] = True  # only then: the partial files of sweeps without it stay valid
+        tasks += [(_power_point, (bowl, puja, side, f, v)) for f, v in points]
+    n_lin = len(tasks)
     if time_domain:
         sample_rate = map_sample_rate(bowl) if sample_rate is None else float(sample_rate)
         key.update(seconds=float(seconds), sample_rate_hz=float(sample_rate), thresholds=asdict(thresholds))
@@ -188,6 +263,8 @@ def playability_map(bowl="inacio-bowl2", puja="soft", side="external", forces_n=
     def check(i, r):  # a resumed line must look like the result of its point
         if i < n_points:
             return isinstance(r, list) and len(r) == 4 and isinstance(r[3], list)
+        if i < n_lin:
+            return isinstance(r, list) and len(r) == len(POWER_PARTS)
         return i < len(tasks) and isinstance(r, dict) and all(name in r for name in FEATURES)
 
     results = run_sweep(_call, tasks, workers=workers, chunk_size=4 if time_domain else 64, progress=progress,
@@ -200,8 +277,11 @@ def playability_map(bowl="inacio-bowl2", puja="soft", side="external", forces_n=
         frequency_hz=np.array([r[2] for r in lin]).reshape(shape),
         unstable=[[[list(u) for u in r[3]] for r in lin[i * shape[1]:(i + 1) * shape[1]]] for i in range(shape[0])],
     )
+    if power:
+        split = np.array(results[n_points:n_lin], dtype=np.float64).reshape(shape + (len(POWER_PARTS),))
+        m.power = PowerMap(**{name: split[..., k] for k, name in enumerate(POWER_PARTS)})
     if time_domain:
-        td = results[len(points):]
+        td = results[n_lin:]
 
         def grid(name, dtype=float):
             return np.array([r[name] for r in td], dtype=dtype).reshape(shape)
@@ -224,21 +304,46 @@ REGIME_COLOURS = {"silent": "#d9d9d9", "sings": "#1a9850", "settling": "#a6d96a"
 SINGS_COLOURS = {2: "#1a9850", 3: "#3288bd", 4: "#5e4fa2"}  # (2,0), (3,0), (4,0) and above
 
 
-def plot_map(m: PlayabilityMap, path, default=None, paper=(3.0, 0.3)) -> None:
+def plot_map(m: PlayabilityMap, path, default=None, paper=(3.0, 0.3), show="sings") -> None:
     """Draw the map to ``path`` (PNG).
 
-    The linear map: a heat map of the growth rate (1/s) with its zero contour and
-    the order that grows fastest written in each singing region. With a time-domain
-    map: the regimes (each colour named in the legend, the order heard written on
-    the singing points) with the linear zero contour drawn over them, and below
-    it the steady level heard (dB) and the time to speak (s). Both: the paper's
-    point (``paper``: N, m/s) and the playing default (``default``) marked; log axes.
+    ``show="sings"`` (the default), the linear map: a heat map of the growth rate (1/s)
+    with its zero contour and the order that grows fastest written in each singing
+    region. With a time-domain map: the regimes (each colour named in the legend, the
+    order heard written on the singing points) with the linear zero contour drawn over
+    them, and below it the steady level heard (dB) and the time to speak (s).
+    ``show="power"`` (the map needs its :class:`PowerMap`): the friction's part of the
+    singing mode's growth rate, where it feeds the mode and where it takes from it, with
+    the part of the growth rate that dominates written on the points (below the regimes,
+    with a time-domain map). All: the paper's point (``paper``: N, m/s) and the playing
+    default (``default``) marked; log axes.
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if show not in ("sings", "power"):
+        raise ValueError(f"show: 'sings' or 'power', got {show!r}")
+    if show == "power":
+        if m.power is None:
+            raise ValueError("show='power': the map has no power split (playability_map(..., power=True))")
+        if m.time_domain is None:
+            fig, ax = plt.subplots(figsize=(9, 7.5))
+            _power_panel(fig, ax, m)
+            _axes(ax, m, default, paper, legend=True)
+        else:
+            fig, (top, ax) = plt.subplots(2, 1, figsize=(10, 14))
+            _regime_panel(top, m)
+            _axes(top, m, default, paper, legend=True)
+            top.set_title(f"{m.bowl}, {m.puja} puja, rubbed {m.side}: time domain "
+                          f"({m.time_domain.seconds:g} s a point) and the linear check")
+            _power_panel(fig, ax, m)
+            _axes(ax, m, default, paper, legend=True)
+        fig.tight_layout()
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        return
     if m.time_domain is None:
         fig, ax = plt.subplots(figsize=(9, 7))
         _linear_panel(fig, ax, m)
@@ -283,6 +388,42 @@ def _linear_panel(fig, ax, m):
         if g[i, j] > 0:
             ax.text(m.speeds_m_per_s[j], m.forces_n[i], f"({m.order[i, j]},0)\ncan grow", ha="center",
                     va="center", fontsize=6)
+
+
+#: how :func:`plot_map` writes the dominant part of the singing mode's growth rate on a point
+DOMINANT_WORDS = {"friction_normal": r"$\mu\,\delta F_N$", "friction_slope": r"$F_N\,\mu'\,\delta w$",
+                  "contact": "contact", "modal_damping": "modal\ndamping"}
+
+
+def _power_panel(fig, ax, m):
+    """The friction's part of the singing mode's growth rate (1/s, red: it feeds the mode, blue: it takes),
+    its zero contour (dashed) and the singing mode's own (solid), and on the labelled points the part of the
+    growth rate with the largest magnitude, with its sign."""
+    from matplotlib.colors import TwoSlopeNorm
+
+    pw = m.power
+    fr = pw.friction
+    finite = np.abs(fr[np.isfinite(fr)])
+    lim = max(1e-3, float(np.percentile(finite, 90)) if finite.size else 1.0)
+    mesh = ax.pcolormesh(m.speeds_m_per_s, m.forces_n, np.ma.masked_invalid(np.clip(fr, -lim, lim)),
+                         shading="nearest", cmap="RdBu_r", norm=TwoSlopeNorm(vmin=-lim, vcenter=0.0, vmax=lim))
+    fig.colorbar(mesh, ax=ax, label="friction's part of the singing mode's growth rate, "
+                                    r"$\mu\,\delta F_N + F_N\,\mu'\,\delta w$ (1/s, clipped)")
+    for values, style, label in ((fr, "--", "friction's part is zero"),
+                                 (pw.growth_rate, "-", "the singing mode's growth rate is zero")):
+        if values.shape[0] > 1 and values.shape[1] > 1 and np.nanmin(values) < 0 < np.nanmax(values):
+            ax.contour(m.speeds_m_per_s, m.forces_n, np.nan_to_num(values, nan=0.0), levels=[0.0], colors="k",
+                       linewidths=1.5, linestyles=style)
+            ax.plot([], [], "k" + style, lw=1.5, label=label)
+    dominant = pw.dominant()
+    for i, j in _label_points(m):
+        if dominant[i, j] >= 0:
+            name = DOMINANT_PARTS[dominant[i, j]]
+            ax.text(m.speeds_m_per_s[j], m.forces_n[i], f"{DOMINANT_WORDS[name]}\n{getattr(pw, name)[i, j]:+.2f}",
+                    ha="center", va="center", fontsize=6)
+    ax.set_title(f"{m.bowl}, {m.puja} puja, rubbed {m.side}: where friction feeds the singing mode "
+                 "(tangential (2,0)) and where it takes from it\nred: friction feeds it, blue: it takes; "
+                 "written: the largest part of its growth rate (1/s; docs/why-internal.md)", fontsize=9)
 
 
 def _regime_panel(ax, m):

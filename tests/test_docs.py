@@ -165,7 +165,8 @@ def test_the_reports_are_apart_from_the_guides():
     assert not list(DOCS.glob("*.json"))
     for page in DOCS.glob("*.md"):
         head = page.read_text()[:400]
-        generated = page.name in ("control.md", "performance.md", "plugin.md")  # pages made from templates
+        # pages made by a tool: from templates, or (why-internal.md) the research answer tools/why_internal.py writes
+        generated = page.name in ("control.md", "performance.md", "plugin.md", "why-internal.md")
         assert generated or not re.search(r"^(Written|Made) by `", head, re.M), page.name
 
 

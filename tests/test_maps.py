@@ -32,6 +32,37 @@ def test_the_map_command_draws_and_writes_the_numbers(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
 
 
+def test_the_map_shows_where_friction_feeds_the_singing_mode_and_where_it_takes(tmp_path, capsys):
+    """``--show power`` (issue 34): the power split of the singing mode, tangential (2,0), at every point. Inside,
+    slow and pressed hard, the slope of the friction curve feeds it; fast, the normal force's part takes from it
+    (docs/why-internal.md); the parts are power_split's and sum to its growth rate."""
+    from singingbowl import load_bowl, load_puja
+    from singingbowl.linear import power_split
+
+    png, csv = tmp_path / "power.png", tmp_path / "power.csv"
+    assert main(["map", str(png), "--side", "internal", "--force", "1:8:3", "--speed", "0.1:0.6:3", "--show", "power",
+                 "--linear", "--csv", str(csv), "--workers", "1", "--no-progress"]) == 0
+    assert png.stat().st_size > 10000
+    head, *lines = csv.read_text().splitlines()
+    rows = [dict(zip(head.split(","), line.split(","))) for line in lines]
+    assert len(rows) == 9
+    feeds = sum(float(r["singing_friction_normal_per_s"]) + float(r["singing_friction_slope_per_s"]) > 0 for r in rows)
+    assert 0 < feeds < 9
+    assert f"friction feeds the singing mode at {feeds}, takes from it at {9 - feeds}" in capsys.readouterr().out
+    slow_hard = next(r for r in rows if float(r["force_n"]) == 8 and float(r["speed_m_per_s"]) == 0.1)
+    fast_light = next(r for r in rows if float(r["force_n"]) == 1 and float(r["speed_m_per_s"]) == 0.6)
+    assert float(slow_hard["singing_friction_slope_per_s"]) > -float(slow_hard["singing_friction_normal_per_s"]) > 0
+    assert float(fast_light["singing_friction_normal_per_s"]) < -float(fast_light["singing_friction_slope_per_s"]) < 0
+    m = playability_map("inacio-bowl2", "soft", "internal", [3.0], [0.3], workers=1, power=True)
+    mode = next(x for x in power_split(load_bowl("inacio-bowl2"), load_puja("soft"), "internal", 3.0, 0.3)
+                if (x.order, x.motion) == (2, "tangential"))
+    assert m.power.friction_normal[0, 0] == mode.friction_normal and m.power.growth_rate[0, 0] == mode.growth_rate
+    assert m.power.friction[0, 0] + m.power.contact[0, 0] + m.power.modal_damping[0, 0] == pytest.approx(
+        mode.growth_rate, rel=1e-9)
+    assert m.power.dominant()[0, 0] == 0  # mu dF_N: inside at the paper's point the normal force's part wins
+    assert "power" in m.to_json() and m.growth_rate[0, 0] == pytest.approx(mode.growth_rate, rel=1e-6)
+
+
 # --- the time domain (issue 9) ------------------------------------------------------------------------------
 
 import pytest  # noqa: E402

@@ -39,6 +39,12 @@ def add_parser(sub) -> None:
     td.add_argument("--linear", dest="time_domain", action="store_false",
                     help="the linear check only (where a mode can grow; fast, but it does not say whether the "
                          "bowl sings)")
+    mp.add_argument("--show", choices=["sings", "power"], default="sings",
+                    help="what the picture shows: sings (the default): where the bowl sings (the time-domain "
+                         "regimes, or with --linear the growth rate of the least stable mode); power: where "
+                         "friction feeds the singing mode, the tangential (2,0), and where it takes from it, and "
+                         "which part of its growth rate dominates (the linear power split at every point; with "
+                         "the time domain, below its regimes)")
     mp.add_argument("--seconds", type=_ranged("--seconds", 4.0, 600.0), default=6.0,
                     help="length of each time-domain run, s (default %(default)s)")
     mp.add_argument("--sample-rate", type=_ranged("--sample-rate (Hz)", 8000.0, 192000.0), default=None,
@@ -93,11 +99,11 @@ def run(args, parser) -> int:
         m = playability_map(bowl, puja, args.side, args.force, args.speed, workers=args.workers,
                             progress=ProgressBar(label="mapping") if show else None,
                             time_domain=args.time_domain, seconds=args.seconds, sample_rate=args.sample_rate,
-                            partial=partial, dask=args.dask)
+                            partial=partial, dask=args.dask, power=args.show == "power")
     except (PresetError, RenderError, SweepError) as exc:
         return _error(str(exc))
     plot_map(m, args.out, default=(bowl.play_force_n, bowl.play_speed_m_per_s)
-             if args.side == "external" and puja == bowl.play_puja else None)
+             if args.side == "external" and puja == bowl.play_puja else None, show=args.show)
     td = m.time_domain
     if args.json:
         import json
@@ -107,6 +113,11 @@ def run(args, parser) -> int:
     if args.csv:
         with open(args.csv, "w") as fh:
             head = "force_n,speed_m_per_s,growth_rate_per_s,order,frequency_hz"
+            pw = m.power
+            if pw is not None:
+                from singingbowl.maps import POWER_PARTS
+
+                head += "," + ",".join(f"singing_{name}_per_s" for name in POWER_PARTS)
             if td is not None:
                 head += (",regime,order_heard,frequency_heard_hz,level_db,speak_s,contact_fraction,"
                          "growth_rate_time_domain_per_s,steadiness,vibration,rise")
@@ -114,6 +125,8 @@ def run(args, parser) -> int:
             for i, f in enumerate(m.forces_n):
                 for j, v in enumerate(m.speeds_m_per_s):
                     row = f"{f:.6g},{v:.6g},{m.growth_rate[i, j]:.6g},{m.order[i, j]},{m.frequency_hz[i, j]:.6g}"
+                    if pw is not None:
+                        row += "," + ",".join(f"{getattr(pw, name)[i, j]:.6g}" for name in POWER_PARTS)
                     if td is not None:
                         row += (f",{REGIMES[td.regime[i, j]]},{td.order[i, j]},{td.frequency_hz[i, j]:.6g},"
                                 f"{td.level_db[i, j]:.4g},{td.speak_s[i, j]:.4g},{td.contact_fraction[i, j]:.4g},"
@@ -124,6 +137,9 @@ def run(args, parser) -> int:
         os.remove(partial)
     sings = int((m.growth_rate > 0).sum())
     summary = f"{sings} where a mode grows (the linear check)"
+    if m.power is not None:
+        summary += (f"; friction feeds the singing mode at {int((m.power.friction > 0).sum())}, "
+                    f"takes from it at {int((m.power.friction < 0).sum())}")
     if td is not None:
         summary += "; time domain: " + ", ".join(f"{td.count(r)} {r}" for r in REGIMES if td.count(r))
     print(f"wrote {args.out}: {m.growth_rate.size} points, {summary}")
