@@ -90,6 +90,7 @@ def cases(tmp):
         ("--diagnostics into a missing folder",
          lambda: main(["render", out, "--diagnostics", str(tmp / "nodir" / "d.npz")])),
         ("--force out of range", lambda: main(["render", out, "--force", "25"])),
+        ("--room-level-db out of range", lambda: main(["render", out, "--room", "hall", "--room-level-db", "30"])),
         ("--seconds with --score", lambda: main(["render", out, "--score", "examples/score.toml", "--seconds", "2"])),
         ("--normalize with --gain-db", lambda: main(["render", out, "--normalize", "--gain-db", "3"])),
         ("presets new making a 2.9 m bowl (4795 kg)",

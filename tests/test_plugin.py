@@ -194,7 +194,7 @@ def test_the_dsp_object_needs_only_libm(tmp_path):
         assert bad not in needed
     defined = subprocess.run(["nm", "--defined-only", str(obj)], capture_output=True, text=True).stdout
     exported = sorted(line.split()[-1] for line in defined.splitlines() if " T " in line)
-    assert exported == ["sb_midi_numba", "sb_param_numba", "sb_rate_numba", "sb_render_numba"], exported
+    assert exported == ["sb_midi_numba", "sb_param_numba", "sb_rate_numba", "sb_render_numba", "sb_room_numba"], exported
 
 
 @pytest.mark.slow
@@ -308,7 +308,7 @@ def test_lv2_bundle_lists_its_ports_and_parameters_with_units(plugins, tmp_path)
     info = subprocess.run(["lv2info", "urn:singingbowl:instrument"], env=env, capture_output=True, text=True).stdout
     assert "lv2:InstrumentPlugin" in (plugins["lv2"] / "singingbowl_dsp.ttl").read_text()
     for symbol in ("force", "speed", "side", "contact_angle", "gain", "mic", "mic_distance", "mic_height",
-                   "mic_azimuth", "reference_pitch"):
+                   "mic_azimuth", "reference_pitch", "room", "room_level"):
         assert f"Symbol:      {symbol}" in info, symbol
     ttl = (plugins["lv2"] / "singingbowl_dsp.ttl").read_text()
     for unit in ('unit:symbol "N"', 'unit:symbol "m/s"', "unit:unit unit:db", 'unit:symbol "deg"'):
@@ -482,6 +482,10 @@ BOWL_CLIP = [(0, [0x90, 50, 100]), (150, [0x90, 57, 30]), (700, [0x80, 57, 0]), 
     ("mic_azimuth", -40.0, None, ("--mic-azimuth", "-40")),
     ("reference_pitch", 432.0, None, ("--reference-pitch", "432")),
     ("reference_pitch", 466.0, ['reference_pitch_hz = 466.0'], ()),
+    ("room", "small", None, ("--room", "small")),
+    ("room", "hall", None, ("--room", "hall")),
+    ("room,room_level", ("hall", -9.0), None, ("--room", "hall", "--room-level-db", "-9")),
+    ("room,room_level", ("small", 6.0), None, ("--room", "small", "--room-level-db", "6")),
 ])
 def test_each_parameter_means_in_the_plugin_what_it_means_in_render(tmp_path, vst3, pid, value, midi_map, options):
     """A host parameter at a value sounds as ``render --midi`` with the same setting (the map's key or
@@ -490,12 +494,14 @@ def test_each_parameter_means_in_the_plugin_what_it_means_in_render(tmp_path, vs
     from singingbowl.synth.midi import MidiBank
     from singingbowl.synth.plugin.params import CHOICES, PLUGIN_PARAMETERS
 
-    if pid in CHOICES:
-        value = CHOICES[pid](MidiBank()).index(value)
+    settings = {}  # "a,b" with (value of a, value of b): parameters set together
+    for one, v in zip(pid.split(","), value if isinstance(value, tuple) else (value,)):
+        if one in CHOICES:
+            v = CHOICES[one](MidiBank()).index(v)
+        title = next(row[1] for row in PLUGIN_PARAMETERS if row[0] == one)
+        settings[next(key for key, p in vst3.parameters.items() if p.name == title)] = _raw(one, v)
     ref = rendered(tmp_path, BOWL_CLIP, 1.6, midi_map=midi_map, options=options)
-    title = next(row[1] for row in PLUGIN_PARAMETERS if row[0] == pid)
-    name = next(key for key, p in vst3.parameters.items() if p.name == title)
-    with _Settings(vst3, **{name: _raw(pid, value)}):
+    with _Settings(vst3, **settings):
         out = hosted(vst3, BOWL_CLIP, 1.6)
     assert np.abs(ref).max() > 0.01
     assert db_re_peak(out, ref) < -100.0, f"{pid} = {value}: {db_re_peak(out, ref):.1f} dB"

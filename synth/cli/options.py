@@ -66,7 +66,7 @@ def _room(args, sample_rate, channels):
         return lambda block: block
     from singingbowl.synth.offline.room import Room
 
-    room = Room(args.room, sample_rate, channels)
+    room = Room(args.room, sample_rate, channels, getattr(args, "room_level_db", 0.0))
     return lambda block: room.process(np.array(block, dtype=np.float64))
 
 

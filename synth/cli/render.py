@@ -74,6 +74,9 @@ def add_parser(sub) -> None:
     r.add_argument("--room", choices=["none", "small", "hall"], default="none",
                    help="add a room: early reflections and a reverberant tail (small: RT60 0.6 s, hall: 2.2 s; "
                         "default none, the dry bowl)")
+    r.add_argument("--room-level-db", type=_ranged("--room-level-db (dB)", -60.0, 12.0), default=0.0, metavar="DB",
+                   help="the room's level, dB re its own (small: 0.25, hall: 0.35 of the dry signal; default 0; "
+                        "the plugin's Room level)")
     r.add_argument("--mic", choices=["ortf", "nos", "xy", "ab"], default=None,
                    help="the stereo microphone pair (default ortf: 17 cm apart, 1.2 m from the bowl, 0.5 m above "
                         "its rim, at 15 deg: every partial survives the mono sum; nos 30 cm, ab 40 cm spaced omnis; "

@@ -169,6 +169,8 @@ def instrument_at(rate, voices, mapping=None):
 
     from ..midi import MidiMapper
     from ..pool import HAND_GAP_M
+    from ..room import new_room
+    from .dsp import RATE_RANGE
     from ..processor import Processor
 
     proc = Processor(voices=voices)
@@ -192,7 +194,7 @@ def instrument_at(rate, voices, mapping=None):
     desc = stack(desc, [[len(modal), len(pairs), 0.0, bowl.radius_m]])
     maps = [mapper.cfg, mapper.st, mapper.vs, mapper.chan, mapper.bank.note_table, stack(mapper.play, one_play),
             desc, stack(audible, one_audible), stack(modal, one_modal), stack(orders, one_orders),
-            stack(pairs, params[None]), mapper.out]
+            stack(pairs, params[None]), mapper.out, *new_room(RATE_RANGE[1])]
     return list(pool.arrays), maps, mapper.bank
 
 
@@ -288,6 +290,7 @@ int32_t sb_midi_numba(int32_t* result, void** exc, void* table, void* mtable, in
                       int64_t d2);
 int32_t sb_param_numba(int32_t* result, void** exc, void* table, void* mtable, int64_t index, double value);
 int32_t sb_rate_numba(int32_t* result, void** exc, void* table, void* mtable, double rate);
+int32_t sb_room_numba(int32_t* result, void** exc, void* table, void* mtable, void* out, int64_t frames);
 #ifdef __cplusplus
 }}
 #endif
@@ -300,6 +303,8 @@ static inline int32_t sb_param(void* table, void* mtable, int64_t index, double 
 {{ int32_t r = 0; void* e = 0; return sb_param_numba(&r, &e, table, mtable, index, value) ? -1 : r; }}
 static inline int32_t sb_rate(void* table, void* mtable, double rate)
 {{ int32_t r = 0; void* e = 0; return sb_rate_numba(&r, &e, table, mtable, rate) ? -1 : r; }}
+static inline int32_t sb_room(void* table, void* mtable, void* out, int64_t frames)
+{{ int32_t r = 0; void* e = 0; return sb_room_numba(&r, &e, table, mtable, out, frames) ? -1 : r; }}
 #endif
 """
     (folder / "singingbowl_dsp.h").write_text(header)

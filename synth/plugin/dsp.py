@@ -1,7 +1,7 @@
-"""The plugin's DSP: the instrument's compiled block and MIDI map behind four C entry points.
+"""The plugin's DSP: the instrument's compiled block, MIDI map and room behind five C entry points.
 
 A plugin host calls native code on its audio thread, with no interpreter.
-The four ``cfunc`` below are what the plugin's C++ shell calls; they are the
+The five ``cfunc`` below are what the plugin's C++ shell calls; they are the
 same compiled Python that ``play`` and ``render --midi`` run
 (:func:`singingbowl.synth.block.render_block`,
 :func:`singingbowl.synth.midimap.map_event` and
@@ -14,6 +14,8 @@ LLVM IR into one native object.
   channels, float32, interleaved);
 - ``sb_midi(table, mtable, status, d1, d2)``: one MIDI message, mapped and posted;
 - ``sb_param(table, mtable, index, value)``: a host parameter (:data:`PLUGIN_PARAMETERS`);
+- ``sb_room(table, mtable, out, frames)``: the room (the Room parameters, :mod:`singingbowl.synth.room`)
+  added to ``frames`` samples of ``out`` as ``sb_render`` wrote them (``render --room`` adds it so);
 - ``sb_rate(table, mtable, rate)``: the instrument at rest at the host's sample rate (:func:`at_rate`):
   the arrays are baked once, at :data:`singingbowl.synth.plugin.builder.BAKED_RATE`; a preset's rows are
   computed at each load for the rate (as in ``play`` and ``render``).
@@ -41,7 +43,9 @@ from singingbowl.microphones import PAIRS
 
 from .params import (  # noqa: F401  (PLUGIN_PARAMETERS: read from here by older callers)
     MIC_KINDS, PARAM_ANGLE, PARAM_BOWL, PARAM_FORCE, PARAM_GAIN, PARAM_MIC, PARAM_MIC_AZIMUTH, PARAM_MIC_DISTANCE,
-    PARAM_MIC_HEIGHT, PARAM_PUJA, PARAM_REFERENCE, PARAM_SIDE, PARAM_SPEED, PARAM_SPLIT, PLUGIN_PARAMETERS)
+    PARAM_MIC_HEIGHT, PARAM_PUJA, PARAM_REFERENCE, PARAM_ROOM, PARAM_ROOM_LEVEL, PARAM_SIDE, PARAM_SPEED,
+    PARAM_SPLIT, PLUGIN_PARAMETERS)
+from ..room import R_LEVEL_DB, R_WANT, ROOM_KINDS, room_frames, room_set
 from ..table import N_ARRAYS, SLOTS, TABLE_LEN, _f1, _f2, _f4, _i2, unpack_table
 
 #: the MIDI map's arrays in the order of the map table: name, dtype, number of dimensions
@@ -52,6 +56,7 @@ MAP_ARRAYS = (
     ("note_preset", np.int64, 2), ("preset_play", np.float64, 2), ("p_desc", np.float64, 2),
     ("p_audible", np.float64, 2), ("bank_modal", np.float64, 4), ("bank_orders", np.int64, 2),
     ("pair_params", np.float64, 2), ("out", np.float64, 2),
+    ("room_lines", np.float64, 2), ("room_history", np.float64, 2), ("room_state", np.float64, 1),
 )
 MAP_TABLE_LEN = len(MAP_ARRAYS) * SLOTS
 #: the spacing of each kind of microphone pair, m, in the order of the Microphones list
@@ -144,6 +149,12 @@ def _map_arrays(m):
             _i2(m, 9), _f2(m, 10), _f2(m, 11))
 
 
+@njit(inline="always")
+def _room_arrays(m):
+    # the room's views of the map table (singingbowl.synth.room): lines, history, state
+    return _f2(m, 12), _f2(m, 13), _f1(m, 14)
+
+
 @cfunc(types.int32(types.voidptr, types.voidptr, types.int64), error_model="numpy")
 def sb_render(table, outp, frames):
     t = carray(table, (TABLE_LEN,), np.int64)
@@ -176,6 +187,23 @@ def sb_param(table, mtable, index, value):
         M.post_mapped(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, out, count, True)
     if index >= PARAM_MIC and index <= PARAM_MIC_AZIMUTH:
         M.set_microphones(a, cfg, vs, p_desc, p_audible, bank_modal, bank_orders)
+    if index == PARAM_ROOM or index == PARAM_ROOM_LEVEL:
+        lines, history, state = _room_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
+        kind = state[R_WANT]
+        level = state[R_LEVEL_DB]
+        if index == PARAM_ROOM:
+            kind = min(len(ROOM_KINDS) - 1.0, max(0.0, math.floor(value + 0.5)))
+        else:
+            level = min(12.0, max(-60.0, value))
+        room_set(lines, history, state, int(kind), level, cfg[M.CF_RATE])
+    return 0
+
+
+@cfunc(types.int32(types.voidptr, types.voidptr, types.voidptr, types.int64), error_model="numpy")
+def sb_room(table, mtable, outp, frames):
+    lines, history, state = _room_arrays(carray(mtable, (MAP_TABLE_LEN,), np.int64))
+    out = carray(outp, (frames, carray(table, (TABLE_LEN,), np.int64)[N_ARRAYS * SLOTS]), np.float32)
+    room_frames(out, frames, lines, history, state)
     return 0
 
 
@@ -187,4 +215,5 @@ def sb_rate(table, mtable, rate):
     return at_rate(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, rate)
 
 
-ENTRIES = {"sb_render": sb_render, "sb_midi": sb_midi, "sb_param": sb_param, "sb_rate": sb_rate}
+ENTRIES = {"sb_render": sb_render, "sb_midi": sb_midi, "sb_param": sb_param, "sb_rate": sb_rate,
+           "sb_room": sb_room}

@@ -5,6 +5,8 @@ so that reading the table costs nothing."""
 from singingbowl.microphones import PAIRS, REFERENCE
 from singingbowl.params import BY_ID
 
+from ..room import ROOM_KINDS
+
 #: the host parameters: id, name, unit, minimum, maximum, default, what it does. Ranges and units of
 #: force, speed, angle and gain are those of :data:`singingbowl.params.PARAMETERS`, the microphones' those
 #: of ``render --mic``; force and speed have 0 for "each bowl's own" (its [play] table), as the MIDI map's
@@ -34,22 +36,30 @@ PLUGIN_PARAMETERS = (
     ("reference_pitch", "Reference pitch", "Hz", 400.0, 480.0, None,
      "where A4 sounds: the next notes transposed by 12 log2(reference / A4 of the tuning), each key keeping its "
      "bowl (render --midi --reference-pitch)"),
+    ("room", "Room", "", 0.0, None, 0.0,
+     "the room around the bowl (render --room): off, small (RT60 0.6 s) or hall (2.2 s); a change while it "
+     "sounds fades the old room out and the new one in"),
+    ("room_level", "Room level", "dB", -60.0, 12.0, 0.0,
+     "the room's level re its own (small: 0.25, hall: 0.35 of the dry sound; render --room-level-db)"),
 )
 (PARAM_BOWL, PARAM_PUJA, PARAM_SPLIT, PARAM_FORCE, PARAM_SPEED, PARAM_SIDE, PARAM_ANGLE, PARAM_GAIN,
- PARAM_MIC, PARAM_MIC_DISTANCE, PARAM_MIC_HEIGHT, PARAM_MIC_AZIMUTH, PARAM_REFERENCE) = range(13)
+ PARAM_MIC, PARAM_MIC_DISTANCE, PARAM_MIC_HEIGHT, PARAM_MIC_AZIMUTH, PARAM_REFERENCE, PARAM_ROOM,
+ PARAM_ROOM_LEVEL) = range(15)
 #: the kinds of microphone pair, in the order of the Microphones list (:data:`singingbowl.microphones.PAIRS`)
 MIC_KINDS = tuple(PAIRS)
 #: the list parameters: id, their values (from the bank the plugin bakes,
 #: :class:`singingbowl.synth.midi.MidiBank`, or fixed)
-CHOICES = {"bowl": lambda bank: bank.choices, "puja": lambda bank: bank.pujas, "mic": lambda bank: MIC_KINDS}
+CHOICES = {"bowl": lambda bank: bank.choices, "puja": lambda bank: bank.pujas, "mic": lambda bank: MIC_KINDS,
+           "room": lambda bank: ROOM_KINDS}
 #: what each value of a list parameter is called in a host
 CHOICE_LABELS = {"bowl": lambda name: "Keyboard bank" if name == "bank" else name,
                  "puja": lambda name: name or "Each bowl's own",
-                 "mic": lambda name: name.upper()}
+                 "mic": lambda name: name.upper(),
+                 "room": lambda name: "Off" if name == "none" else name.capitalize()}
 #: the toggles (shown as on/off)
 TOGGLES = {"side"}
 #: the integers (stepped)
-INTEGERS = {"bowl", "puja", "split_velocity", "side", "mic"}
+INTEGERS = {"bowl", "puja", "split_velocity", "side", "mic", "room"}
 
 
 def plugin_parameters(bank) -> list:

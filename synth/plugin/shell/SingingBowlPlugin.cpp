@@ -183,6 +183,7 @@ private:
         {
             const uint32_t n = stop - start < SB_MAX_BLOCK ? stop - start : SB_MAX_BLOCK;
             sb_render(fTable, fOut, n);
+            sb_room(fTable, fMapTable, fOut, n);  // the Room parameters (render --room adds it so)
             for (uint32_t j = 0; j < n; ++j)
                 for (uint32_t c = 0; c < SB_CHANNELS; ++c)
                     outputs[c][start + j] = fOut[j * SB_CHANNELS + c];
