@@ -263,19 +263,22 @@ class MidiBank:
     the default microphone pair's), wherever the instrument's microphones are: moving them changes what
     is heard of a note, not which note a key plays (as moving a microphone in front of a real bowl),
     so that ``render --mic ...`` and the plugin's microphone parameters, which a player moves while
-    notes sound, play the same notes.
+    notes sound, play the same notes. Likewise it is tuned at the default contact angle whatever the
+    map's ``contact_angle_deg``: the angle is a live control (CC 3, the plugin's Contact angle) that moves
+    where the next notes land, not which pitch a key plays (a split pair struck elsewhere sounds its two
+    frequencies in other proportions, as a real bowl does).
     """
 
     def __init__(self, mapping: MidiMap | None = None):
         self.map = (mapping or MidiMap()).validate()
         self.bank = []  # BankBowl per bowl of the map's bank
         # the presets' play.strike_hz was measured (tools/choose_playing.py) at the default contact angle
-        # with rim listeners at STRIKE_MEASURED_AT; at another angle the pitch heard there is estimated
-        measured = self.map.contact_angle_deg == BY_ID["contact_angle"].default
+        # with rim listeners at STRIKE_MEASURED_AT (estimated there for a preset without it)
+        angle = BY_ID["contact_angle"].default
         for name in self.map.bank:
             bowl = load_bowl(name)
-            struck = bowl.play_strike_hz if measured and math.isfinite(bowl.play_strike_hz) else \
-                strike_pitch(bowl, self.map.contact_angle_deg, STRIKE_MEASURED_AT)
+            struck = bowl.play_strike_hz if math.isfinite(bowl.play_strike_hz) else \
+                strike_pitch(bowl, angle, STRIKE_MEASURED_AT)
             self.bank.append(BankBowl(name, bowl, self._note(struck), self._note(rub_pitch(bowl))))
         # the (fractional) note each key asks for, at the map's A4 (NaN: the key is not mapped)
         self.key_notes = np.arange(128, dtype=np.float64)

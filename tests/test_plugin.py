@@ -482,6 +482,12 @@ BOWL_CLIP = [(0, [0x90, 50, 100]), (150, [0x90, 57, 30]), (700, [0x80, 57, 0]), 
     ("mic_azimuth", -40.0, None, ("--mic-azimuth", "-40")),
     ("reference_pitch", 432.0, None, ("--reference-pitch", "432")),
     ("reference_pitch", 466.0, ['reference_pitch_hz = 466.0'], ()),
+    ("side", 1.0, None, ()),  # render: the clip with CC 4 = 127 first (the map's side controller)
+    # angles whose normalised values are exact in single precision (a rub is sensitive to the last bit)
+    ("contact_angle", 90.0, ["contact_angle_deg = 90.0"], ()),
+    ("contact_angle", -90.0, ["contact_angle_deg = -90.0"], ()),
+    ("mic", "nos", None, ("--mic", "nos")),
+    ("mic_distance", 0.4, None, ("--mic-distance", "0.4")),
     ("room", "small", None, ("--room", "small")),
     ("room", "hall", None, ("--room", "hall")),
     ("room,room_level", ("hall", -9.0), None, ("--room", "hall", "--room-level-db", "-9")),
@@ -500,7 +506,8 @@ def test_each_parameter_means_in_the_plugin_what_it_means_in_render(tmp_path, vs
             v = CHOICES[one](MidiBank()).index(v)
         title = next(row[1] for row in PLUGIN_PARAMETERS if row[0] == one)
         settings[next(key for key, p in vst3.parameters.items() if p.name == title)] = _raw(one, v)
-    ref = rendered(tmp_path, BOWL_CLIP, 1.6, midi_map=midi_map, options=options)
+    clip = ([(0, [0xB0, 4, 127])] if pid == "side" else []) + BOWL_CLIP
+    ref = rendered(tmp_path, clip, 1.6, midi_map=midi_map, options=options)
     with _Settings(vst3, **settings):
         out = hosted(vst3, BOWL_CLIP, 1.6)
     assert np.abs(ref).max() > 0.01
@@ -637,9 +644,10 @@ def ardour_home(plugins, tmp_path_factory):
     for kind in ("lv2", "vst3"):
         (home / f".{kind}").mkdir()
         (home / f".{kind}" / plugins[kind].name).symlink_to(plugins[kind])
-    subprocess.run(["/usr/lib/ardour7/ardour-vst3-scanner", "-f", str(home / ".vst3" / plugins["vst3"].name)],
-                   env=dict(os.environ, HOME=str(home), LD_LIBRARY_PATH="/usr/lib/ardour7"), capture_output=True,
-                   timeout=180)
+    scan = subprocess.run(["/usr/lib/ardour7/ardour-vst3-scanner", "-f", str(home / ".vst3" / plugins["vst3"].name)],
+                          env=dict(os.environ, HOME=str(home), LD_LIBRARY_PATH="/usr/lib/ardour7"),
+                          capture_output=True, text=True, timeout=180)
+    assert "DPF warning" not in scan.stdout + scan.stderr, scan.stderr[-2000:]
     # Ardour's headless exporter starts before the session's first disk fill and may drop a track's clip
     # (tools/ardour_study, findings 1 and 4; the GUI's export waits): a 300 ms pause before it starts
     shim = home / "delay_export.so"

@@ -366,6 +366,10 @@ DPF_VST3_PATCHES = (
      "parameter's (the Bowl): DPF took it for a controller, so the edit controller read it as 0 and refused to "
      "set it, and Ardour, which restores a session and reads the values back through the controller, put every "
      "saved Bowl back to the keyboard bank (found with tools/ardour_study: Puja, Force and Gain came back)"),
+    ('d_stderr("DPF warning: asked to delete component while', 'd_debug("DPF warning: asked to delete component while',
+     "JUCE (pedalboard) and Ardour's VST3 scanner release the component before the processor and controller "
+     "interfaces they hold; DPF then keeps it until unload (its gComponentGarbage), which is what it is for: the "
+     "message, printed at every unload, now only in DPF's debug builds"),
 )
 
 
