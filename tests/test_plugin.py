@@ -858,3 +858,45 @@ def test_automation_lanes_on_bowl_and_force_change_the_sound_where_they_should(k
     before, after = int(0.85 * FS), int(1.1 * FS)
     assert db_re_peak(got[:, :before], want[:, :before]) < -100.0, "2 N until the lane moves"
     assert db_re_peak(got[:, after:n], want[:, after:n]) > -40.0, "the rub follows the lane to 5 N"
+
+
+#: a clip whose events fall on whole samples at every rate of the DawDreamer test, at times exact in binary
+#: (DawDreamer truncates an event's time in samples, render --midi rounds it: 1/6 s at 22.05 kHz is
+#: 3674.9999 samples): every half second (ticks at 960 a second)
+DAW_CLIP = [(0, [0x90, 50, 100]), (480, [0x90, 57, 30]), (960, [0x90, 66, 20]), (1440, [0x90, 62, 110]),
+            (1440, [0x80, 57, 0])]
+
+
+@pytest.mark.slow
+def test_dawdreamer_plays_the_vst3_as_render_at_each_rate_and_setting(tmp_path, plugins):
+    """DawDreamer (JUCE's VST3 host, a second one beside pedalboard's; it loads the plugin at once): a clip
+    (events on whole samples) at 22.05, 44.1, 96 and 192 kHz equals ``render --midi --sample-rate``, and with
+    Bowl, Microphones, Room and Gain set (normalised values, by parameter name) equals render with the
+    same settings, each within -100 dB re peak."""
+    daw = pytest.importorskip("dawdreamer", reason="pip install dawdreamer (a VST3 host) to test the VST3 in it")
+    from singingbowl.synth.midi import MidiBank
+    from singingbowl.synth.plugin.params import CHOICES, PLUGIN_PARAMETERS
+
+    clip = write_clip(tmp_path / "clip.mid", DAW_CLIP)
+
+    def play(rate, settings=()):
+        engine = daw.RenderEngine(rate, 128)
+        synth = engine.make_plugin_processor("bowl", str(plugins["vst3"]))
+        index = {p["name"]: p["index"] for p in synth.get_parameters_description()}
+        for pid, value in settings:
+            if pid in CHOICES:
+                value = CHOICES[pid](MidiBank()).index(value)
+            title = next(row[1] for row in PLUGIN_PARAMETERS if row[0] == pid)
+            synth.set_parameter(index[title], _raw(pid, value))
+        synth.load_midi(str(clip), clear_previous=True, beats=False, all_events=True)
+        engine.load_graph([(synth, [])])
+        engine.render(1.6)
+        return engine.get_audio().astype(np.float32)
+
+    for rate in (22050, 44100, 96000, 192000):
+        ref = rendered(tmp_path, DAW_CLIP, 1.6, rate=rate, name=f"r{rate}")
+        assert np.abs(ref).max() > 0.05 and db_re_peak(play(rate), ref, max(rate, 96000)) < -100.0, rate
+    settings = [("bowl", "inacio-bowl1"), ("mic", "ab"), ("room", "hall"), ("gain", -30.0)]
+    ref = rendered(tmp_path, DAW_CLIP, 1.6, name="set", midi_map=['bowl = "inacio-bowl1"'],
+                   options=("--mic", "ab", "--room", "hall", "--gain-db", "-30"))
+    assert db_re_peak(play(FS, settings), ref) < -100.0
