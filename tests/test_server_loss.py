@@ -97,3 +97,67 @@ def test_stopping_never_hangs_when_the_server_goes_away_during_the_stop():
     assert "Traceback" not in err, err
     assert "stopped after" in out, (status, out, err)
     assert took < 6.0, took
+
+
+def test_play_reconnect_waits_for_the_server_and_plays_on_as_it_was():
+    """``play --reconnect``: the server goes away and comes back (a patchbay's restart): play says it lost it
+    and waits, then plays on in a fresh process with the instrument as it was (the gain set over OSC before
+    the loss), and a SIGTERM then ends it with its summary, status 0."""
+    import socket
+
+    from pythonosc.osc_message_builder import OscMessageBuilder
+
+    name = f"sb-again-{os.getpid()}"
+    server = _jackd(name)
+    port = _free_udp_port()
+    env = dict(os.environ, JACK_DEFAULT_SERVER=name, JACK_NO_START_SERVER="1")
+    play = subprocess.Popen([sys.executable, "-m", "singingbowl", "play", "--voices", "1", "--quiet", "--reconnect",
+                             "--osc-port", str(port)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env)
+    try:
+        _wait_for(play.stdout, "playing", play)
+        msg = OscMessageBuilder("/gain")
+        msg.add_arg(-20.0)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            sock.sendto(msg.build().dgram, ("127.0.0.1", port))
+        time.sleep(0.5)
+        server.terminate()
+        server.wait(timeout=10)
+        time.sleep(2.0)
+        assert play.poll() is None, "play waits for its server"
+        server = _jackd(name)
+        resumed = _wait_for(play.stdout, "reconnected", play)
+        assert "gain -20.0 dB" in resumed, resumed
+        _wait_for(play.stdout, "playing", play)
+        time.sleep(1.0)  # its signal handlers are set just after it says it plays
+        play.send_signal(signal.SIGTERM)
+        status, out, err = _finish(play, timeout=15)
+        assert status == 0, (status, out, err)
+        assert "stopped after" in out and "Traceback" not in err, err
+    finally:
+        if play.poll() is None:
+            play.kill()
+        if server.poll() is None:
+            server.terminate()
+            server.wait(timeout=10)
+
+
+def _free_udp_port():
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_for(stream, text, play, timeout=90):
+    """The lines of ``stream`` up to the first holding ``text`` (joined), or the test fails."""
+    deadline = time.monotonic() + timeout
+    seen = []
+    while time.monotonic() < deadline and play.poll() is None:
+        line = stream.readline()
+        seen.append(line)
+        if text in line:
+            return "".join(seen)
+    play.kill()
+    pytest.fail(f"play did not print {text!r}: {''.join(seen)} {play.stderr.read()}")

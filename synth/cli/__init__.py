@@ -74,6 +74,7 @@ def main(argv=None) -> int:
             pass
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # as given (play --reconnect starts itself again)
     try:
         return _main(args, parser)
     except KeyboardInterrupt:

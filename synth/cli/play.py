@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
 import sys
 import time
@@ -38,6 +40,11 @@ def add_parser(sub) -> None:
                    help="with --seconds: after it the sticks lift and the bowls ring S seconds (auto: 3), then "
                         "fade out")
     p.add_argument("--quiet", action="store_true", help="do not print xruns and CPU load every second")
+    p.add_argument("--reconnect", action="store_true",
+                   help="when the audio server goes away (JACK quit or restarted), wait for it and play on with the "
+                        "instrument as it was: presets, parameters and the bowls' motion (default: say so and exit "
+                        "1); MIDI and OSC ports are opened again, --seconds counts again from the reconnection")
+    p.add_argument("--resume-state", metavar="FILE.json", help=argparse.SUPPRESS)  # what --reconnect hands on
     p.add_argument("--ui", metavar="[HOST:]PORT", nargs="?", const="127.0.0.1:0", default=None,
                    help="serve a control panel to a browser (default 127.0.0.1 and a free port; it prints the URL; "
                         "another address than loopback needs the token the URL carries)")
@@ -111,10 +118,20 @@ def run(args, parser) -> int:
         return 2
     pool = proc.pool
     pool.glob[C.G_GAIN] = pool.glob[C.G_GAIN_T]  # start at the gain, no ramp
+    if args.resume_state:
+        try:
+            device = _resume(proc, args.resume_state)
+        except (OSError, ValueError) as exc:
+            return _error(f"--resume-state {args.resume_state}: {exc}")
     pool.render(0)  # compile and warm the block with the exact types the callback uses
     osc = midi = panel = None
+    started = False
     try:
-        stream = RealtimeStream(pool, args.device, args.blocksize, latency)
+        if args.resume_state:  # --reconnect: the server is waited for
+            stream = _stream_when_back(pool, args, latency, device)
+            started = True
+        else:
+            stream = RealtimeStream(pool, args.device, args.blocksize, latency)
         if args.osc_port is not None:
             from singingbowl.synth.live.osc import OscControl
 
@@ -126,7 +143,8 @@ def run(args, parser) -> int:
             mapping = session.mapping if session and session.mapping else mapping
             midi = MidiInput(proc, mapping, port=args.midi_port, virtual=args.midi_virtual, api=args.midi_api).start()
             print(f"MIDI in: {midi.port_name}")
-        stream.start()
+        if not started:
+            stream.start()
         if args.ui is not None:
             from singingbowl.synth.live.panel import Panel, PanelUnavailable, parse_listen
 
@@ -166,8 +184,10 @@ def run(args, parser) -> int:
             time.sleep(0.05)  # the server's loss is seen within a tenth of a second of its bound
             if stream.lost():
                 lost = True
+                then = ("waiting for it to come back (--reconnect)" if args.reconnect and session is None
+                        else "stopping")
                 print(f"singingbowl: lost the audio server: no audio block for {stream.silent_for():.1f} s (JACK "
-                      "quit or restarted?); stopping", file=sys.stderr, flush=True)
+                      f"quit or restarted?); {then}", file=sys.stderr, flush=True)
                 break
             if time.monotonic() < next_status:
                 continue
@@ -201,6 +221,8 @@ def run(args, parser) -> int:
         # a lost server: the stream is dropped, not closed (closing a JACK client of a dead server fails
         # PortAudio's assertion), and the process leaves without PortAudio's clean-up, which would do the same
         stream.stop(abort=lost, close=not lost)
+        resume = (_save_for_resume(proc, stream) if lost and args.reconnect and session is None and not stopping
+                  else None)
         if osc:
             osc.stop()
         if midi:
@@ -213,11 +235,86 @@ def run(args, parser) -> int:
     if stream.stop_hung:
         print(f"singingbowl: PortAudio did not stop within {STOP_TIMEOUT_S:g} s; exiting without closing it",
               file=sys.stderr, flush=True)
+    if resume:
+        # a fresh process (a fresh PortAudio and libjack: this one's still hold the dead server's client)
+        # that waits for the server and resumes the instrument where it was
+        again = _without_resume(args.argv)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.execv(sys.executable, [sys.executable, "-m", "singingbowl", *again, "--resume-state", resume])
     if lost or stream.stop_hung:
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(status or 1)
     return status
+
+
+def _save_for_resume(proc, stream):
+    """The whole instrument (presets, parameters, the bowls' motion) and the device it played on, in a file
+    for the process that reconnects; its path, or None (said) when it cannot be written."""
+    import tempfile
+
+    try:
+        fd, path = tempfile.mkstemp(prefix="singingbowl-resume-", suffix=".json")
+        with os.fdopen(fd, "w") as f:
+            json.dump({"instrument": proc.get_state(vibration=True), "device": stream.device_identity()}, f,
+                      default=lambda x: x.tolist())
+        return path
+    except (OSError, TypeError, ValueError) as exc:
+        print(f"singingbowl: cannot keep the instrument's state to reconnect ({exc}); stopping", file=sys.stderr)
+        return None
+
+
+def _without_resume(argv):
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--resume-state":
+            skip = True
+        elif not a.startswith("--resume-state="):
+            out.append(a)
+    return out
+
+
+def _resume(proc, path):
+    """The instrument as the process that lost its server left it (--reconnect), from ``path`` (removed);
+    returns the device it played on (``{"name", "hostapi"}``), which the reconnection waits for."""
+    with open(path) as f:
+        saved = json.load(f)
+    os.remove(path)
+    if not isinstance(saved, dict) or not isinstance(saved.get("instrument"), dict):
+        raise ValueError("not a state that play --reconnect wrote")
+    state = saved["instrument"]
+    proc.set_state(state, apply_now=True)
+    print(f"resumed: the instrument as it was (gain {state.get('gain', float('nan')):+.1f} dB, "
+          f"{count(len(state.get('voices', [])), 'voice')}, the bowls' motion)", flush=True)
+    return saved.get("device") or {}
+
+
+def _stream_when_back(pool, args, latency, device):
+    """A started stream on ``device`` (``{"name", "hostapi"}``: the one the server was lost on, not
+    another that PortAudio finds meanwhile), once it is there again (tried every half second, PortAudio
+    started again each time so that it sees a server started after it); said once while waiting."""
+    from singingbowl.synth.live.stream import AudioUnavailable, RealtimeStream, find_device, rescan_devices
+
+    t0 = time.monotonic()
+    said = False
+    while True:
+        try:
+            index = find_device(device.get("name"), device.get("hostapi")) if device else args.device
+            if index is None:
+                raise AudioUnavailable(f"no device {device.get('name')!r} of {device.get('hostapi')} yet")
+            stream = RealtimeStream(pool, index, args.blocksize, latency)
+            stream.start()
+            print(f"reconnected after {time.monotonic() - t0:.1f} s", flush=True)
+            return stream
+        except AudioUnavailable as exc:
+            if not said:
+                print(f"singingbowl: waiting for the audio server ({exc})", file=sys.stderr, flush=True)
+                said = True
+        time.sleep(0.5)
+        rescan_devices()
 
 
 class _SessionFailed(Exception):

@@ -56,6 +56,27 @@ def load_portaudio():
     return sd, sd._ffi, sd._lib
 
 
+def rescan_devices() -> None:
+    """PortAudio started again, so that it sees the devices and servers there now (a JACK server started
+    after it was): only while no stream of this process is open."""
+    sd, _, _ = load_portaudio()
+    with quiet_stderr():
+        sd._terminate()
+        sd._initialize()
+
+
+def find_device(name, hostapi):
+    """The index of the output device called ``name`` on the host API ``hostapi`` (PortAudio's names), or
+    None."""
+    sd, _, _ = load_portaudio()
+    with quiet_stderr():
+        apis = sd.query_hostapis()
+        for d in sd.query_devices():
+            if d["name"] == name and apis[d["hostapi"]]["name"] == hostapi and d["max_output_channels"] > 0:
+                return int(d["index"])
+    return None
+
+
 def output_devices():
     """``[(index, name, host API, max output channels, default rate)]`` of the output devices."""
     sd, _, _ = load_portaudio()
@@ -99,6 +120,7 @@ class RealtimeStream:
         if info["max_output_channels"] < pool.n_channels:
             raise AudioUnavailable(f"device {info['name']!r} has {info['max_output_channels']} output channels, "
                                    f"the instrument needs {pool.n_channels}")
+        self._identity = {"name": info["name"], "hostapi": self.sd.query_hostapis(info["hostapi"])["name"]}
         if latency in ("low", "high"):
             latency = info["default_low_output_latency" if latency == "low" else "default_high_output_latency"]
         self.latency = float(latency)
@@ -109,6 +131,10 @@ class RealtimeStream:
         self.stop_hung = False  # a stop that PortAudio did not finish within STOP_TIMEOUT_S
         self._blocks_seen, self._blocks_at = -1, time.monotonic()
         self.lost_after_s = max(LOST_AFTER_S, 20.0 * self.blocksize / pool.sample_rate)
+
+    def device_identity(self) -> dict:
+        """``{"name", "hostapi"}`` of the device this stream plays on (PortAudio's names, as it opened)."""
+        return dict(self._identity)
 
     def _find_device(self, device):
         sd = self.sd
