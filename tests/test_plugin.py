@@ -285,16 +285,17 @@ def test_the_binaries_carry_no_build_path(plugins):
         assert b"singingbowl-plugin-" not in data and b"/tmp/" not in data, path
 
 
-def test_the_vst3_patches_of_dpf_apply_to_this_dpf():
-    """Each change the build makes to DPF's VST3 wrapper finds its text (or DPF has it already)."""
-    from singingbowl.synth.plugin.builder import DPF_PATH, DPF_VST3_PATCHES
+def test_the_patches_of_dpf_apply_to_this_dpf():
+    """Each change the build makes to DPF's VST3 and CLAP wrappers finds its text (or DPF has it already)."""
+    from singingbowl.synth.plugin.builder import DPF_PATCHES, DPF_PATH
 
-    source = DPF_PATH / "distrho/src/DistrhoPluginVST3.cpp"
-    if not source.exists():
-        pytest.skip("DPF is missing: apt-get install dpf-source")
-    text = source.read_text()
-    for old, new, why in DPF_VST3_PATCHES:
-        assert old in text or new in text, why
+    for name, patches in DPF_PATCHES.items():
+        source = DPF_PATH / name
+        if not source.exists():
+            pytest.skip("DPF is missing: apt-get install dpf-source")
+        text = source.read_text()
+        for old, new, why in patches:
+            assert old in text or new in text, why
 
 
 def test_lv2_bundle_lists_its_ports_and_parameters_with_units(plugins, tmp_path):
@@ -593,6 +594,33 @@ def test_the_clap_plugin_does_not_allocate_on_its_processing_thread(plugins, tmp
     counts = [int(r.stdout.split()[1]) for r in runs]
     assert float(runs[0].stdout.split()[3]) > 0.01, "it played"
     assert counts == [0, 1], (counts, runs[0].stderr[-500:])
+
+
+def test_a_hostile_clap_host_gets_no_crash_no_burst_and_no_allocation(plugins, tmp_path):
+    """Issue 31: a CLAP host that sends anything (tests/hosts/clap_fuzz_host.c: MIDI with every status byte
+    and data bytes above 127, SysEx of any length, floods of 10000 events in a block, notes and parameter
+    changes out of range, unknown parameter ids, NaN and infinities, blocks of 1 to 4096 frames, a new rate
+    half-way), three seeds of 3000 blocks: the plugin neither crashes nor allocates on its processing thread,
+    and every sample is finite and no burst (DPF's CLAP wrapper wrote an unknown parameter's value past its
+    cache and crashed: the build patches it, builder.DPF_CLAP_PATCHES)."""
+    counter = Path(__file__).resolve().parents[2] / "shared" / "tools" / "malloc_counter.c"
+    headers = Path("/usr/share/dpf/distrho/src/clap")
+    if not counter.exists() or not headers.is_dir() or shutil.which("gcc") is None:
+        pytest.skip("needs shared/tools/malloc_counter.c, DPF's CLAP headers and gcc")
+    host, lib = tmp_path / "clap_fuzz", tmp_path / "libmc.so"
+    subprocess.run(["gcc", "-O1", f"-I{headers}", "-o", str(host), str(Path(__file__).parent / "hosts" /
+                    "clap_fuzz_host.c"), "-ldl", "-lm"], check=True)
+    subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-o", str(lib), str(counter), "-ldl"], check=True)
+    for seed in (1, 2, 3):
+        run = subprocess.run([str(host), str(plugins["clap"]), str(seed), "3000"], capture_output=True, text=True,
+                             env=dict(os.environ, LD_PRELOAD=str(lib)), timeout=300)
+        assert run.returncode == 0, (seed, run.returncode, run.stderr[-2000:])
+        words = run.stdout.split()
+        got = dict(zip(words[::2], words[1::2]))
+        assert got["blocks"] == "3000" and int(got["events"]) > 100000, run.stdout
+        assert (got["nonfinite"], got["over"], got["allocations"]) == ("0", "0", "0"), (seed, run.stdout)
+        assert float(got["peak"]) > 0.01, "it played"
+        assert "assertion failure" not in run.stderr, run.stderr[-2000:]
 
 
 @pytest.mark.slow

@@ -373,17 +373,39 @@ DPF_VST3_PATCHES = (
 )
 
 
+#: what the build changes in DPF 1.6's CLAP wrapper (distrho/src/DistrhoPluginCLAP.cpp), as above: found by
+#: the hostile host (tests/hosts/clap_fuzz_host.c), which a host that sends anything crashed
+DPF_CLAP_PATCHES = (
+    ("    void setParameterValueFromEvent(const clap_event_param_value* const event)\n    {\n",
+     "    void setParameterValueFromEvent(const clap_event_param_value* const event)\n    {\n"
+     "        if (event->param_id >= fCachedParameters.numParams)\n            return;\n",
+     "a parameter change with an id the plugin does not have is ignored: DPF wrote its value past the end of its "
+     "cache (a segmentation fault within the first blocks of the hostile host)"),
+    ("        DISTRHO_SAFE_ASSERT_UINT_RETURN(event->port_index == 0, event->port_index,);\n",
+     "        if (event->port_index != 0)\n            return;  // another port's event: not this plugin's\n",
+     "a note or MIDI event for another port is ignored quietly: DPF printed an assertion for each, on the audio "
+     "thread"),
+)
+#: the wrappers the patches are for
+DPF_PATCHES = {"distrho/src/DistrhoPluginVST3.cpp": DPF_VST3_PATCHES,
+               "distrho/src/DistrhoPluginCLAP.cpp": DPF_CLAP_PATCHES}
+
+
 def _patched_dpf(dest) -> Path:
-    """A copy of DPF with :data:`DPF_VST3_PATCHES` applied (or DPF itself where none applies)."""
-    source = DPF_PATH / "distrho/src/DistrhoPluginVST3.cpp"
-    text = source.read_text()
-    patched = text
-    for old, new, _ in DPF_VST3_PATCHES:
-        patched = patched.replace(old, new)
-    if patched == text:
+    """A copy of DPF with :data:`DPF_PATCHES` applied (or DPF itself where none applies)."""
+    changed = {}
+    for name, patches in DPF_PATCHES.items():
+        text = (DPF_PATH / name).read_text()
+        patched = text
+        for old, new, _ in patches:
+            patched = patched.replace(old, new)
+        if patched != text:
+            changed[name] = patched
+    if not changed:
         return DPF_PATH
     shutil.copytree(DPF_PATH, dest, symlinks=True)
-    (dest / "distrho/src/DistrhoPluginVST3.cpp").write_text(patched)
+    for name, patched in changed.items():
+        (dest / name).write_text(patched)
     return dest
 
 
