@@ -623,6 +623,32 @@ def test_a_hostile_clap_host_gets_no_crash_no_burst_and_no_allocation(plugins, t
         assert "assertion failure" not in run.stderr, run.stderr[-2000:]
 
 
+def test_the_vst3_takes_hostile_midi_and_every_parameter_at_its_ends_in_pedalboard(vst3):
+    """Issue 31, through a real host: 3000 MIDI messages of random bytes (every status byte, data bytes to
+    255, truncated ones) and a SysEx in 2 s, with every instrument parameter at its lower end and then at its
+    upper end (raw 0 and 1): the output is finite and no burst (within the limit the room can reach, as the
+    hostile CLAP host checks), and the instance plays on as before afterwards."""
+    from singingbowl.synth.plugin.params import PLUGIN_PARAMETERS
+
+    rng = np.random.default_rng(5)
+    midi = []
+    for _ in range(3000):
+        n = int(rng.integers(1, 4))
+        data = bytes([int(rng.integers(0x80, 0x100))] + [int(x) for x in rng.integers(0, 256, n - 1)])
+        midi.append((data, float(rng.uniform(0.0, 2.0))))
+    midi.append((bytes([0xF0, *(int(x) for x in rng.integers(0, 128, 200)), 0xF7]), 0.5))
+    titles = {row[1] for row in PLUGIN_PARAMETERS}
+    names = [key for key, p in vst3.parameters.items() if p.name in titles]
+    assert len(names) == len(PLUGIN_PARAMETERS)
+    before = hosted(vst3, [(0, [0x90, 62, 100])], 0.5)
+    for end in (0.0, 1.0):
+        with _Settings(vst3, **{name: end for name in names}):
+            out = vst3(sorted(midi, key=lambda m: m[1]), duration=2.0, sample_rate=FS, num_channels=2,
+                       buffer_size=512, reset=True)
+        assert np.all(np.isfinite(out)) and np.abs(out).max() < 8.0, end
+    assert np.array_equal(hosted(vst3, [(0, [0x90, 62, 100])], 0.5), before), "it plays on as before"
+
+
 @pytest.mark.slow
 def test_mpe_in_the_vst3_sounds_as_render_midi_and_a_reset_forgets_it(tmp_path, vst3):
     """An MPE performance (the zone set by the controller's MPE Configuration Message, per-note
