@@ -576,19 +576,25 @@ def test_a_users_bank_is_what_the_plugin_bakes(tmp_path, monkeypatch):
         _bank_map(empty)
 
 
-def test_the_clap_plugin_does_not_allocate_on_its_processing_thread(plugins, tmp_path):
-    """A minimal CLAP host (tests/hosts/clap_alloc_host.c) plays 3000 blocks of changing sizes with notes
-    (preset loads), controllers, the pitch wheel and side changes; shared/tools/malloc_counter.c, preloaded,
-    counts the allocations of that thread from block 20 on: none (and it sees the host's own one)."""
+def _clap_host(tmp_path, source):
+    """The test CLAP host ``tests/hosts/<source>`` built, and the environment that preloads
+    shared/tools/malloc_counter.c for it: ``(host, env)`` (skips without the counter, DPF's headers or gcc)."""
     counter = Path(__file__).resolve().parents[2] / "shared" / "tools" / "malloc_counter.c"
     headers = Path("/usr/share/dpf/distrho/src/clap")
     if not counter.exists() or not headers.is_dir() or shutil.which("gcc") is None:
         pytest.skip("needs shared/tools/malloc_counter.c, DPF's CLAP headers and gcc")
-    host, lib = tmp_path / "clap_host", tmp_path / "libmc.so"
-    subprocess.run(["gcc", "-O1", f"-I{headers}", "-o", str(host), str(Path(__file__).parent / "hosts" /
-                    "clap_alloc_host.c"), "-ldl"], check=True)
+    host, lib = tmp_path / Path(source).stem, tmp_path / "libmc.so"
+    subprocess.run(["gcc", "-O1", f"-I{headers}", "-o", str(host), str(Path(__file__).parent / "hosts" / source),
+                    "-ldl", "-lm"], check=True)
     subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-o", str(lib), str(counter), "-ldl"], check=True)
-    env = dict(os.environ, LD_PRELOAD=str(lib))
+    return host, dict(os.environ, LD_PRELOAD=str(lib))
+
+
+def test_the_clap_plugin_does_not_allocate_on_its_processing_thread(plugins, tmp_path):
+    """A minimal CLAP host (tests/hosts/clap_alloc_host.c) plays 3000 blocks of changing sizes with notes
+    (preset loads), controllers, the pitch wheel and side changes; shared/tools/malloc_counter.c, preloaded,
+    counts the allocations of that thread from block 20 on: none (and it sees the host's own one)."""
+    host, env = _clap_host(tmp_path, "clap_alloc_host.c")
     runs = [subprocess.run([str(host), str(plugins["clap"]), *extra], capture_output=True, text=True, env=env,
                            timeout=120) for extra in ([], ["--check"])]
     counts = [int(r.stdout.split()[1]) for r in runs]
@@ -603,17 +609,10 @@ def test_a_hostile_clap_host_gets_no_crash_no_burst_and_no_allocation(plugins, t
     half-way), three seeds of 3000 blocks: the plugin neither crashes nor allocates on its processing thread,
     and every sample is finite and no burst (DPF's CLAP wrapper wrote an unknown parameter's value past its
     cache and crashed: the build patches it, builder.DPF_CLAP_PATCHES)."""
-    counter = Path(__file__).resolve().parents[2] / "shared" / "tools" / "malloc_counter.c"
-    headers = Path("/usr/share/dpf/distrho/src/clap")
-    if not counter.exists() or not headers.is_dir() or shutil.which("gcc") is None:
-        pytest.skip("needs shared/tools/malloc_counter.c, DPF's CLAP headers and gcc")
-    host, lib = tmp_path / "clap_fuzz", tmp_path / "libmc.so"
-    subprocess.run(["gcc", "-O1", f"-I{headers}", "-o", str(host), str(Path(__file__).parent / "hosts" /
-                    "clap_fuzz_host.c"), "-ldl", "-lm"], check=True)
-    subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-o", str(lib), str(counter), "-ldl"], check=True)
+    host, env = _clap_host(tmp_path, "clap_fuzz_host.c")
     for seed in (1, 2, 3):
         run = subprocess.run([str(host), str(plugins["clap"]), str(seed), "3000"], capture_output=True, text=True,
-                             env=dict(os.environ, LD_PRELOAD=str(lib)), timeout=300)
+                             env=env, timeout=300)
         assert run.returncode == 0, (seed, run.returncode, run.stderr[-2000:])
         words = run.stdout.split()
         got = dict(zip(words[::2], words[1::2]))
