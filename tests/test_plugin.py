@@ -602,24 +602,49 @@ def test_the_clap_plugin_does_not_allocate_on_its_processing_thread(plugins, tmp
     assert counts == [0, 1], (counts, runs[0].stderr[-500:])
 
 
+#: DPF's messages a hostile state may bring out (its state parser and program bound, on the host's main thread,
+#: the load refused): any other assertion fails the hostile-host test
+STATE_PARSER_ASSERTIONS = ("read >= 0", "program >= 0", "queryingType", "index < fData->programCount")
+
+
 def test_a_hostile_clap_host_gets_no_crash_no_burst_and_no_allocation(plugins, tmp_path):
     """Issue 31: a CLAP host that sends anything (tests/hosts/clap_fuzz_host.c: MIDI with every status byte
     and data bytes above 127, SysEx of any length, floods of 10000 events in a block, notes and parameter
-    changes out of range, unknown parameter ids, NaN and infinities, blocks of 1 to 4096 frames, a new rate
-    half-way), three seeds of 3000 blocks: the plugin neither crashes nor allocates on its processing thread,
-    and every sample is finite and no burst (DPF's CLAP wrapper wrote an unknown parameter's value past its
-    cache and crashed: the build patches it, builder.DPF_CLAP_PATCHES)."""
+    changes out of range, unknown parameter ids, NaN and infinities, blocks of 1 to 8192 frames, activation
+    cycles at rates in and outside those served, states from garbage, nothing, a truncated or edited state
+    and another version's), three seeds of 3000 blocks: the plugin neither crashes nor allocates on its
+    processing thread, every sample is finite and no burst, every parameter reads back finite and in its
+    range (a NaN in a state came through: -ffast-math had taken isfinite away); then an all-notes-off lets
+    held notes go exactly as their note-offs do, an all-sound-off silences, and after a restart a normal clip
+    plays as render --midi (DPF's CLAP wrapper wrote an unknown parameter's value past its cache and crashed,
+    and it had no state extension, so a CLAP host saved nothing: the build patches both,
+    builder.DPF_CLAP_PATCHES)."""
     host, env = _clap_host(tmp_path, "clap_fuzz_host.c")
+    events = clip_events()
+    seconds = 20.0
+    frames = int(seconds * FS)
+    with open(tmp_path / "clip.txt", "w") as fh:
+        for tick, data in events:
+            fh.write(f"{round(tick * FS / TICKS_PER_S)} {' '.join(map(str, data))}\n")
+    ref = rendered(tmp_path, events, seconds)
     for seed in (1, 2, 3):
-        run = subprocess.run([str(host), str(plugins["clap"]), str(seed), "3000"], capture_output=True, text=True,
-                             env=env, timeout=300)
+        out = tmp_path / f"clip-{seed}.f32"
+        run = subprocess.run([str(host), str(plugins["clap"]), str(seed), "3000", "0", str(tmp_path / "clip.txt"),
+                              str(out), str(frames)], capture_output=True, text=True, env=env, timeout=300)
         assert run.returncode == 0, (seed, run.returncode, run.stderr[-2000:])
         words = run.stdout.split()
         got = dict(zip(words[::2], words[1::2]))
-        assert got["blocks"] == "3000" and int(got["events"]) > 100000, run.stdout
-        assert (got["nonfinite"], got["over"], got["allocations"]) == ("0", "0", "0"), (seed, run.stdout)
+        assert got["blocks"] == "3000" and int(got["events"]) > 100000 and int(got["states"]) > 20, run.stdout
+        assert (got["nonfinite"], got["over"], got["allocations"], got["badparams"]) == ("0",) * 4, (seed, run.stdout)
         assert float(got["peak"]) > 0.01, "it played"
-        assert "assertion failure" not in run.stderr, run.stderr[-2000:]
+        assert float(got["held"]) > 0.005 and float(got["stuck"]) == 0.0, ("an all-notes-off is every note-off",
+                                                                           run.stdout)
+        assert float(got["silence"]) == 0.0, run.stdout
+        others = [line for line in run.stderr.splitlines() if "assertion failure" in line
+                  and not any(expr in line for expr in STATE_PARSER_ASSERTIONS)]
+        assert not others, others[:5]
+        played = np.fromfile(out, dtype=np.float32).reshape(-1, 2).T
+        assert db_re_peak(played, ref) < -100.0, (seed, f"{db_re_peak(played, ref):.1f} dB re peak")
 
 
 def test_the_vst3_takes_hostile_midi_and_every_parameter_at_its_ends_in_pedalboard(vst3):

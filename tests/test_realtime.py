@@ -235,3 +235,23 @@ def test_osc_bad_and_malformed_messages_never_stop_the_server():
     pool.render(16)
     assert pool.ctrl[0, C.K_FORCE_T] == 4.0 and pool.ctrl[1, C.K_PRESSED] == 1.0
     assert np.all(pool.ctrl[:, C.K_SPEED_T] == load_bowl().play_speed_m_per_s), "out-of-range speed ignored"
+
+
+def test_the_default_output_is_jacks_when_a_jack_server_runs():
+    """With no --device, play and the tests' streams open PortAudio's JACK device when a server runs:
+    PortAudio's own default is its first host API's (ALSA's), and with ALSA's plugins installed
+    (libasound2-plugins, which wine64 and most desktops bring) that was ALSA's ``jack`` PCM, a second client
+    named ``python.P.<pid>`` (the session manager's client id and the tests' port names were lost)."""
+    from singingbowl.synth.live.stream import JACK_HOSTAPI, jack_output_device
+
+    class FakeSd:
+        def __init__(self, apis):
+            self.apis = apis
+
+        def query_hostapis(self):
+            return self.apis
+
+    alsa = {"name": "ALSA", "devices": [0, 1], "default_output_device": 1}
+    assert jack_output_device(FakeSd([alsa, {"name": JACK_HOSTAPI, "devices": [2], "default_output_device": 2}])) == 2
+    assert jack_output_device(FakeSd([alsa, {"name": JACK_HOSTAPI, "devices": [], "default_output_device": -1}])) is None
+    assert jack_output_device(FakeSd([alsa])) is None

@@ -77,6 +77,21 @@ def find_device(name, hostapi):
     return None
 
 
+JACK_HOSTAPI = "JACK Audio Connection Kit"  # PortAudio's name for its JACK host API
+
+
+def jack_output_device(sd):
+    """PortAudio's JACK output device when a JACK server is running (its host API lists devices only then),
+    else None. The default output where there is one: PortAudio's own default is its first host API's
+    (ALSA's), and where ALSA's plugins are installed (Debian's libasound2-plugins, on most desktops) ALSA's
+    ``default`` or ``jack`` PCM goes to the same server through a second client of its own, with its own
+    buffer, under a name of its own (``python.P.<pid>``, not the session manager's client id)."""
+    for api in sd.query_hostapis():
+        if api["name"] == JACK_HOSTAPI and api["default_output_device"] >= 0:
+            return int(api["default_output_device"])
+    return None
+
+
 def output_devices():
     """``[(index, name, host API, max output channels, default rate)]`` of the output devices."""
     sd, _, _ = load_portaudio()
@@ -140,6 +155,9 @@ class RealtimeStream:
         sd = self.sd
         try:
             if device is None:
+                jack = jack_output_device(sd)
+                if jack is not None:
+                    return jack
                 index = sd.default.device[1]
                 if index is None or index < 0:
                     index = sd.query_devices(kind="output")["index"]

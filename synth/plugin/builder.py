@@ -385,6 +385,17 @@ DPF_CLAP_PATCHES = (
      "        if (event->port_index != 0)\n            return;  // another port's event: not this plugin's\n",
      "a note or MIDI event for another port is ignored quietly: DPF printed an assertion for each, on the audio "
      "thread"),
+    ("#if DISTRHO_PLUGIN_WANT_STATE\n// ------------------------------------------------------------------------"
+     "--------------------------------------------\n// plugin state\n",
+     "#if 1  // singingbowl: the state extension without DPF's string states (its program and parameters)\n"
+     "// ----------------------------------------------------------------------------------------------------"
+     "----------------\n// plugin state\n",
+     "the CLAP has a state (the program and every parameter, DPF's own format): without DISTRHO_PLUGIN_WANT_STATE "
+     "DPF 1.6 leaves out clap.state, so a CLAP host saved nothing of the instrument and a project reopened at the "
+     "defaults (its save and load functions are there and need no string states)"),
+    ("   #if DISTRHO_PLUGIN_WANT_STATE\n    if (std::strcmp(id, CLAP_EXT_STATE) == 0)\n",
+     "   #if 1  // singingbowl: the state extension, see the functions\n    if (std::strcmp(id, CLAP_EXT_STATE) == 0)\n",
+     "the state extension is offered to the host (with the functions above)"),
 )
 #: the wrappers the patches are for
 DPF_PATCHES = {"distrho/src/DistrhoPluginVST3.cpp": DPF_VST3_PATCHES,

@@ -124,10 +124,12 @@ protected:
 
     void setParameterValue(uint32_t index, float value) override
     {
-        if (index >= SB_N_PARAMS)
-            return;
+        if (index >= SB_N_PARAMS || !isNumber(value))
+            return;  // a value that is no number (a host's garbage, a state from elsewhere) leaves it as it was
+        // within its range, so that the host reads back what the instrument plays (sb_param clamps alike);
         // taken at the start of the next block, on the audio thread (hosts may call this from another)
-        fParams[index] = value;
+        const SbParam& d = SB_PARAMS[index];
+        fParams[index] = value < d.min ? d.min : (value > d.max ? d.max : value);
     }
 
     void sampleRateChanged(double rate) override { loadRate(rate); }
@@ -209,6 +211,15 @@ private:
             for (int d = 0; d < SB_MAP_ARRAYS[k].ndim; ++d)
                 fMapTable[k * SB_SLOTS + 1 + d] = SB_MAP_ARRAYS[k].dims[d];
         }
+    }
+
+    /* Whether ``value`` is a finite number, from its bits: DPF compiles the shell with -ffast-math, under
+     * which std::isfinite is taken to be true (a NaN from a host's state came through it). */
+    static bool isNumber(float value)
+    {
+        uint32_t bits;
+        std::memcpy(&bits, &value, sizeof bits);
+        return (bits & 0x7f800000u) != 0x7f800000u;
     }
 
     /* ``count`` elements of 8 bytes (at least one), zeroed, starting on a cache line: the voices side by
