@@ -1,6 +1,7 @@
 """How often the real-time tests fail by chance: the subset run N times in a row, half of them beside a busy core.
 
-Usage: python tools/realtime_repeat.py [--runs 20] [--busy-runs 10] [--logs DIR] [--out docs/reports/realtime_repeat.md]
+Usage: python tools/realtime_repeat.py [--runs 20] [--busy-runs 10] [--logs DIR] [--more]
+                                       [--out docs/reports/realtime_repeat.md]
 
 Each run is ``python -m pytest -v -m realtime tests/`` in a process of its own, with its whole output kept
 in ``DIR/run_NN.log``. The first ``--busy-runs`` runs have a second process spinning on one core for the
@@ -14,6 +15,7 @@ measured here. Not part of the test suite: it runs for about 2.5 minutes a run.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import signal
@@ -58,11 +60,15 @@ def main(argv=None) -> int:
     parser.add_argument("--logs", type=Path, default=Path("/tmp/realtime_repeat"))
     parser.add_argument("--timeout", type=float, default=900.0, help="s per run")
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "reports" / "realtime_repeat.md")
+    parser.add_argument("--more", action="store_true",
+                        help="add the runs to those already in LOGS (rows.json): a second sitting, quiet ones")
     args = parser.parse_args(argv)
     args.logs.mkdir(parents=True, exist_ok=True)
-    rows = []
-    for i in range(1, args.runs + 1):
-        busy = i <= args.busy_runs
+    saved = args.logs / "rows.json"
+    rows = json.loads(saved.read_text()) if args.more and saved.exists() else []
+    first = len(rows) + 1
+    for i in range(first, first + args.runs):
+        busy = i - first < args.busy_runs
         spinner = spin() if busy else None
         log_path = args.logs / f"run_{i:02d}.log"
         t0 = time.monotonic()
@@ -94,13 +100,14 @@ def main(argv=None) -> int:
                          summary=summary[-1] if summary else "", tail=tail, log=str(log_path)))
         print(f"run {i:2d} {'busy ' if busy else 'quiet'} load {load:4.2f} {outcome:9s} {seconds:6.0f} s  "
               f"{summary[-1] if summary else ''} {' '.join(tests)}", flush=True)
+        saved.write_text(json.dumps(rows, indent=1))
         write_report(args, rows)
     return 0
 
 
 def write_report(args, rows) -> None:
     lines = ["# The real-time tests run again and again", "",
-             f"Written by `python tools/realtime_repeat.py --runs {args.runs} --busy-runs {args.busy_runs}` "
+             f"Written by `python tools/realtime_repeat.py` ({len(rows)} runs, in sittings; `--more` adds one) "
              f"on {os.cpu_count()} cores: `pytest -v -m realtime tests/` in a fresh process each run, "
              "the first runs beside a process spinning on one core. Each test measures against the floor "
              "of the machine it runs on (tests/test_realtime.py); a run that skips the burst test for a "

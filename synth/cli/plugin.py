@@ -13,14 +13,17 @@ def add_parser(sub) -> None:
     pgsub = pg.add_subparsers(dest="plugin_command", metavar="ACTION")
     pb = pgsub.add_parser("build", help="compile the block to native code and build the plugins",
                           description="Build singingbowl.lv2/, singingbowl.vst3/ and singingbowl.clap from the "
-                                      "instrument's compiled block (no Python at run time). Needs Debian's "
-                                      "dpf-source and g++.")
+                                      "instrument's compiled block (no Python at run time), each with its window "
+                                      "(DPF's DGL on OpenGL) unless --no-ui. Needs Debian's dpf-source and g++ "
+                                      "(the window: libgl-dev and libx11-dev too).")
     pb.add_argument("-o", "--output", default="plugins", help="folder for the plugins (default: ./plugins)")
     pb.add_argument("--bank", metavar="DIR", help="bake this folder's bowl presets as the MIDI bank "
                                                   "(default: the factory bank)")
     pb.add_argument("--voices", type=_ranged("--voices", 1, 128, int), default=None,
                     help="voices of the plugin (default: 16)")
     pb.add_argument("--install", action="store_true", help="copy the plugins to ~/.lv2, ~/.vst3 and ~/.clap")
+    pb.add_argument("--no-ui", dest="ui", action="store_false",
+                    help="leave the window out: the DSP-only plugin (no OpenGL or X11 library needed to load it)")
 
 
 def run(args, parser) -> int:
@@ -33,11 +36,9 @@ def run(args, parser) -> int:
 
     try:
         built = build(args.output, voices=int(args.voices or DEFAULT_VOICES), bank_dir=args.bank,
-                      install=args.install, log=lambda text: print(text, file=sys.stderr, flush=True))
+                      install=args.install, ui=args.ui, log=lambda text: print(text, file=sys.stderr, flush=True))
     except (PluginBuildError, PresetError) as exc:
         return _error(str(exc))
     for kind, path in built.items():
         print(f"{kind}: {path}")
-    if "clap" in built:
-        print("(the CLAP plugin is built but not tested here: no headless CLAP host)", file=sys.stderr)
     return 0

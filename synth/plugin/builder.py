@@ -43,6 +43,8 @@ DEFAULT_VOICES = 16
 MAX_BLOCK = 1024  # frames per call of the block; the shell splits longer host blocks
 DPF_PATH = Path(os.environ.get("DPF_PATH", "/usr/share/dpf"))
 SHELL = Path(__file__).resolve().parent / "shell"
+#: the shell's files copied into the build (the window's two are compiled only with ``ui``)
+SHELL_FILES = ("DistrhoPluginInfo.h", "SingingBowlPlugin.cpp", "SingingBowlView.hpp", "SingingBowlUI.cpp", "Makefile")
 #: symbols the DSP object may need from outside: libm, and libc's memory copies
 ALLOWED_SYMBOLS = frozenset({
     "memcpy", "memmove", "memset", "sin", "cos", "tan", "exp", "expm1", "log", "log1p", "log10", "log2", "pow",
@@ -205,7 +207,9 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
     from .. import commands as C
     from ..table import SLOTS, TABLE_LEN
     from .dsp import RATE_RANGE
-    from .params import INTEGERS, PLUGIN_PARAMETERS, TOGGLES, plugin_parameters
+    from .params import (INTEGERS, LOG_TAPER, PLAYER_CONTROLS, PLUGIN_PARAMETERS, TOGGLE_LABELS, TOGGLES,
+                         ZERO_LABELS, plugin_parameters)
+    from .. import view as V
     from .programs import programs
 
     folder = Path(folder)
@@ -226,9 +230,14 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
         if names:
             labels.append(f"static const char* const SB_LABELS_{pid}[] = {{{', '.join(_c_text(x) for x in names)}}};")
         params.append(f'    {{"{name}", "{pid}", "{unit}", {lo!r}f, {hi!r}f, {default!r}f, {int(pid in TOGGLES)}, '
-                      f'{int(pid in INTEGERS)}, {len(names)}, {f"SB_LABELS_{pid}" if names else "0"}}},'
+                      f'{int(pid in INTEGERS)}, {len(names)}, {f"SB_LABELS_{pid}" if names else "0"}, '
+                      f'{int(pid in LOG_TAPER)}, {int(pid in PLAYER_CONTROLS)}, '
+                      f'{_c_text(TOGGLE_LABELS.get(pid, ("", ""))[0])}, {_c_text(TOGGLE_LABELS.get(pid, ("", ""))[1])}, '
+                      f'{_c_text(ZERO_LABELS.get(pid, ""))}}},'
                       f"  /* {what} */")
     params = "\n".join(params)
+    view_fields = "\n".join(f"#define SB_VF_{name.upper()} {k}  /* {what} */"
+                             for k, (name, what) in enumerate(V.VIEW_FIELDS))
     presets = programs(bank)
     program_names = ", ".join(_c_text(name) for name, _ in presets)
     program_values = ",\n".join("    {" + ", ".join(f"{v!r}f" for v in values) + "}" for _, values in presets)
@@ -254,12 +263,21 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
 #define SB_GLOB_ARRAY {FIELD.glob}
 #define SB_G_GAIN {C.G_GAIN}
 #define SB_G_GAIN_T {C.G_GAIN_T}
+/* what sb_view writes (singingbowl.synth.view): globals, then per voice */
+#define SB_VIEW_LEN {V.view_length(voices)}
+#define SB_VIEW_GLOBAL {V.N_VIEW_GLOBAL}
+#define SB_VIEW_FIELDS {V.N_VIEW_FIELDS}
+#define SB_VG_SOUNDING {V.VG_SOUNDING}
+{view_fields}
 
 /* one array: elements (8 bytes each), dimensions, shape */
 typedef struct {{ int64_t count; int ndim; int64_t dims[4]; }} SbArray;
 /* one host parameter; a list parameter's values are 0 .. n_labels - 1, named by labels */
 typedef struct {{ const char* name; const char* symbol; const char* unit; float min, max, def; int is_toggle;
-                 int is_integer; int n_labels; const char* const* labels; }} SbParam;
+                 int is_integer; int n_labels; const char* const* labels; int is_log; int is_player;
+                 const char* off_label; const char* on_label; const char* zero_label; }} SbParam;
+/* (is_log: the window's control moves on a log scale; is_player: one a player reaches for, shown first;
+   off_label, on_label: a toggle's two values; zero_label: what 0 means where it is not a number) */
 
 {chr(10).join(labels)}
 
@@ -291,6 +309,7 @@ int32_t sb_midi_numba(int32_t* result, void** exc, void* table, void* mtable, in
 int32_t sb_param_numba(int32_t* result, void** exc, void* table, void* mtable, int64_t index, double value);
 int32_t sb_rate_numba(int32_t* result, void** exc, void* table, void* mtable, double rate);
 int32_t sb_room_numba(int32_t* result, void** exc, void* table, void* mtable, void* out, int64_t frames);
+int32_t sb_view_numba(int32_t* result, void** exc, void* table, void* out);
 #ifdef __cplusplus
 }}
 #endif
@@ -305,6 +324,8 @@ static inline int32_t sb_rate(void* table, void* mtable, double rate)
 {{ int32_t r = 0; void* e = 0; return sb_rate_numba(&r, &e, table, mtable, rate) ? -1 : r; }}
 static inline int32_t sb_room(void* table, void* mtable, void* out, int64_t frames)
 {{ int32_t r = 0; void* e = 0; return sb_room_numba(&r, &e, table, mtable, out, frames) ? -1 : r; }}
+static inline int32_t sb_view(void* table, double* out)
+{{ int32_t r = 0; void* e = 0; return sb_view_numba(&r, &e, table, out) ? -1 : r; }}
 #endif
 """
     (folder / "singingbowl_dsp.h").write_text(header)
@@ -332,14 +353,22 @@ static inline int32_t sb_room(void* table, void* mtable, void* out, int64_t fram
 
 # -- the build ----------------------------------------------------------------------------------------------
 
-def check_tools() -> None:
-    """Raise :class:`PluginBuildError` naming what to install when a part is missing."""
+def check_tools(ui: bool = False) -> None:
+    """Raise :class:`PluginBuildError` naming what to install when a part is missing (``ui``: the window's
+    OpenGL and X11 headers too)."""
     if not (DPF_PATH / "Makefile.plugins.mk").exists():
         raise PluginBuildError(f"DPF is missing ({DPF_PATH}/Makefile.plugins.mk): install it "
                                "(Debian/Ubuntu: apt-get install dpf-source) or set DPF_PATH to a DPF checkout")
     for tool, package in (("g++", "g++"), ("gcc", "gcc"), ("make", "make"), ("nm", "binutils")):
         if shutil.which(tool) is None:
             raise PluginBuildError(f"{tool} is missing: install it (Debian/Ubuntu: apt-get install {package})")
+    if ui:
+        for pc, package in (("gl", "libgl-dev"), ("x11", "libx11-dev")):
+            found = shutil.which("pkg-config") and subprocess.run(["pkg-config", "--exists", pc]).returncode == 0
+            if not found:
+                raise PluginBuildError(f"the plugin's window needs {package} (and pkg-config): install them "
+                                       f"(Debian/Ubuntu: apt-get install pkg-config {package}), or build without "
+                                       "it: singingbowl plugin build --no-ui")
 
 
 #: DPF's VST3 wrapper turns a host's controller change (VST3 carries MIDI controllers as parameters,
@@ -466,14 +495,16 @@ def writable_folder(folder: Path, option: str) -> Path:
     return folder
 
 
-def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, log=print) -> dict:
+def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, ui=True, log=print) -> dict:
     """Build ``singingbowl.lv2/``, ``singingbowl.vst3/`` and ``singingbowl.clap`` into ``out_dir``.
 
     Returns the paths built, by format. ``install`` copies them to ``~/.lv2``, ``~/.vst3``
-    and ``~/.clap``. Raises :class:`PluginBuildError` with a one-line reason."""
+    and ``~/.clap``; ``ui`` builds the window in (``shell/SingingBowlUI.cpp``; the LV2's DSP and window
+    then share one binary, ``singingbowl.so``, else ``singingbowl_dsp.so``). Raises
+    :class:`PluginBuildError` with a one-line reason."""
     import tempfile
 
-    check_tools()
+    check_tools(ui)
     out_dir = writable_folder(Path(out_dir).resolve(), "-o")
     if install:  # where the plugins are copied: checked before the minutes of the build
         for kind in ("lv2", "vst3", "clap"):
@@ -482,7 +513,7 @@ def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, log=prin
     # whether the build succeeds or not (a failure's reason is in the error)
     work = Path(tempfile.mkdtemp(prefix="singingbowl-plugin-"))
     try:
-        built = _build_in(work, out_dir, voices, bank_dir, log)
+        built = _build_in(work, out_dir, voices, bank_dir, ui, log)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     if install:
@@ -497,9 +528,14 @@ def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, log=prin
     return built
 
 
-def _build_in(work, out_dir, voices, bank_dir, log) -> dict:
+def lv2_binary(ui: bool) -> str:
+    """The LV2 bundle's binary: DSP and window in one (DPF's direct access), or the DSP alone."""
+    return "singingbowl.so" if ui else "singingbowl_dsp.so"
+
+
+def _build_in(work, out_dir, voices, bank_dir, ui, log) -> dict:
     mapping = _bank_map(bank_dir) if bank_dir else None
-    for f in ("DistrhoPluginInfo.h", "SingingBowlPlugin.cpp", "Makefile"):
+    for f in SHELL_FILES:
         shutil.copyfile(SHELL / f, work / f)
     dpf = _patched_dpf(work / "dpf")
     log("compiling the instrument's block and MIDI map to a native object ...")
@@ -508,13 +544,13 @@ def _build_in(work, out_dir, voices, bank_dir, log) -> dict:
     log(f"baking the instrument ({voices} voice{'' if voices == 1 else 's'}; its rows for any rate are computed "
         "at activation) ...")
     write_sources(work, voices, mapping)
-    log("building LV2, VST3 and CLAP with DPF ...")
+    log(f"building LV2, VST3 and CLAP with DPF{' and their window' if ui else ' (no window)'} ...")
     # the temporary build folder is not written into the binaries (DPF's assertions name their files)
     prefix = f"-ffile-prefix-map={work}=singingbowl-build"
     env = dict(os.environ, CFLAGS=f"{os.environ.get('CFLAGS', '')} {prefix}".strip(),
                CXXFLAGS=f"{os.environ.get('CXXFLAGS', '')} {prefix}".strip())
     run = subprocess.run(["make", "-C", str(work), f"DPF_PATH={dpf}", f"DPF_TARGET_DIR={out_dir}",
-                          f"DPF_BUILD_DIR={work / 'obj'}", "SKIP_STRIPPING=true", "-j2"],
+                          f"DPF_BUILD_DIR={work / 'obj'}", "SKIP_STRIPPING=true", f"SB_UI={int(bool(ui))}", "-j2"],
                          capture_output=True, text=True, env=env)
     if run.returncode != 0:
         tail = "\n".join((run.stdout + run.stderr).strip().splitlines()[-15:])
@@ -523,8 +559,9 @@ def _build_in(work, out_dir, voices, bank_dir, log) -> dict:
     subprocess.run(["gcc", str(dpf / "utils/lv2-ttl-generator/lv2_ttl_generator.c"), "-ldl", "-o", str(gen)],
                    check=True, capture_output=True)
     lv2 = out_dir / "singingbowl.lv2"
-    subprocess.run([str(gen), "./singingbowl_dsp.so"], cwd=lv2, check=True, capture_output=True)
-    _declare_extensions(lv2 / "singingbowl_dsp.ttl")
+    binary = lv2_binary(ui)
+    subprocess.run([str(gen), f"./{binary}"], cwd=lv2, check=True, capture_output=True)
+    _declare_extensions(lv2 / binary.replace(".so", ".ttl"))
     built = {"lv2": lv2, "vst3": out_dir / "singingbowl.vst3", "clap": out_dir / "singingbowl.clap"}
     for kind, path in built.items():
         if not path.exists():

@@ -1,7 +1,7 @@
-"""The plugin's DSP: the instrument's compiled block, MIDI map and room behind five C entry points.
+"""The plugin's DSP: the instrument's compiled block, MIDI map, room and view behind six C entry points.
 
 A plugin host calls native code on its audio thread, with no interpreter.
-The five ``cfunc`` below are what the plugin's C++ shell calls; they are the
+The six ``cfunc`` below are what the plugin's C++ shell calls; they are the
 same compiled Python that ``play`` and ``render --midi`` run
 (:func:`singingbowl.synth.block.render_block`,
 :func:`singingbowl.synth.midimap.map_event` and
@@ -18,7 +18,9 @@ LLVM IR into one native object.
   added to ``frames`` samples of ``out`` as ``sb_render`` wrote them (``render --room`` adds it so);
 - ``sb_rate(table, mtable, rate)``: the instrument at rest at the host's sample rate (:func:`at_rate`):
   the arrays are baked once, at :data:`singingbowl.synth.plugin.builder.BAKED_RATE`; a preset's rows are
-  computed at each load for the rate (as in ``play`` and ``render``).
+  computed at each load for the rate (as in ``play`` and ``render``);
+- ``sb_view(table, out)``: what the plugin's window draws (:func:`singingbowl.synth.view.view_snapshot`:
+  the voices' sticks and mode patterns) into ``out`` (float64); called only while a window is open.
 
 Each returns 0 (``sb_rate``: -1 for a rate it does not serve). They allocate nothing, take no
 lock and call no Python: the build checks the object's undefined symbols (libm's, memcpy, memset
@@ -45,6 +47,7 @@ from .params import (  # noqa: F401  (PLUGIN_PARAMETERS: read from here by older
     MIC_KINDS, PARAM_ANGLE, PARAM_BOWL, PARAM_FORCE, PARAM_GAIN, PARAM_MIC, PARAM_MIC_AZIMUTH, PARAM_MIC_DISTANCE,
     PARAM_MIC_HEIGHT, PARAM_PUJA, PARAM_REFERENCE, PARAM_ROOM, PARAM_ROOM_LEVEL, PARAM_SIDE, PARAM_SPEED,
     PARAM_SPLIT, PLUGIN_PARAMETERS)
+from ..view import view_length, view_snapshot
 from ..room import R_LEVEL_DB, R_WANT, ROOM_KINDS, room_frames, room_set
 from ..table import N_ARRAYS, SLOTS, TABLE_LEN, _f1, _f2, _f4, _i2, unpack_table
 
@@ -215,5 +218,13 @@ def sb_rate(table, mtable, rate):
     return at_rate(a, cfg, p_desc, p_audible, bank_modal, bank_orders, pair_params, rate)
 
 
+@cfunc(types.int32(types.voidptr, types.voidptr), error_model="numpy")
+def sb_view(table, outp):
+    a = unpack_table(carray(table, (TABLE_LEN,), np.int64))
+    out = carray(outp, (view_length(a.states.shape[0]),), np.float64)
+    view_snapshot(a, out)
+    return 0
+
+
 ENTRIES = {"sb_render": sb_render, "sb_midi": sb_midi, "sb_param": sb_param, "sb_rate": sb_rate,
-           "sb_room": sb_room}
+           "sb_room": sb_room, "sb_view": sb_view}

@@ -60,6 +60,14 @@ CHOICE_LABELS = {"bowl": lambda name: "Keyboard bank" if name == "bank" else nam
 TOGGLES = {"side"}
 #: the integers (stepped)
 INTEGERS = {"bowl", "puja", "split_velocity", "side", "mic", "room"}
+#: the parameters a control moves on a log scale (the window's sliders): values spanning decades
+LOG_TAPER = {"mic_distance"}
+#: what a toggle's two values are called in the plugin's window (off, on)
+TOGGLE_LABELS = {"side": ("Outside", "Inside")}
+#: what a value of 0 means where it is not a number (the window shows these words)
+ZERO_LABELS = {"force": "each bowl's own", "speed": "each bowl's own"}
+#: the controls a player reaches for: the plugin's window shows them first, larger (the rest below)
+PLAYER_CONTROLS = {"bowl", "puja", "force", "speed", "side", "contact_angle", "mic", "room", "gain"}
 
 
 def plugin_parameters(bank) -> list:

@@ -12,7 +12,19 @@
 #define DISTRHO_PLUGIN_BRAND_ID Sbwl
 #define DISTRHO_PLUGIN_UNIQUE_ID Sbw1
 
-#define DISTRHO_PLUGIN_HAS_UI          0
+/* the window (SingingBowlUI.cpp, DPF's DGL with NanoVG): `singingbowl plugin build --no-ui` leaves it out */
+#ifndef SB_WITH_UI
+#define SB_WITH_UI 1
+#endif
+#define DISTRHO_PLUGIN_HAS_UI          SB_WITH_UI
+#if SB_WITH_UI
+#define DISTRHO_UI_USE_NANOVG          1
+#define DISTRHO_UI_USER_RESIZABLE      1
+#define DISTRHO_PLUGIN_WANT_DIRECT_ACCESS 1  /* the window reads the DSP's snapshot in the same process */
+#define DISTRHO_UI_DEFAULT_WIDTH       860
+#define DISTRHO_UI_DEFAULT_HEIGHT      520
+#define DISTRHO_UI_URI                 DISTRHO_PLUGIN_URI "#UI"
+#endif
 #define DISTRHO_PLUGIN_IS_RT_SAFE      1
 #define DISTRHO_PLUGIN_IS_SYNTH        1
 #define DISTRHO_PLUGIN_NUM_INPUTS      0

@@ -12,8 +12,15 @@
  *  - copies the interleaved output into the host's channel buffers.
  * Nothing on the audio thread allocates, locks or calls Python. Allocation happens in the
  * constructor and in sampleRateChanged / bufferSizeChanged (the host reconfiguring).
+ *
+ * With the window built in (SB_WITH_UI), the DSP publishes what the window draws through a lock-free
+ * channel (SingingBowlView.hpp) about 60 times a second while a window is open; with none open, a
+ * block costs one relaxed atomic load more.
  */
 #include "DistrhoPlugin.hpp"
+#if SB_WITH_UI
+#include "SingingBowlView.hpp"
+#endif
 
 #include <cmath>
 #include <cstdlib>
@@ -23,6 +30,9 @@
 START_NAMESPACE_DISTRHO
 
 class SingingBowlPlugin : public Plugin
+#if SB_WITH_UI
+    , public SbViewSource
+#endif
 {
 public:
     SingingBowlPlugin()
@@ -41,6 +51,10 @@ public:
         fillTables();
         loadRate(getSampleRate());
     }
+
+#if SB_WITH_UI
+    SbViewChannel& viewChannel() override { return fView; }
+#endif
 
     ~SingingBowlPlugin() override
     {
@@ -142,6 +156,13 @@ protected:
         {
             for (uint32_t c = 0; c < SB_CHANNELS; ++c)
                 std::memset(outputs[c], 0, sizeof(float) * frames);
+#if SB_WITH_UI
+            if (fView.windows.load(std::memory_order_relaxed) > 0)
+            {
+                std::memset(fViewValues, 0, sizeof fViewValues);
+                fView.publish(fViewValues);  // nothing sounds; the rate served reads 0
+            }
+#endif
             return;
         }
         for (uint32_t i = 0; i < SB_N_PARAMS; ++i)
@@ -176,9 +197,49 @@ protected:
                 sb_midi(fTable, fMapTable, ev.data[0], ev.size > 1 ? ev.data[1] : 0, ev.size > 2 ? ev.data[2] : 0);
         }
         render(outputs, pos, frames);
+#if SB_WITH_UI
+        if (fView.windows.load(std::memory_order_relaxed) > 0)
+            toWindow(outputs, frames);
+#endif
     }
 
 private:
+#if SB_WITH_UI
+    /* the output's meters since the last snapshot, and a snapshot about every 1/60 s */
+    void toWindow(float** outputs, uint32_t frames)
+    {
+        for (uint32_t c = 0; c < SB_CHANNELS && c < 2; ++c)
+        {
+            const float* x = outputs[c];
+            double peak = fMeterPeak[c], sq = fMeterSquares[c];
+            for (uint32_t j = 0; j < frames; ++j)
+            {
+                const double y = x[j] < 0.0f ? -x[j] : x[j];
+                if (y > peak)
+                    peak = y;
+                sq += y * y;
+            }
+            fMeterPeak[c] = peak;
+            fMeterSquares[c] = sq;
+        }
+        fMeterFrames += frames;
+        if (fMeterFrames < fRate / 60.0)
+            return;
+        sb_view(fTable, fViewValues);
+        for (uint32_t c = 0; c < 2; ++c)
+        {
+            const uint32_t k = c < SB_CHANNELS ? c : 0;
+            fViewValues[SB_VIEW_PEAK + c] = fMeterPeak[k];
+            fViewValues[SB_VIEW_MS + c] = fMeterSquares[k] / fMeterFrames;
+            fViewValues[SB_VIEW_CLIP + c] = fMeterPeak[k] >= 1.0 ? 1.0 : 0.0;
+            fMeterPeak[c] = fMeterSquares[c] = 0.0;
+        }
+        fViewValues[SB_VIEW_RATE] = fRate;
+        fMeterFrames = 0;
+        fView.publish(fViewValues);
+    }
+#endif
+
     void render(float** outputs, uint32_t start, uint32_t stop)
     {
         while (start < stop)
@@ -277,6 +338,13 @@ private:
     float fSent[SB_N_PARAMS];
     double fRate = 0.0;  // the rate served, Hz; 0: none (silent)
     bool fFresh = true;  // no block rendered since the instrument was loaded at this rate
+#if SB_WITH_UI
+    SbViewChannel fView;                // to the window (lock-free)
+    double fViewValues[SB_VIEW_ALL];    // the audio thread's copy, published
+    double fMeterPeak[2] = {0.0, 0.0};  // |x| since the last snapshot, per channel
+    double fMeterSquares[2] = {0.0, 0.0};
+    double fMeterFrames = 0.0;
+#endif
 
     DISTRHO_DECLARE_NON_COPYABLE_WITH_LEAK_DETECTOR(SingingBowlPlugin)
 };
