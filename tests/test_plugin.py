@@ -978,3 +978,237 @@ def test_dawdreamer_plays_the_vst3_as_render_at_each_rate_and_setting(tmp_path, 
     ref = rendered(tmp_path, DAW_CLIP, 1.6, name="set", midi_map=['bowl = "inacio-bowl1"'],
                    options=("--mic", "ab", "--room", "hall", "--gain-db", "-30"))
     assert db_re_peak(play(FS, settings), ref) < -100.0
+
+
+# -- the window (issue 32): DPF's DGL with NanoVG, under a headless X server ---------------------------------
+@pytest.fixture(scope="module")
+def xdisplay():
+    """A private X server (Debian's xvfb), its display name; skipped with what to install."""
+    for tool, package in (("Xvfb", "xvfb"), ("xdotool", "xdotool"), ("import", "imagemagick")):
+        if shutil.which(tool) is None:
+            pytest.skip(f"{tool} is missing: apt-get install {package}")
+    read, write = os.pipe()
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+                              pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(write)
+    with os.fdopen(read) as fh:
+        number = fh.readline().strip()
+    if not number:
+        server.kill()
+        pytest.skip("Xvfb did not start")
+    try:
+        yield f":{number}"
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+
+
+def _grab(display, box=None):
+    """The screen (or ``box``: left, top, width, height) as an RGB array."""
+    from PIL import ImageGrab
+
+    bbox = None if box is None else (box[0], box[1], box[0] + box[2], box[1] + box[3])
+    return np.asarray(ImageGrab.grab(bbox=bbox, xdisplay=display).convert("RGB")).astype(int)
+
+
+def _window(display, name, timeout=20.0):
+    """The id and geometry (x, y, width, height) of the window called ``name``, once it is mapped."""
+    import time
+
+    env = dict(os.environ, DISPLAY=display)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        ids = subprocess.run(["xdotool", "search", "--onlyvisible", "--name", name], capture_output=True, text=True,
+                             env=env).stdout.split()
+        if ids:
+            geo = subprocess.run(["xdotool", "getwindowgeometry", "--shell", ids[0]], capture_output=True, text=True,
+                                 env=env).stdout
+            g = dict(line.split("=") for line in geo.split())
+            if int(g["WIDTH"]) > 100:
+                return ids[0], (int(g["X"]), int(g["Y"]), int(g["WIDTH"]), int(g["HEIGHT"]))
+        time.sleep(0.1)
+    raise AssertionError(f"no window {name!r} within {timeout} s")
+
+
+def _xdo(display, *args):
+    subprocess.run(["xdotool", *[str(a) for a in args]], check=True, env=dict(os.environ, DISPLAY=display))
+
+
+def _close_to(pixel, colour, tol=4):
+    return all(abs(int(a) - b) <= tol for a, b in zip(pixel, colour))
+
+
+def _centre(box, origin=(0, 0), fx=0.5):
+    return origin[0] + int(box[0] + box[2] * fx), origin[1] + int(box[1] + box[3] / 2)
+
+
+def test_the_window_opens_in_jalv_where_its_layout_says_and_a_note_shows_within_200_ms(plugins, jack_server, xdisplay,
+                                                                                      tmp_path, monkeypatch):
+    """The LV2's window in jalv.gtk3 on a JACK dummy server under Xvfb: it opens, is not blank, and its bowl
+    view, meters and controls are where singingbowl.synth.plugin.window says (their colours sampled); a note
+    from a JACK MIDI client makes the bowl view and the meters change within 200 ms."""
+    import time
+
+    import rtmidi
+
+    from singingbowl.synth.plugin import window as W
+    from singingbowl.synth.plugin.params import PLUGIN_PARAMETERS
+
+    if shutil.which("jalv.gtk3") is None:
+        pytest.skip("jalv.gtk3 is missing: apt-get install jalv")
+    only = tmp_path / "lv2"
+    only.mkdir()
+    (only / plugins["lv2"].name).symlink_to(plugins["lv2"])
+    monkeypatch.setenv("JACK_DEFAULT_SERVER", jack_server.name)  # the MIDI client's server (rtmidi's JACK API)
+    env = dict(os.environ, DISPLAY=xdisplay, LV2_PATH=str(only))
+    jalv = subprocess.Popen(["jalv.gtk3", "--no-menu", "--jack-name", "sb-window", "urn:singingbowl:instrument"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    port = None
+    try:
+        _, (x0, y0, w, h) = _window(xdisplay, "Singing Bowl")
+        assert (w, h) == (W.WIDTH, W.HEIGHT), (w, h)
+        time.sleep(1.0)  # drawn
+        shot = _grab(xdisplay, (x0, y0, w, h))
+        assert len(np.unique(shot.reshape(-1, 3), axis=0)) > 50, "not blank"
+        view = W.VIEW
+        assert _close_to(shot[view[1] + 100, view[0] + 6], W.VIEW_BACKGROUND), shot[view[1] + 100, view[0] + 6]
+        meter_top = W.METERS[1] + W.CLIP_HEIGHT + 8
+        mx = W.METERS[0] + 4 + W.METER_BAR_WIDTH // 2
+        assert _close_to(shot[meter_top + 10, mx], W.METER_BACKGROUND), "a silent meter is empty"
+        boxes = W.control_boxes([row[0] for row in PLUGIN_PARAMETERS])
+        bar = boxes["gain"][1]  # -12 dB of -80 .. 24: a filled bar from its left end
+        assert _close_to(shot[bar[1] + bar[3] // 2, bar[0] + 6], W.BAR_FILL), shot[bar[1] + bar[3] // 2, bar[0] + 6]
+        side = boxes["side"][1]  # outside: the left half filled, the right not
+        assert _close_to(shot[side[1] + side[3] // 2, side[0] + 10], W.BAR_FILL)
+        assert not _close_to(shot[side[1] + side[3] // 2, side[0] + side[2] - 10], W.BAR_FILL)
+        # a note from a JACK MIDI client: the view and the meters change within 200 ms
+        out = rtmidi.MidiOut(rtmidi.API_UNIX_JACK, name="sb-window-notes")
+        out.open_virtual_port("notes")
+        port = out
+        subprocess.run(["jack_connect", "sb-window-notes:notes", "sb-window:lv2_events_in"], check=True,
+                       capture_output=True, env=env)
+        before_view = _grab(xdisplay, (x0 + view[0], y0 + view[1], view[2], view[3]))
+        meters = (x0 + W.METERS[0], y0 + meter_top, W.METERS[2], W.METERS[3] - W.CLIP_HEIGHT - 8)
+        before_meters = _grab(xdisplay, meters)
+        out.send_message([0x90, 62, 110])  # a strike
+        t0 = time.monotonic()
+        seen = {}
+        while time.monotonic() - t0 < 2.0 and len(seen) < 2:
+            now = time.monotonic() - t0
+            if "view" not in seen and np.abs(_grab(xdisplay, (x0 + view[0], y0 + view[1], view[2], view[3]))
+                                             - before_view).sum() > 1000:
+                seen["view"] = now
+            if "meters" not in seen and np.abs(_grab(xdisplay, meters) - before_meters).sum() > 1000:
+                seen["meters"] = now
+        assert set(seen) == {"view", "meters"}, seen
+        assert max(seen.values()) < 0.2, seen
+    finally:
+        if port is not None:
+            port.close_port()
+        jalv.terminate()
+        try:
+            jalv.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            jalv.kill()
+
+
+def _gui_host(tmp_path):
+    """The CLAP host with a window (tests/hosts/clap_gui_host.c) built, and its environment (the allocation
+    counter preloaded)."""
+    counter = Path(__file__).resolve().parents[2] / "shared" / "tools" / "malloc_counter.c"
+    headers = Path("/usr/share/dpf/distrho/src/clap")
+    if not counter.exists() or not headers.is_dir() or shutil.which("gcc") is None:
+        pytest.skip("needs shared/tools/malloc_counter.c, DPF's CLAP headers and gcc")
+    host, lib = tmp_path / "clap_gui_host", tmp_path / "libmc.so"
+    subprocess.run(["gcc", "-O1", f"-I{headers}", "-o", str(host), str(Path(__file__).parent / "hosts" / "clap_gui_host.c"),
+                    "-ldl", "-lm", "-lpthread", "-lX11"], check=True)
+    subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-o", str(lib), str(counter), "-ldl"], check=True)
+    return host, dict(os.environ, LD_PRELOAD=str(lib))
+
+
+def _summary(stdout):
+    words = stdout.strip().splitlines()[-1].split()
+    return {k: int(v) for k, v in zip(words[::2], words[1::2])}
+
+
+def test_the_window_moves_parameters_the_host_sees_and_the_sound_changes_as_by_the_host(plugins, xdisplay, tmp_path):
+    """In a CLAP host with a window (tests/hosts/clap_gui_host.c, a rubbed note held, real-time audio thread):
+    xdotool clicks the Side switch, drags Force, double-clicks Force and turns the wheel on Contact angle.
+    The host sees each change with its gesture; played again with those changes sent by the host at the same
+    blocks and no window, the output is the same sample for sample (and the rub, gone inside, drops); no
+    allocation on the audio thread with the window open."""
+    import time
+
+    from singingbowl.synth.plugin import window as W
+    from singingbowl.synth.plugin.params import PLUGIN_PARAMETERS
+
+    host, env = _gui_host(tmp_path)
+    env = dict(env, DISPLAY=xdisplay)
+    ids = [row[0] for row in PLUGIN_PARAMETERS]
+    boxes = W.control_boxes(ids)
+    ui = subprocess.Popen([str(host), str(plugins["clap"]), "ui", "7", str(tmp_path / "ui.f32")], env=env,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _, (x0, y0, _, _) = _window(xdisplay, "sb-clap-host")
+    time.sleep(1.5)
+    side, force, angle = boxes["side"][1], boxes["force"][1], boxes["contact_angle"][1]
+    _xdo(xdisplay, "mousemove", *_centre(side, (x0, y0), 0.8), "click", "1")
+    time.sleep(0.8)
+    fx, fy = _centre(force, (x0, y0), 0.05)
+    _xdo(xdisplay, "mousemove", fx, fy, "mousedown", "1", "mousemove", fx + 30, fy, "mousemove", fx + 60, fy, "mouseup", "1")
+    time.sleep(0.6)
+    _xdo(xdisplay, "mousemove", fx + 60, fy, "click", "--repeat", "2", "--delay", "80", "1")  # back to its default
+    time.sleep(0.6)
+    _xdo(xdisplay, "mousemove", *_centre(angle, (x0, y0)), "click", "4", "click", "4")  # the wheel, up twice
+    out, err = ui.communicate(timeout=60)
+    assert ui.returncode == 0, (ui.returncode, err[-2000:])
+    changes = [line.split() for line in out.splitlines() if line.startswith(("param", "gesture"))]
+    by = {}
+    for kind, block, pid, value in changes:
+        if kind == "param" and int(pid) < len(ids):
+            by.setdefault(ids[int(pid)], []).append((int(block), float(value)))
+    assert by["side"][-1][1] == 1.0, by.get("side")
+    forces = [v for _, v in by["force"]]
+    assert max(forces) > 3.0 and forces[-1] == 0.0, forces  # dragged up, then the double-click's default
+    angles = [v for _, v in by["contact_angle"]]
+    assert len(angles) == 2 and angles[-1] > angles[0] > 9.0, angles  # two steps of the wheel from 9 deg
+    gestures = [(c[0], c[2], c[3]) for c in changes if c[0] == "gesture"]
+    assert ("gesture", str(ids.index("side")), "begin") in gestures and ("gesture", str(ids.index("force")), "end") \
+        in gestures
+    assert _summary(out)["allocations"] == 0, out.splitlines()[-1]
+    (tmp_path / "changes.txt").write_text("\n".join(line for line in out.splitlines() if line.startswith("param")) + "\n")
+    replay = subprocess.run([str(host), str(plugins["clap"]), "replay", "7", str(tmp_path / "replay.f32"),
+                             str(tmp_path / "changes.txt")], env=env, capture_output=True, text=True, timeout=60)
+    assert replay.returncode == 0, replay.stderr[-2000:]
+    none = subprocess.run([str(host), str(plugins["clap"]), "replay", "7", str(tmp_path / "none.f32"), "/dev/null"],
+                          env=env, capture_output=True, text=True, timeout=60)
+    assert none.returncode == 0, none.stderr[-2000:]
+    a, b, c = (np.fromfile(tmp_path / f"{n}.f32", dtype=np.float32) for n in ("ui", "replay", "none"))
+    assert len(a) == len(b) == len(c) > 48000
+    assert np.array_equal(a, b), "the window's changes sound as the host's"
+    k = by["side"][-1][0] * 256 * 2
+    rms = lambda x: float(np.sqrt(np.mean(x.astype(np.float64) ** 2)))  # noqa: E731
+    assert rms(a[k + 96000:k + 192000]) < 0.5 * rms(c[k + 96000:k + 192000]), "the rub went inside: it stops singing"
+
+
+def test_the_window_opened_and_closed_100_times_leaks_nothing_and_costs_no_xrun(plugins, xdisplay, tmp_path):
+    """The CLAP's window opened and closed 100 times while the audio thread plays in real time: no crash, no
+    allocation on the audio thread, resident memory flat (from the 10th to the 100th: within 1.5 MB; measured
+    7 kB a cycle, of which libGLX keeps about 0.6 kB of each window's configurations), and no more late
+    blocks than the machine's floor (the same host with no window) explains. The host's audio thread runs
+    SCHED_FIFO where it may, as a DAW's does (without it, the window's software OpenGL on two cores made 126
+    blocks in 23 s late against 1 in 8 s)."""
+    from helpers import xruns_beyond_floor
+
+    host, env = _gui_host(tmp_path)
+    env = dict(env, DISPLAY=xdisplay)
+    floor = subprocess.run([str(host), str(plugins["clap"]), "floor", "8"], env=env, capture_output=True, text=True,
+                           timeout=60)
+    assert floor.returncode == 0, floor.stderr[-2000:]
+    cycles = subprocess.run([str(host), str(plugins["clap"]), "cycles", "60", "100"], env=env, capture_output=True,
+                            text=True, timeout=120)
+    assert cycles.returncode == 0, (cycles.returncode, cycles.stderr[-2000:])
+    f, c = _summary(floor.stdout), _summary(cycles.stdout)
+    assert c["allocations"] == 0 and f["allocations"] == 0, (f, c)
+    assert c["rss1"] - c["rss0"] < 1536, c
+    seconds = lambda s: s["blocks"] * 256 / 48000.0  # noqa: E731
+    assert not xruns_beyond_floor(c["late"], seconds(c), f["late"], seconds(f), margin=5), (f, c)

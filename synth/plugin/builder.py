@@ -210,6 +210,7 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
     from .params import (INTEGERS, LOG_TAPER, PLAYER_CONTROLS, PLUGIN_PARAMETERS, TOGGLE_LABELS, TOGGLES,
                          ZERO_LABELS, plugin_parameters)
     from .. import view as V
+    from . import window
     from .programs import programs
 
     folder = Path(folder)
@@ -263,6 +264,8 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
 #define SB_GLOB_ARRAY {FIELD.glob}
 #define SB_G_GAIN {C.G_GAIN}
 #define SB_G_GAIN_T {C.G_GAIN_T}
+/* the window's layout at scale 1 (singingbowl.synth.plugin.window), pixels */
+{window.header_defines()}
 /* what sb_view writes (singingbowl.synth.view): globals, then per voice */
 #define SB_VIEW_LEN {V.view_length(voices)}
 #define SB_VIEW_GLOBAL {V.N_VIEW_GLOBAL}

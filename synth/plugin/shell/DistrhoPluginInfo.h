@@ -21,8 +21,8 @@
 #define DISTRHO_UI_USE_NANOVG          1
 #define DISTRHO_UI_USER_RESIZABLE      1
 #define DISTRHO_PLUGIN_WANT_DIRECT_ACCESS 1  /* the window reads the DSP's snapshot in the same process */
-#define DISTRHO_UI_DEFAULT_WIDTH       860
-#define DISTRHO_UI_DEFAULT_HEIGHT      520
+#define DISTRHO_UI_DEFAULT_WIDTH       SB_UI_WIDTH   /* singingbowl.synth.plugin.window */
+#define DISTRHO_UI_DEFAULT_HEIGHT      SB_UI_HEIGHT
 #define DISTRHO_UI_URI                 DISTRHO_PLUGIN_URI "#UI"
 #endif
 #define DISTRHO_PLUGIN_IS_RT_SAFE      1

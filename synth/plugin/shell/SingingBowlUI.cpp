@@ -29,14 +29,14 @@ START_NAMESPACE_DISTRHO
 
 namespace {
 
-/* the layout at scale 1 (DISTRHO_UI_DEFAULT_WIDTH x DISTRHO_UI_DEFAULT_HEIGHT); everything scales with the width */
-const float kWidth = DISTRHO_UI_DEFAULT_WIDTH, kHeight = DISTRHO_UI_DEFAULT_HEIGHT;
-const float kHeader = 40.0f;
-const float kViewX = 16.0f, kViewY = 48.0f, kViewSize = 340.0f;                // the bowl, from above
-const float kMeterX = 372.0f, kMeterY = 48.0f, kMeterW = 56.0f, kMeterH = 340.0f;  // the meters
-const float kPlayerX = 444.0f, kPlayerY = 48.0f, kPlayerW = 400.0f, kPlayerRow = 37.0f;  // a player's controls
-const float kMoreX = 16.0f, kMoreY = 402.0f, kMoreW = 276.0f, kMoreRow = 52.0f;  // the others, 3 a row
-const float kCorner = 16.0f;  // the resize corner
+/* the layout at scale 1 (the generated SB_UI_*, from singingbowl.synth.plugin.window); everything scales with the
+ * width */
+const float kWidth = SB_UI_WIDTH, kHeight = SB_UI_HEIGHT;
+const float kViewX = SB_UI_VIEW_X, kViewY = SB_UI_VIEW_Y, kViewSize = SB_UI_VIEW_SIZE;  // the bowl, from above
+const float kMeterX = SB_UI_METER_X, kMeterY = SB_UI_METER_Y, kMeterW = SB_UI_METER_W, kMeterH = SB_UI_METER_H;
+const float kPlayerX = SB_UI_PLAYER_X, kPlayerY = SB_UI_PLAYER_Y, kPlayerW = SB_UI_PLAYER_W, kPlayerRow = SB_UI_PLAYER_ROW;
+const float kMoreX = SB_UI_MORE_X, kMoreY = SB_UI_MORE_Y, kMoreW = SB_UI_MORE_W, kMoreRow = SB_UI_MORE_ROW;
+const float kCorner = SB_UI_CORNER;  // the resize corner
 const double kMeterFloorDb = -60.0;
 const double kClipHoldS = 2.0;
 
@@ -163,7 +163,7 @@ protected:
             fResizeFrom[1] = getWidth();
             return true;
         }
-        if (Box{kMeterX, kMeterY, kMeterW, 20.0f}.has(x, y))
+        if (Box{kMeterX, kMeterY, kMeterW, SB_UI_CLIP_H}.has(x, y))
         {
             fClipLeft[0] = fClipLeft[1] = 0.0;  // a click on the clip marks clears them
             repaint();
@@ -267,14 +267,14 @@ private:
             {
                 const float y = kPlayerY + kPlayerRow * players++;
                 c.cell = Box{kPlayerX, y, kPlayerW, kPlayerRow - 5.0f};
-                c.bar = Box{kPlayerX + 118.0f, y + 10.0f, 140.0f, kPlayerRow - 25.0f};
+                c.bar = Box{kPlayerX + SB_UI_PLAYER_BAR_X, y + SB_UI_PLAYER_BAR_Y, SB_UI_PLAYER_BAR_W, SB_UI_PLAYER_BAR_H};
             }
             else
             {
                 const float x = kMoreX + kMoreW * (others % 3), y = kMoreY + kMoreRow * (others / 3);
                 ++others;
                 c.cell = Box{x, y, kMoreW - 12.0f, kMoreRow - 8.0f};
-                c.bar = Box{x + 8.0f, y + 26.0f, kMoreW - 28.0f, 10.0f};
+                c.bar = Box{x + SB_UI_MORE_BAR_X, y + SB_UI_MORE_BAR_Y, SB_UI_MORE_BAR_W, SB_UI_MORE_BAR_H};
             }
         }
     }
@@ -396,7 +396,7 @@ private:
         const float s = fScale;
         beginPath();
         roundedRect(kViewX * s, kViewY * s, kViewSize * s, kViewSize * s, 8 * s);
-        fillColor(22, 22, 26);
+        fillColor(SB_UI_VIEW_BG);
         fill();
         const float cx = (kViewX + kViewSize / 2) * s, cy = (kViewY + kViewSize / 2) * s;
         // the scale: the largest rim of the sounding voices (or of the voices at rest) fills 70 % of the view
@@ -512,13 +512,14 @@ private:
     void drawMeters()
     {
         const float s = fScale;
-        const float barW = 20.0f, gap = 6.0f, top = kMeterY + 26.0f, height = kMeterH - 26.0f;
+        const float barW = SB_UI_METER_BAR_W, gap = SB_UI_METER_GAP, top = kMeterY + SB_UI_CLIP_H + 8.0f;
+        const float height = kMeterH - SB_UI_CLIP_H - 8.0f;
         for (int c = 0; c < 2; ++c)
         {
             const float x = kMeterX + 4.0f + c * (barW + gap);
             beginPath();
             rect(x * s, top * s, barW * s, height * s);
-            fillColor(18, 18, 20);
+            fillColor(SB_UI_METER_BG);
             fill();
             const double rmsDb = toDb(std::sqrt(fMs[c] > 0.0 ? fMs[c] : 0.0));
             const double u = clampd((rmsDb - kMeterFloorDb) / -kMeterFloorDb, 0.0, 1.0);
@@ -533,7 +534,7 @@ private:
             fill();
             // the clip mark
             beginPath();
-            roundedRect(x * s, kMeterY * s, barW * s, 18.0f * s, 3 * s);
+            roundedRect(x * s, kMeterY * s, barW * s, SB_UI_CLIP_H * s, 3 * s);
             if (fClipLeft[c] > 0.0)
                 fillColor(0.9f, 0.15f, 0.15f);
             else
@@ -576,7 +577,7 @@ private:
             fill();
             beginPath();
             roundedRect((c.bar.x + c.bar.w * k / n) * s, c.bar.y * s, c.bar.w / n * s, c.bar.h * s, c.bar.h * 0.5f * s);
-            fillColor(0.80f, 0.66f, 0.40f);
+            fillColor(SB_UI_BAR_FILL);
             fill();
             return;
         }
@@ -588,7 +589,7 @@ private:
                 beginPath();
                 roundedRect((c.bar.x + half * c.bar.w / 2) * s, c.bar.y * s, c.bar.w / 2 * s, c.bar.h * s, 3 * s);
                 if ((half == 1) == on)
-                    fillColor(0.80f, 0.66f, 0.40f);
+                    fillColor(SB_UI_BAR_FILL);
                 else
                     fillColor(28, 28, 32);
                 fill();
@@ -602,7 +603,7 @@ private:
         fill();
         beginPath();
         roundedRect(c.bar.x * s, c.bar.y * s, (float)(c.bar.w * u) * s, c.bar.h * s, c.bar.h * 0.5f * s);
-        fillColor(0.80f, 0.66f, 0.40f);
+        fillColor(SB_UI_BAR_FILL);
         fill();
         beginPath();
         circle((c.bar.x + c.bar.w * (float)u) * s, (c.bar.y + c.bar.h / 2) * s, (c.bar.h * 0.5f + 2.0f) * s);
