@@ -299,6 +299,8 @@ def test_the_patches_of_dpf_apply_to_this_dpf():
 
 
 def test_lv2_bundle_lists_its_ports_and_parameters_with_units(plugins, tmp_path):
+    from singingbowl.synth.plugin.builder import lv2_binary
+
     if shutil.which("lv2info") is None:
         pytest.skip("lv2info is missing: apt-get install lilv-utils")
     folder = tmp_path / "lv2"
@@ -307,11 +309,12 @@ def test_lv2_bundle_lists_its_ports_and_parameters_with_units(plugins, tmp_path)
     listed = subprocess.run(["lv2ls"], env=env, capture_output=True, text=True).stdout
     assert "urn:singingbowl:instrument" in listed
     info = subprocess.run(["lv2info", "urn:singingbowl:instrument"], env=env, capture_output=True, text=True).stdout
-    assert "lv2:InstrumentPlugin" in (plugins["lv2"] / "singingbowl_dsp.ttl").read_text()
+    main_ttl = plugins["lv2"] / lv2_binary(True).replace(".so", ".ttl")  # the plugin's (built with its window)
+    assert "lv2:InstrumentPlugin" in main_ttl.read_text()
     for symbol in ("force", "speed", "side", "contact_angle", "gain", "mic", "mic_distance", "mic_height",
                    "mic_azimuth", "reference_pitch", "room", "room_level"):
         assert f"Symbol:      {symbol}" in info, symbol
-    ttl = (plugins["lv2"] / "singingbowl_dsp.ttl").read_text()
+    ttl = main_ttl.read_text()
     for unit in ('unit:symbol "N"', 'unit:symbol "m/s"', "unit:unit unit:db", 'unit:symbol "deg"'):
         assert unit in ttl, unit
     assert "Has latency:       no" in info
@@ -320,8 +323,7 @@ def test_lv2_bundle_lists_its_ports_and_parameters_with_units(plugins, tmp_path)
 def test_the_plugin_binaries_need_no_python(plugins):
     from singingbowl.synth.plugin.builder import undefined_symbols
 
-    for path in (plugins["lv2"] / "singingbowl_dsp.so", plugins["clap"],
-                 next((plugins["vst3"] / "Contents").glob("*/singingbowl.so"))):
+    for path in _binaries(plugins):
         needed = undefined_symbols(path)
         assert not [s for s in needed if s.startswith(("Py", "_Py", "NRT_", "numba_"))], path
 
@@ -1128,11 +1130,11 @@ def _gui_host(tmp_path):
 
 def _summary(stdout):
     words = stdout.strip().splitlines()[-1].split()
-    return {k: int(v) for k, v in zip(words[::2], words[1::2])}
+    return {k: int(float(v)) for k, v in zip(words[::2], words[1::2])}
 
 
 def test_the_window_moves_parameters_the_host_sees_and_the_sound_changes_as_by_the_host(plugins, xdisplay, tmp_path):
-    """In a CLAP host with a window (tests/hosts/clap_gui_host.c, a rubbed note held, real-time audio thread):
+    """In a CLAP host with a window (tests/hosts/clap_gui_host.c, eight rubbed notes held, a real-time audio thread):
     xdotool clicks the Side switch, drags Force, double-clicks Force and turns the wheel on Contact angle.
     The host sees each change with its gesture; played again with those changes sent by the host at the same
     blocks and no window, the output is the same sample for sample (and the rub, gone inside, drops); no

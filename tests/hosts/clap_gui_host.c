@@ -1,6 +1,6 @@
 /* A CLAP host with a window, for the tests of the plugin's window (issue 32). It loads the plugin, plays it on
  * an audio thread of its own in real time (blocks of 256 frames at 48 kHz, each finished by its deadline or
- * counted late), holds a rubbed note, and on its main thread (an X11 window named "sb-clap-host", the plugin's
+ * counted late), holds eight rubbed notes, and on its main thread (an X11 window named "sb-clap-host", the plugin's
  * window embedded in it; clap.gui, clap.timer-support) does one of:
  *
  *   clap_gui_host PLUGIN.clap ui SECONDS OUT          the window open for SECONDS (a test drives it with
@@ -13,9 +13,9 @@
  *   clap_gui_host PLUGIN.clap floor SECONDS           no window: the machine's floor of late blocks
  *
  * OUT: the output, interleaved float32. Every mode ends with "blocks B late L allocations A rss0 R0 rss1 R1
- * realtime T" (allocations on the audio thread from its 20th block, shared/tools/malloc_counter.c preloaded;
+ * realtime T cpu_ns_per_block C" (allocations on the audio thread from its 20th block, shared/tools/malloc_counter.c preloaded;
  * resident memory after the first tenth of the cycles and at the end, kB; T 1 where the audio thread got
- * SCHED_FIFO priority 70, as a host's audio thread has). */
+ * SCHED_FIFO priority 70, as a host's audio thread has; C the audio thread's CPU time per block, ns). */
 #include <dlfcn.h>
 #include <math.h>
 #include <pthread.h>
@@ -142,6 +142,7 @@ static int keep_output;
 static int paced = 1;
 static long blocks_done, late;
 static long allocations = -1;
+static double cpu_ns;  /* the audio thread's CPU time, ns */
 static double seconds;
 
 static void midi(uint32_t time, uint8_t b0, uint8_t b1, uint8_t b2)
@@ -181,12 +182,15 @@ static void* audio(void* arg)
     p.out_events = &outs;
     plugin->start_processing(plugin);
     const long blocks = (long)(seconds * RATE / FRAMES);
+    struct timespec cpu0, cpu1;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu0);
     const double t0 = now(), period = FRAMES / RATE;
     long w = 0;
     for (long k = 0; k < blocks && k < MAX_BLOCKS && atomic_load(&running); ++k) {
         if (k == 20 && watch) watch((int)syscall(SYS_gettid));
         in_list.n = 0;
-        if (k == 0) midi(0, 0x90, 60, 40);  /* a rubbed note, held */
+        if (k == 0)
+            for (int key = 48; key < 72; key += 3) midi(0, 0x90, (uint8_t)key, 40);  /* eight rubbed notes, held */
         while (w < n_wanted && wanted[w].block == k) {
             any_event* e = &in_list.ev[in_list.n++];
             memset(e, 0, sizeof *e);
@@ -219,6 +223,8 @@ static void* audio(void* arg)
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &until, NULL) != 0) {}
     }
     if (count) allocations = count();
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu1);
+    cpu_ns = (cpu1.tv_sec - cpu0.tv_sec) * 1e9 + (cpu1.tv_nsec - cpu0.tv_nsec);
     plugin->stop_processing(plugin);
     atomic_store(&running, 0);
     return NULL;
@@ -361,7 +367,7 @@ int main(int argc, char** argv)
     plugin->destroy(plugin);
     entry->deinit();
     if (display) XCloseDisplay(display);
-    printf("blocks %ld late %ld allocations %ld rss0 %ld rss1 %ld realtime %d\n", blocks_done, late, allocations, rss0,
-           rss1, realtime);
+    printf("blocks %ld late %ld allocations %ld rss0 %ld rss1 %ld realtime %d cpu_ns_per_block %.0f\n", blocks_done, late,
+           allocations, rss0, rss1, realtime, blocks_done ? cpu_ns / blocks_done : 0.0);
     return 0;
 }
