@@ -58,7 +58,8 @@ def plugins(tmp_path_factory):
     from singingbowl.synth.plugin.builder import build
 
     out = tmp_path_factory.mktemp("plugins")
-    return build(out, voices=VOICES, log=lambda text: None)
+    # native: the CPU level play and render run at here, so that the plugin sounds as render bit for bit
+    return build(out, voices=VOICES, cpu="native", log=lambda text: None)
 
 
 @pytest.fixture(scope="session")
@@ -194,7 +195,41 @@ def test_the_dsp_object_needs_only_libm(tmp_path):
         assert bad not in needed
     defined = subprocess.run(["nm", "--defined-only", str(obj)], capture_output=True, text=True).stdout
     exported = sorted(line.split()[-1] for line in defined.splitlines() if " T " in line)
-    assert exported == ["sb_midi_numba", "sb_param_numba", "sb_rate_numba", "sb_render_numba", "sb_room_numba"], exported
+    assert exported == ["sb_midi_numba", "sb_param_numba", "sb_rate_numba", "sb_render_numba", "sb_room_numba",
+                        "sb_view_numba"], exported
+    # the default level (x86-64-v2) runs on any x86-64 CPU since about 2009: no AVX register, no VEX encoding
+    if shutil.which("objdump"):
+        code = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(obj)], capture_output=True, text=True).stdout
+        assert "%ymm" not in code and "%zmm" not in code and "vfmadd" not in code
+
+
+def test_the_plugin_refuses_a_cpu_it_was_not_built_for():
+    """The generated check (sb_cpu_missing) names the first requirement of the object this CPU lacks, and
+    none where it has them all: compiled with g++ for each level and for a native build, against what
+    /proc/cpuinfo says of this CPU (the shell then stays silent and says why instead of dying on an illegal
+    instruction)."""
+    import tempfile
+
+    from singingbowl.synth.plugin.builder import cpu_check_code, cpu_requirements
+
+    if shutil.which("g++") is None or not Path("/proc/cpuinfo").exists():
+        pytest.skip("needs g++ and /proc/cpuinfo")
+    flags = set(Path("/proc/cpuinfo").read_text().split("flags\t\t: ", 1)[1].splitlines()[0].split())
+    v2 = {"pni", "ssse3", "sse4_1", "sse4_2", "popcnt"}  # cpuinfo's names (SSE3 is "pni")
+    v3 = v2 | {"avx", "avx2", "fma", "bmi1", "bmi2", "f16c", "movbe"}
+    v4 = v3 | {"avx512f", "avx512bw", "avx512cd", "avx512dq", "avx512vl"}
+    expect = {"x86-64-v2": v2 <= flags, "x86-64-v3": v3 <= flags, "x86-64-v4": v4 <= flags, "native": True}
+    with tempfile.TemporaryDirectory() as tmp:
+        for level, ok in expect.items():
+            source = Path(tmp) / "check.cpp"
+            code = cpu_check_code(level) if level != "x86-64-v4" else cpu_check_code("x86-64-v2").replace(
+                "x86-64-v2", "x86-64-v4")
+            source.write_text("#include <cstdio>\n" + code + "\nint main() { const char* m = sb_cpu_missing(); "
+                              "std::printf(\"%s\", m ? m : \"\"); return 0; }\n")
+            subprocess.run(["g++", "-o", str(Path(tmp) / "check"), str(source)], check=True)
+            missing = subprocess.run([str(Path(tmp) / "check")], capture_output=True, text=True).stdout
+            assert (missing == "") == ok, (level, missing, ok)
+    assert cpu_requirements("x86-64-v3") == ["x86-64-v3"] and "sse2" in cpu_requirements("native")
 
 
 @pytest.mark.slow

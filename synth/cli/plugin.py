@@ -22,6 +22,10 @@ def add_parser(sub) -> None:
     pb.add_argument("--voices", type=_ranged("--voices", 1, 128, int), default=None,
                     help="voices of the plugin (default: 16)")
     pb.add_argument("--install", action="store_true", help="copy the plugins to ~/.lv2, ~/.vst3 and ~/.clap")
+    pb.add_argument("--cpu", choices=("x86-64-v2", "x86-64-v3", "native"), default=None,
+                    help="the CPU level of the DSP code (default: x86-64-v2, which every x86-64 CPU since about 2009 "
+                         "runs; x86-64-v3: AVX2 and FMA; native: this machine's CPU). The plugin checks it at load "
+                         "and stays silent, saying why, on a CPU without it")
     pb.add_argument("--no-ui", dest="ui", action="store_false",
                     help="leave the window out: the DSP-only plugin (no OpenGL or X11 library needed to load it)")
 
@@ -32,11 +36,11 @@ def run(args, parser) -> int:
         parser.parse_args(["plugin", "--help"])
         return 2
     from singingbowl import PresetError
-    from singingbowl.synth.plugin.builder import DEFAULT_VOICES, PluginBuildError, build
+    from singingbowl.synth.plugin.builder import DEFAULT_CPU, DEFAULT_VOICES, PluginBuildError, build
 
     try:
         built = build(args.output, voices=int(args.voices or DEFAULT_VOICES), bank_dir=args.bank,
-                      install=args.install, ui=args.ui, log=lambda text: print(text, file=sys.stderr, flush=True))
+                      install=args.install, ui=args.ui, cpu=args.cpu or DEFAULT_CPU, log=lambda text: print(text, file=sys.stderr, flush=True))
     except (PluginBuildError, PresetError) as exc:
         return _error(str(exc))
     for kind, path in built.items():

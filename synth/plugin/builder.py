@@ -57,24 +57,77 @@ class PluginBuildError(RuntimeError):
     """The plugin cannot be built here; the message says what to install or what went wrong."""
 
 
-def _target_machine():
+#: the CPU levels the DSP object can be emitted for (``plugin build --cpu``; GCC's and LLVM's names): what each
+#: needs of the CPU, and which CPUs have it
+CPU_LEVELS = {
+    "x86-64-v2": "SSE3, SSSE3, SSE4.1, SSE4.2 and POPCNT: every x86-64 CPU since about 2009 (Intel Nehalem, "
+                 "AMD Bulldozer) and the x86-64 emulators of other machines",
+    "x86-64-v3": "x86-64-v2 and AVX, AVX2, FMA, BMI1, BMI2, F16C, MOVBE: Intel Haswell (2013) and AMD "
+                 "Excavator (2015) on; not some Pentium, Celeron and Atom CPUs sold since",
+    "native": "this machine's CPU and every feature it has (what play compiles for): fastest here, and it may "
+              "stop on an illegal instruction on another machine",
+}
+#: the level a build is for unless ``--cpu`` says otherwise (docs/plugin.md, "CPU level": what each costs)
+DEFAULT_CPU = "x86-64-v2"
+#: CPU features a native build is checked for at load (those GCC's __builtin_cpu_supports knows)
+CHECKED_FEATURES = ("cmov", "mmx", "popcnt", "sse", "sse2", "sse3", "ssse3", "sse4.1", "sse4.2", "avx", "avx2",
+                    "fma", "bmi", "bmi2", "f16c", "movbe", "sse4a", "fma4", "xop", "avx512f", "avx512vl", "avx512bw",
+                    "avx512dq", "avx512cd")
+
+
+def _host_cpu():
     import llvmlite.binding as llvm
     from numba.core import config
 
     llvm.initialize_native_target()
     llvm.initialize_native_asmprinter()
-    target = llvm.Target.from_default_triple()
-    # the CPU and features Numba compiles for (play's code), position-independent for a shared library
     cpu = config.CPU_NAME or llvm.get_host_cpu_name()
     features = config.CPU_FEATURES or llvm.get_host_cpu_features().flatten()
+    return cpu, features
+
+
+def _target_machine(level=DEFAULT_CPU):
+    import llvmlite.binding as llvm
+
+    if level not in CPU_LEVELS:
+        raise PluginBuildError(f"--cpu {level!r}: the CPU level is one of {', '.join(CPU_LEVELS)}")
+    cpu, features = _host_cpu()
+    if level != "native":
+        # a level's own features only (LLVM's x86-64-v2 / -v3 processors); the IR Numba optimised for this
+        # machine's vectors is legalised for them (a 4-wide vector becomes two SSE halves)
+        cpu, features = level, ""
+    target = llvm.Target.from_default_triple()
+    # position-independent, for a shared library
     return target.create_target_machine(cpu=cpu, features=features, opt=3, reloc="pic", codemodel="default")
+
+
+def cpu_requirements(level=DEFAULT_CPU) -> list:
+    """What a DSP object of ``level`` needs of the CPU, in the names of GCC's ``__builtin_cpu_supports``
+    (a level's own name where GCC knows it, else each feature a native build was emitted with)."""
+    if level != "native":
+        return [level]
+    _, features = _host_cpu()
+    have = {f[1:] for f in features.split(",") if f.startswith("+")}
+    return [f for f in CHECKED_FEATURES if f in have]
+
+
+def cpu_check_code(level=DEFAULT_CPU) -> str:
+    """C for the generated header: ``SB_CPU_LEVEL`` and ``sb_cpu_missing()``, which returns the first
+    requirement of the object this CPU lacks (NULL: none), for the shell to refuse to run on."""
+    checks = "\n".join(f'    if (!__builtin_cpu_supports("{name}")) return "{name}";' for name in cpu_requirements(level))
+    return (f'#define SB_CPU_LEVEL "{level}"\n'
+            "/* the first CPU feature the DSP object needs that this CPU lacks (NULL: none); the shell runs none of\n"
+            "   the compiled code where one is missing */\n"
+            "static inline const char* sb_cpu_missing(void)\n{\n    __builtin_cpu_init();\n"
+            f"{checks}\n    return 0;\n}}")
 
 
 _DTOR = re.compile(r"^declare [^\n]*@NRT_MemInfo_call_dtor\(ptr[^)]*\)[^\n]*$", re.M)
 
 
-def dsp_object(path) -> list:
-    """Emit the plugin's DSP object to ``path``; returns its undefined symbols.
+def dsp_object(path, cpu=DEFAULT_CPU) -> list:
+    """Emit the plugin's DSP object for the CPU level ``cpu`` (:data:`CPU_LEVELS`) to ``path``; returns its
+    undefined symbols.
 
     Raises :class:`PluginBuildError` when a symbol outside :data:`ALLOWED_SYMBOLS` is
     needed (the compiled code would then allocate, lock or call Python)."""
@@ -82,7 +135,7 @@ def dsp_object(path) -> list:
 
     from .dsp import ENTRIES
 
-    tm = _target_machine()
+    tm = _target_machine(cpu)
     linked = None
     for name, entry in ENTRIES.items():
         ir = entry.inspect_llvm()
@@ -200,7 +253,7 @@ def instrument_at(rate, voices, mapping=None):
     return list(pool.arrays), maps, mapper.bank
 
 
-def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
+def write_sources(folder, voices=DEFAULT_VOICES, mapping=None, cpu=DEFAULT_CPU) -> None:
     """``singingbowl_dsp.h`` and ``singingbowl_data.cpp`` in ``folder``."""
     from ..arrays import BLOCK_ARRAYS, FIELD
     from .dsp import MAP_ARRAYS
@@ -260,6 +313,8 @@ def write_sources(folder, voices=DEFAULT_VOICES, mapping=None) -> None:
 #define SB_RATE_MAX {RATE_RANGE[1]!r}
 #define SB_N_PARAMS {len(PLUGIN_PARAMETERS)}
 #define SB_N_PROGRAMS {len(presets)}
+/* the CPU level the DSP object was emitted for (plugin build --cpu) */
+{cpu_check_code(cpu)}
 /* the global controls (commands.G_*): the smoothed gain and its target */
 #define SB_GLOB_ARRAY {FIELD.glob}
 #define SB_G_GAIN {C.G_GAIN}
@@ -498,16 +553,20 @@ def writable_folder(folder: Path, option: str) -> Path:
     return folder
 
 
-def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, ui=True, log=print) -> dict:
+def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, ui=True, cpu=DEFAULT_CPU,
+          log=print) -> dict:
     """Build ``singingbowl.lv2/``, ``singingbowl.vst3/`` and ``singingbowl.clap`` into ``out_dir``.
 
     Returns the paths built, by format. ``install`` copies them to ``~/.lv2``, ``~/.vst3``
     and ``~/.clap``; ``ui`` builds the window in (``shell/SingingBowlUI.cpp``; the LV2's DSP and window
-    then share one binary, ``singingbowl.so``, else ``singingbowl_dsp.so``). Raises
-    :class:`PluginBuildError` with a one-line reason."""
+    then share one binary, ``singingbowl.so``, else ``singingbowl_dsp.so``); ``cpu`` is the CPU level of the
+    DSP object (:data:`CPU_LEVELS`; the plugin checks it at load and stays silent, saying why, on a CPU
+    without it). Raises :class:`PluginBuildError` with a one-line reason."""
     import tempfile
 
     check_tools(ui)
+    if cpu not in CPU_LEVELS:
+        raise PluginBuildError(f"--cpu {cpu!r}: the CPU level is one of {', '.join(CPU_LEVELS)}")
     out_dir = writable_folder(Path(out_dir).resolve(), "-o")
     if install:  # where the plugins are copied: checked before the minutes of the build
         for kind in ("lv2", "vst3", "clap"):
@@ -516,7 +575,7 @@ def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, ui=True,
     # whether the build succeeds or not (a failure's reason is in the error)
     work = Path(tempfile.mkdtemp(prefix="singingbowl-plugin-"))
     try:
-        built = _build_in(work, out_dir, voices, bank_dir, ui, log)
+        built = _build_in(work, out_dir, voices, bank_dir, ui, cpu, log)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     if install:
@@ -536,17 +595,17 @@ def lv2_binary(ui: bool) -> str:
     return "singingbowl.so" if ui else "singingbowl_dsp.so"
 
 
-def _build_in(work, out_dir, voices, bank_dir, ui, log) -> dict:
+def _build_in(work, out_dir, voices, bank_dir, ui, cpu, log) -> dict:
     mapping = _bank_map(bank_dir) if bank_dir else None
     for f in SHELL_FILES:
         shutil.copyfile(SHELL / f, work / f)
     dpf = _patched_dpf(work / "dpf")
-    log("compiling the instrument's block and MIDI map to a native object ...")
-    symbols = dsp_object(work / "singingbowl_dsp.o")
+    log(f"compiling the instrument's block and MIDI map to a native object for {cpu} ...")
+    symbols = dsp_object(work / "singingbowl_dsp.o", cpu)
     log(f"  needs only: {', '.join(symbols)}")
     log(f"baking the instrument ({voices} voice{'' if voices == 1 else 's'}; its rows for any rate are computed "
         "at activation) ...")
-    write_sources(work, voices, mapping)
+    write_sources(work, voices, mapping, cpu)
     log(f"building LV2, VST3 and CLAP with DPF{' and their window' if ui else ' (no window)'} ...")
     # the temporary build folder is not written into the binaries (DPF's assertions name their files)
     prefix = f"-ffile-prefix-map={work}=singingbowl-build"

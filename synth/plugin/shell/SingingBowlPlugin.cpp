@@ -49,6 +49,11 @@ public:
             fSent[i] = SB_PARAMS[i].def;
         }
         fillTables();
+        fCpuMissing = sb_cpu_missing();
+        if (fCpuMissing != nullptr)
+            d_stderr2("singingbowl: this plugin was built for CPU level %s and this CPU lacks %s: it stays silent "
+                      "(build it here with `singingbowl plugin build`, or with --cpu x86-64-v2)", SB_CPU_LEVEL,
+                      fCpuMissing);
         loadRate(getSampleRate());
     }
 
@@ -70,7 +75,7 @@ protected:
     const char* getDescription() const override
     {
         return "A physically modelled Tibetan singing bowl: rubbed outside it sings, inside it does not; "
-               "loud notes strike, soft notes rub.";
+               "loud notes strike, soft notes rub. Built for CPU level " SB_CPU_LEVEL ".";
     }
     const char* getMaker() const override { return "singingbowl"; }
     const char* getHomePage() const override { return "https://pypi.org/project/singingbowl/"; }
@@ -311,6 +316,8 @@ private:
     void loadRate(double rate)
     {
         fRate = 0.0;
+        if (fCpuMissing != nullptr)
+            return;  // none of the compiled code runs on a CPU it was not built for: silent
         for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
             fill(fBlock[k], SB_BLOCK_INIT[k], SB_BLOCK_ARRAYS[k].count);
         for (int k = 0; k < SB_N_MAP_ARRAYS; ++k)
@@ -337,6 +344,7 @@ private:
     float fParams[SB_N_PARAMS];
     float fSent[SB_N_PARAMS];
     double fRate = 0.0;  // the rate served, Hz; 0: none (silent)
+    const char* fCpuMissing = nullptr;  // a CPU feature the DSP object needs and this CPU lacks: silent
     bool fFresh = true;  // no block rendered since the instrument was loaded at this rate
 #if SB_WITH_UI
     SbViewChannel fView;                // to the window (lock-free)

@@ -375,8 +375,11 @@ private:
         const double hostRate = getSampleRate();
         if (fHaveView && fView[SB_VIEW_RATE] <= 0.0)
         {
-            std::snprintf(line, sizeof line, "%.0f Hz is outside the %.0f to %.0f kHz it plays at: silent", hostRate,
-                          SB_RATE_MIN / 1000.0, SB_RATE_MAX / 1000.0);
+            if (const char* missing = sb_cpu_missing())
+                std::snprintf(line, sizeof line, "built for %s: this CPU lacks %s: silent", SB_CPU_LEVEL, missing);
+            else
+                std::snprintf(line, sizeof line, "%.0f Hz is outside the %.0f to %.0f kHz it plays at: silent",
+                              hostRate, SB_RATE_MIN / 1000.0, SB_RATE_MAX / 1000.0);
             label(kWidth - 16, 27, line, ALIGN_RIGHT | ALIGN_BASELINE, 14, 1.0f, 0.55f, 0.3f);
             return;
         }
