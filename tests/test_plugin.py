@@ -1249,3 +1249,53 @@ def test_the_window_opened_and_closed_100_times_leaks_nothing_and_costs_no_xrun(
     assert c["rss1"] - c["rss0"] < 1536, c
     seconds = lambda s: s["blocks"] * 256 / 48000.0  # noqa: E731
     assert not xruns_beyond_floor(c["late"], seconds(c), f["late"], seconds(f), margin=5), (f, c)
+
+
+# -- Windows (issue 33): cross-built with MinGW-w64, played under Wine ------------------------------------
+def test_the_windows_plugin_plays_under_wine_as_the_linux_plugin(plugins, tmp_path):
+    """``plugin build --target windows`` cross-builds singingbowl.vst3 and singingbowl.clap with MinGW-w64 (the
+    DSP object emitted as COFF from the same IR): each DLL imports only Windows' own libraries and exports
+    only its format's entry. A CLAP host compiled with MinGW (tests/hosts/clap_play_host.c) plays a clip of
+    strikes and rubs into two instances under Wine at 44.1 and 96 kHz: each equals the Linux plugin's output
+    in the same host within -100 dB re peak (the C runtimes' sin, exp and pow differ in the last bits)."""
+    from singingbowl.synth.plugin.builder import (MINGW_CC, WINDOWS_DLLS, WINDOWS_EXPORTS, build, pe_imports_exports,
+                                                  windows_binary)
+
+    wine = shutil.which("wine") or shutil.which("wine64")
+    if shutil.which(MINGW_CC) is None or wine is None:
+        pytest.skip("needs MinGW-w64 and Wine: apt-get install g++-mingw-w64-x86-64 wine64")
+    built = build(tmp_path / "win", voices=VOICES, system="windows", log=lambda text: None)
+    for kind in ("vst3", "clap"):
+        imports, exports = pe_imports_exports(windows_binary(built, kind))
+        assert set(imports) <= WINDOWS_DLLS and "kernel32.dll" in imports, (kind, imports)
+        assert set(exports) <= WINDOWS_EXPORTS[kind] and exports, (kind, exports)
+    headers = "/usr/share/dpf/distrho/src/clap"
+    source = str(Path(__file__).parent / "hosts" / "clap_play_host.c")
+    subprocess.run(["gcc", "-O1", f"-I{headers}", "-o", str(tmp_path / "play"), source, "-ldl", "-lm"], check=True)
+    subprocess.run([MINGW_CC, "-O1", f"-I{headers}", "-o", str(tmp_path / "play.exe"), source, "-lm", "-static"],
+                   check=True)
+    events = [e for e in clip_events() if e[0] < 5000]  # 5 s: strikes, rubs, controllers, the sustain, a side switch
+    with open(tmp_path / "clip.txt", "w") as fh:
+        for tick, data in events:
+            fh.write(f"{round(tick * FS / TICKS_PER_S)} {' '.join(map(str, data))}\n")
+    env = dict(os.environ, WINEPREFIX=str(tmp_path / "wine"), WINEDEBUG="-all")
+    subprocess.run([wine, "wineboot", "--init"], env=env, capture_output=True, timeout=300)
+    for rate in (44100, 96000):
+        frames = int(6 * rate)
+        linux = subprocess.run([str(tmp_path / "play"), str(plugins["clap"]), str(rate), str(frames),
+                                str(tmp_path / "clip.txt"), str(tmp_path / f"linux{rate}"), "2"], capture_output=True,
+                               text=True, timeout=120)
+        assert linux.returncode == 0, linux.stderr[-2000:]
+        win = subprocess.run([wine, str(tmp_path / "play.exe"), "Z:" + str(built["clap"]).replace("/", "\\"),
+                              str(rate), str(frames), "Z:" + str(tmp_path / "clip.txt").replace("/", "\\"),
+                              "Z:" + str(tmp_path / f"win{rate}").replace("/", "\\"), "2"], env=env,
+                             capture_output=True, text=True, timeout=300)
+        assert win.returncode == 0 and "instances 2" in win.stdout, (win.returncode, win.stdout, win.stderr[-2000:])
+        outputs = []
+        for k in (0, 1):
+            a = np.fromfile(tmp_path / f"win{rate}.{k}", dtype=np.float32).reshape(-1, 2).T
+            b = np.fromfile(tmp_path / f"linux{rate}.{k}", dtype=np.float32).reshape(-1, 2).T
+            assert a.shape == b.shape == (2, frames) and np.abs(b).max() > 0.05
+            assert db_re_peak(a, b, rate) < -100.0, (rate, k, f"{db_re_peak(a, b, rate):.1f} dB")
+            outputs.append(a)
+        assert np.abs(outputs[0] - outputs[1]).max() > 0.01, "two instances, two clips"

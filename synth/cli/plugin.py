@@ -26,6 +26,9 @@ def add_parser(sub) -> None:
                     help="the CPU level of the DSP code (default: x86-64-v2, which every x86-64 CPU since about 2009 "
                          "runs; x86-64-v3: AVX2 and FMA; native: this machine's CPU). The plugin checks it at load "
                          "and stays silent, saying why, on a CPU without it")
+    pb.add_argument("--target", choices=("linux", "windows"), default="linux",
+                    help="the system the plugins are for (default: linux; windows: singingbowl.vst3 and "
+                         "singingbowl.clap for Windows x86-64, cross-built with MinGW-w64)")
     pb.add_argument("--no-ui", dest="ui", action="store_false",
                     help="leave the window out: the DSP-only plugin (no OpenGL or X11 library needed to load it)")
 
@@ -40,7 +43,7 @@ def run(args, parser) -> int:
 
     try:
         built = build(args.output, voices=int(args.voices or DEFAULT_VOICES), bank_dir=args.bank,
-                      install=args.install, ui=args.ui, cpu=args.cpu or DEFAULT_CPU, log=lambda text: print(text, file=sys.stderr, flush=True))
+                      install=args.install, ui=args.ui, cpu=args.cpu or DEFAULT_CPU, system=args.target, log=lambda text: print(text, file=sys.stderr, flush=True))
     except (PluginBuildError, PresetError) as exc:
         return _error(str(exc))
     for kind, path in built.items():

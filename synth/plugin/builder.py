@@ -53,6 +53,13 @@ ALLOWED_SYMBOLS = frozenset({
 })
 
 
+#: what the object may need on Windows besides: MinGW's stack probe (libgcc's ___chkstk_ms, which LLVM calls
+#: for a frame larger than a page: it touches the frame's pages, nothing else)
+WINDOWS_SYMBOLS = frozenset({"___chkstk_ms"})
+#: MinGW-w64's compilers (Debian: g++-mingw-w64-x86-64), their POSIX-threads variant (DPF's mutexes)
+MINGW_CC, MINGW_CXX = "x86_64-w64-mingw32-gcc-posix", "x86_64-w64-mingw32-g++-posix"
+
+
 class PluginBuildError(RuntimeError):
     """The plugin cannot be built here; the message says what to install or what went wrong."""
 
@@ -86,19 +93,30 @@ def _host_cpu():
     return cpu, features
 
 
-def _target_machine(level=DEFAULT_CPU):
+#: the systems the DSP object can be emitted for (``plugin build --target``): LLVM's target triple
+TARGETS = {"linux": None, "windows": "x86_64-pc-windows-gnu"}
+
+
+def _target_machine(level=DEFAULT_CPU, system="linux"):
     import llvmlite.binding as llvm
 
     if level not in CPU_LEVELS:
         raise PluginBuildError(f"--cpu {level!r}: the CPU level is one of {', '.join(CPU_LEVELS)}")
+    if system not in TARGETS:
+        raise PluginBuildError(f"--target {system!r}: the target is one of {', '.join(TARGETS)}")
     cpu, features = _host_cpu()
     if level != "native":
         # a level's own features only (LLVM's x86-64-v2 / -v3 processors); the IR Numba optimised for this
         # machine's vectors is legalised for them (a 4-wide vector becomes two SSE halves)
         cpu, features = level, ""
-    target = llvm.Target.from_default_triple()
-    # position-independent, for a shared library
-    return target.create_target_machine(cpu=cpu, features=features, opt=3, reloc="pic", codemodel="default")
+    if TARGETS[system] is None:
+        target = llvm.Target.from_default_triple()
+        # position-independent, for a shared library
+        return target.create_target_machine(cpu=cpu, features=features, opt=3, reloc="pic", codemodel="default")
+    # Windows x86-64 (MinGW-w64's COFF): the same IR, its functions in the C calling convention, which the
+    # backend lowers to the Windows x64 one; the data layout differs only in symbol mangling
+    target = llvm.Target.from_triple(TARGETS[system])
+    return target.create_target_machine(cpu=cpu, features=features, opt=3, reloc="default", codemodel="default")
 
 
 def cpu_requirements(level=DEFAULT_CPU) -> list:
@@ -125,7 +143,7 @@ def cpu_check_code(level=DEFAULT_CPU) -> str:
 _DTOR = re.compile(r"^declare [^\n]*@NRT_MemInfo_call_dtor\(ptr[^)]*\)[^\n]*$", re.M)
 
 
-def dsp_object(path, cpu=DEFAULT_CPU) -> list:
+def dsp_object(path, cpu=DEFAULT_CPU, system="linux") -> list:
     """Emit the plugin's DSP object for the CPU level ``cpu`` (:data:`CPU_LEVELS`) to ``path``; returns its
     undefined symbols.
 
@@ -135,12 +153,15 @@ def dsp_object(path, cpu=DEFAULT_CPU) -> list:
 
     from .dsp import ENTRIES
 
-    tm = _target_machine(cpu)
+    tm = _target_machine(cpu, system)
     linked = None
     for name, entry in ENTRIES.items():
         ir = entry.inspect_llvm()
         ir = _DTOR.sub("define internal void @NRT_MemInfo_call_dtor(ptr %mi) {\n  ret void\n}", ir)
         module = llvm.parse_assembly(ir)
+        if TARGETS[system] is not None:
+            module.triple = tm.triple
+            module.data_layout = str(tm.target_data)
         inner = entry.native_name[len("cfunc."):]
         for fn in module.functions:
             if fn.is_declaration:
@@ -165,11 +186,62 @@ def dsp_object(path, cpu=DEFAULT_CPU) -> list:
     linked.verify()
     Path(path).write_bytes(tm.emit_object(linked))
     undefined = undefined_symbols(path)
-    bad = sorted(set(undefined) - ALLOWED_SYMBOLS)
+    bad = sorted(set(undefined) - ALLOWED_SYMBOLS - (WINDOWS_SYMBOLS if system == "windows" else frozenset()))
     if bad:
         raise PluginBuildError(f"the compiled block needs symbols a plugin's audio thread must not call: "
                                f"{', '.join(bad)}")
     return undefined
+
+
+#: the DLLs a Windows build may import: Windows' own and its C runtime (nothing MinGW ships)
+WINDOWS_DLLS = frozenset({"kernel32.dll", "msvcrt.dll", "user32.dll", "gdi32.dll", "opengl32.dll", "comdlg32.dll",
+                          "ole32.dll", "shell32.dll", "advapi32.dll", "winmm.dll", "dwmapi.dll", "shlwapi.dll",
+                          "uuid.dll", "comctl32.dll", "imm32.dll", "version.dll"})
+#: what each Windows binary exports: the format's entry and nothing else
+WINDOWS_EXPORTS = {"vst3": {"GetPluginFactory", "InitDll", "ExitDll", "DllMain"}, "clap": {"clap_entry", "DllMain"}}
+
+
+def pe_imports_exports(path) -> tuple:
+    """The DLLs a PE binary imports and the symbols it exports (MinGW's objdump)."""
+    text = subprocess.run(["x86_64-w64-mingw32-objdump", "-p", str(path)], capture_output=True, text=True,
+                          check=True).stdout
+    imports = sorted({m.lower() for m in re.findall(r"DLL Name: (\S+)", text)})
+    exports, table = [], False
+    for line in text.splitlines():
+        if line.startswith("[Ordinal/Name Pointer] Table"):
+            table = True
+            continue
+        if table:
+            m = re.match(r"\s+\[\s*\d+\] (\S+)", line)
+            if not m:
+                break
+            exports.append(m.group(1))
+    return imports, sorted(exports)
+
+
+def windows_binary(built: dict, kind: str) -> Path:
+    """The DLL of a Windows build's ``kind`` (the VST3's inside its bundle)."""
+    path = built[kind]
+    return path / "Contents" / "x86_64-win" / "singingbowl.vst3" if kind == "vst3" else path
+
+
+def check_windows_binaries(built: dict) -> None:
+    """Each Windows DLL imports only Windows' own libraries, exports only its format's entry and carries no
+    Python or Numba symbol; :class:`PluginBuildError` otherwise."""
+    for kind in built:
+        dll = windows_binary(built, kind)
+        imports, exports = pe_imports_exports(dll)
+        foreign = sorted(set(imports) - WINDOWS_DLLS)
+        if foreign:
+            raise PluginBuildError(f"the Windows {kind} imports {', '.join(foreign)}: only Windows' own libraries may be")
+        entry = "clap_entry" if kind == "clap" else "GetPluginFactory"
+        if entry not in exports or not set(exports) <= WINDOWS_EXPORTS[kind]:
+            raise PluginBuildError(f"the Windows {kind} exports {', '.join(exports) or 'nothing'}: its entry "
+                                   f"({', '.join(sorted(WINDOWS_EXPORTS[kind]))}) and only it must be")
+        data = dll.read_bytes()
+        for word in (b"PyObject", b"Py_Initialize", b"NRT_Allocate", b"numba_"):
+            if word in data:
+                raise PluginBuildError(f"the Windows {kind} carries {word.decode()}")
 
 
 def undefined_symbols(path) -> list:
@@ -411,16 +483,23 @@ static inline int32_t sb_view(void* table, double* out)
 
 # -- the build ----------------------------------------------------------------------------------------------
 
-def check_tools(ui: bool = False) -> None:
+def check_tools(ui: bool = False, system: str = "linux") -> None:
     """Raise :class:`PluginBuildError` naming what to install when a part is missing (``ui``: the window's
-    OpenGL and X11 headers too)."""
+    OpenGL and X11 headers too; ``system`` "windows": MinGW-w64)."""
+    if system not in TARGETS:
+        raise PluginBuildError(f"--target {system!r}: the target is one of {', '.join(TARGETS)}")
+    if system == "windows":
+        for tool in (MINGW_CC, MINGW_CXX, "x86_64-w64-mingw32-objdump"):
+            if shutil.which(tool) is None:
+                raise PluginBuildError(f"{tool} is missing: install MinGW-w64 (Debian/Ubuntu: apt-get install "
+                                       "g++-mingw-w64-x86-64 binutils-mingw-w64-x86-64)")
     if not (DPF_PATH / "Makefile.plugins.mk").exists():
         raise PluginBuildError(f"DPF is missing ({DPF_PATH}/Makefile.plugins.mk): install it "
                                "(Debian/Ubuntu: apt-get install dpf-source) or set DPF_PATH to a DPF checkout")
     for tool, package in (("g++", "g++"), ("gcc", "gcc"), ("make", "make"), ("nm", "binutils")):
         if shutil.which(tool) is None:
             raise PluginBuildError(f"{tool} is missing: install it (Debian/Ubuntu: apt-get install {package})")
-    if ui:
+    if ui and system == "linux":
         for pc, package in (("gl", "libgl-dev"), ("x11", "libx11-dev")):
             found = shutil.which("pkg-config") and subprocess.run(["pkg-config", "--exists", pc]).returncode == 0
             if not found:
@@ -554,17 +633,22 @@ def writable_folder(folder: Path, option: str) -> Path:
 
 
 def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, ui=True, cpu=DEFAULT_CPU,
-          log=print) -> dict:
+          system="linux", log=print) -> dict:
     """Build ``singingbowl.lv2/``, ``singingbowl.vst3/`` and ``singingbowl.clap`` into ``out_dir``.
 
     Returns the paths built, by format. ``install`` copies them to ``~/.lv2``, ``~/.vst3``
     and ``~/.clap``; ``ui`` builds the window in (``shell/SingingBowlUI.cpp``; the LV2's DSP and window
     then share one binary, ``singingbowl.so``, else ``singingbowl_dsp.so``); ``cpu`` is the CPU level of the
     DSP object (:data:`CPU_LEVELS`; the plugin checks it at load and stays silent, saying why, on a CPU
-    without it). Raises :class:`PluginBuildError` with a one-line reason."""
+    without it); ``system`` "windows" cross-builds ``singingbowl.vst3`` and ``singingbowl.clap`` for Windows
+    x86-64 with MinGW-w64 (the DSP object emitted as COFF from the same IR; ``install`` is Linux's only).
+    Raises :class:`PluginBuildError` with a one-line reason."""
     import tempfile
 
-    check_tools(ui)
+    check_tools(ui, system)
+    if system == "windows" and install:
+        raise PluginBuildError("--install copies to this machine's ~/.lv2 ~/.vst3 ~/.clap: not with --target windows "
+                               "(copy singingbowl.vst3 and singingbowl.clap to the Windows machine's plugin folders)")
     if cpu not in CPU_LEVELS:
         raise PluginBuildError(f"--cpu {cpu!r}: the CPU level is one of {', '.join(CPU_LEVELS)}")
     out_dir = writable_folder(Path(out_dir).resolve(), "-o")
@@ -575,7 +659,7 @@ def build(out_dir, voices=DEFAULT_VOICES, bank_dir=None, install=False, ui=True,
     # whether the build succeeds or not (a failure's reason is in the error)
     work = Path(tempfile.mkdtemp(prefix="singingbowl-plugin-"))
     try:
-        built = _build_in(work, out_dir, voices, bank_dir, ui, cpu, log)
+        built = _build_in(work, out_dir, voices, bank_dir, ui, cpu, system, log)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     if install:
@@ -595,13 +679,13 @@ def lv2_binary(ui: bool) -> str:
     return "singingbowl.so" if ui else "singingbowl_dsp.so"
 
 
-def _build_in(work, out_dir, voices, bank_dir, ui, cpu, log) -> dict:
+def _build_in(work, out_dir, voices, bank_dir, ui, cpu, system, log) -> dict:
     mapping = _bank_map(bank_dir) if bank_dir else None
     for f in SHELL_FILES:
         shutil.copyfile(SHELL / f, work / f)
     dpf = _patched_dpf(work / "dpf")
-    log(f"compiling the instrument's block and MIDI map to a native object for {cpu} ...")
-    symbols = dsp_object(work / "singingbowl_dsp.o", cpu)
+    log(f"compiling the instrument's block and MIDI map to a native object for {cpu} ({system}) ...")
+    symbols = dsp_object(work / "singingbowl_dsp.o", cpu, system)
     log(f"  needs only: {', '.join(symbols)}")
     log(f"baking the instrument ({voices} voice{'' if voices == 1 else 's'}; its rows for any rate are computed "
         "at activation) ...")
@@ -611,12 +695,26 @@ def _build_in(work, out_dir, voices, bank_dir, ui, cpu, log) -> dict:
     prefix = f"-ffile-prefix-map={work}=singingbowl-build"
     env = dict(os.environ, CFLAGS=f"{os.environ.get('CFLAGS', '')} {prefix}".strip(),
                CXXFLAGS=f"{os.environ.get('CXXFLAGS', '')} {prefix}".strip())
+    extra = []
+    if system == "windows":
+        # MinGW-w64; its C and C++ runtimes and winpthreads linked in, so that the DLLs import only Windows' own
+        # libraries (KERNEL32, msvcrt, USER32, GDI32, OPENGL32 ...)
+        env.update(CC=MINGW_CC, CXX=MINGW_CXX, AR="x86_64-w64-mingw32-ar",
+                   LDFLAGS=f"{os.environ.get('LDFLAGS', '')} -static -static-libgcc -static-libstdc++".strip())
+        extra = ["WINDOWS=true", "SB_TARGETS=vst3 clap"]
     run = subprocess.run(["make", "-C", str(work), f"DPF_PATH={dpf}", f"DPF_TARGET_DIR={out_dir}",
-                          f"DPF_BUILD_DIR={work / 'obj'}", "SKIP_STRIPPING=true", f"SB_UI={int(bool(ui))}", "-j2"],
-                         capture_output=True, text=True, env=env)
+                          f"DPF_BUILD_DIR={work / 'obj'}", "SKIP_STRIPPING=true", f"SB_UI={int(bool(ui))}", *extra,
+                          "-j2"], capture_output=True, text=True, env=env)
     if run.returncode != 0:
         tail = "\n".join((run.stdout + run.stderr).strip().splitlines()[-15:])
         raise PluginBuildError(f"the plugin's C++ build failed:\n{tail}")
+    if system == "windows":
+        built = {"vst3": out_dir / "singingbowl.vst3", "clap": out_dir / "singingbowl.clap"}
+        for kind, path in built.items():
+            if not path.exists():
+                raise PluginBuildError(f"the {kind} plugin was not made ({path})")
+        check_windows_binaries(built)
+        return built
     gen = work / "lv2_ttl_generator"
     subprocess.run(["gcc", str(dpf / "utils/lv2-ttl-generator/lv2_ttl_generator.c"), "-ldl", "-o", str(gen)],
                    check=True, capture_output=True)

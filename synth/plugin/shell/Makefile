@@ -15,7 +15,10 @@ DPF_BUILD_DIR ?= $(CURDIR)/obj
 include $(DPF_PATH)/Makefile.plugins.mk
 BUILD_CXX_FLAGS += -DSB_WITH_UI=$(SB_UI)
 EXTRA_LIBS += $(CURDIR)/singingbowl_dsp.o -lm
-ifeq ($(SB_UI),1)
+# SB_TARGETS: the formats to build (a Windows build: vst3 clap)
+ifneq ($(SB_TARGETS),)
+TARGETS = $(SB_TARGETS)
+else ifeq ($(SB_UI),1)
 TARGETS = lv2 vst3 clap
 else
 TARGETS = lv2_dsp vst3 clap

@@ -26,6 +26,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <new>
+#ifdef _WIN32
+#include <malloc.h>
+#endif
 
 START_NAMESPACE_DISTRHO
 
@@ -64,9 +67,9 @@ public:
     ~SingingBowlPlugin() override
     {
         for (int k = 0; k < SB_N_BLOCK_ARRAYS; ++k)
-            std::free(fBlock[k]);
+            freeAligned(fBlock[k]);
         for (int k = 0; k < SB_N_MAP_ARRAYS; ++k)
-            std::free(fMap[k]);
+            freeAligned(fMap[k]);
         delete[] fOut;
     }
 
@@ -295,10 +298,25 @@ private:
     {
         const size_t bytes = 8 * (size_t)(count > 0 ? count : 1);
         void* p = nullptr;
+#ifdef _WIN32
+        p = _aligned_malloc((bytes + 63) / 64 * 64, 64);  // Windows' C runtime has no posix_memalign
+        if (p == nullptr)
+            throw std::bad_alloc();
+#else
         if (posix_memalign(&p, 64, (bytes + 63) / 64 * 64) != 0)
             throw std::bad_alloc();
+#endif
         std::memset(p, 0, bytes);
         return static_cast<uint64_t*>(p);
+    }
+
+    static void freeAligned(void* p)
+    {
+#ifdef _WIN32
+        _aligned_free(p);
+#else
+        std::free(p);
+#endif
     }
 
     /* An array from its baked contents (NULL: zeros); ``count`` elements of 8 bytes. */
