@@ -143,6 +143,11 @@ def cpu_check_code(level=DEFAULT_CPU) -> str:
 _DTOR = re.compile(r"^declare [^\n]*@NRT_MemInfo_call_dtor\(ptr[^)]*\)[^\n]*$", re.M)
 
 
+#: the objects emitted in this process, by (CPU level, system): the IR and what LLVM makes of it depend on
+#: nothing else, and emitting one takes half a minute (a test session asks for the same one several times)
+_EMITTED: dict = {}
+
+
 def dsp_object(path, cpu=DEFAULT_CPU, system="linux") -> list:
     """Emit the plugin's DSP object for the CPU level ``cpu`` (:data:`CPU_LEVELS`) to ``path``; returns its
     undefined symbols.
@@ -154,6 +159,10 @@ def dsp_object(path, cpu=DEFAULT_CPU, system="linux") -> list:
     from .dsp import ENTRIES
 
     tm = _target_machine(cpu, system)
+    key = (cpu, system)
+    if key in _EMITTED:
+        Path(path).write_bytes(_EMITTED[key])
+        return _checked_symbols(path, system)
     linked = None
     for name, entry in ENTRIES.items():
         ir = entry.inspect_llvm()
@@ -184,7 +193,13 @@ def dsp_object(path, cpu=DEFAULT_CPU, system="linux") -> list:
     mpm.add_strip_dead_prototype_pass()
     mpm.run(linked, pb)
     linked.verify()
-    Path(path).write_bytes(tm.emit_object(linked))
+    _EMITTED[key] = tm.emit_object(linked)
+    Path(path).write_bytes(_EMITTED[key])
+    return _checked_symbols(path, system)
+
+
+def _checked_symbols(path, system) -> list:
+    """The object's undefined symbols, checked against what a plugin's audio thread may call."""
     undefined = undefined_symbols(path)
     bad = sorted(set(undefined) - ALLOWED_SYMBOLS - (WINDOWS_SYMBOLS if system == "windows" else frozenset()))
     if bad:
