@@ -233,7 +233,17 @@ def test_live_midi_over_jack_virtual_ports(jack_server):
     pool = proc.pool
     midi = MidiInput(proc, port="sb-keys", api="jack").start()
     try:
-        time.sleep(0.3)
+        # sent only once the input is connected: a fixed 0.3 s was too short on a loaded machine (1 run in 20
+        # of tools/realtime_repeat.py, beside a busy core and a build: every message went to no one)
+        import jack
+
+        check = jack.Client("sb-midi-check", servername=jack_server.name, no_start_server=True)
+        deadline = time.monotonic() + 10
+        while not check.get_all_connections("sb-test:sb-keys") and time.monotonic() < deadline:
+            time.sleep(0.02)
+        connected = bool(check.get_all_connections("sb-test:sb-keys"))
+        check.close()
+        assert connected, "the MIDI input connected to the virtual port"
         # one message per JACK period: rtmidi's JACK *output* repeats or loses
         # messages sent within one period (seen on the sending port, not ours)
         for message in ([0x90, 62, 30],  # soft note on: rub

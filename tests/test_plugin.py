@@ -1170,8 +1170,8 @@ def _summary(stdout):
 
 def test_the_window_moves_parameters_the_host_sees_and_the_sound_changes_as_by_the_host(plugins, xdisplay, tmp_path):
     """In a CLAP host with a window (tests/hosts/clap_gui_host.c, eight rubbed notes held, a real-time audio thread):
-    xdotool clicks the Side switch, drags Force, double-clicks Force and turns the wheel on Contact angle.
-    The host sees each change with its gesture; played again with those changes sent by the host at the same
+    the host's own automation (Gain to 0 dB) moves the Gain control; xdotool clicks the Side switch, drags
+    Force, double-clicks Force and turns the wheel on Contact angle. The host sees each change with its gesture; played again with those changes sent by the host at the same
     blocks and no window, the output is the same sample for sample (and the rub, gone inside, drops); no
     allocation on the audio thread with the window open."""
     import time
@@ -1187,6 +1187,11 @@ def test_the_window_moves_parameters_the_host_sees_and_the_sound_changes_as_by_t
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     _, (x0, y0, _, _) = _window(xdisplay, "sb-clap-host")
     time.sleep(1.5)
+    assert ids.index("gain") == 7  # the host's own automation (the host's HOST_CHANGE_PARAM): 0 dB at 0.53 s
+    gain = boxes["gain"][1]
+    u = (0.0 + 80.0) / 104.0 - 0.10  # left of the knob at 0 dB: its bar is filled there; at -12 dB its knob is
+    shot = _grab(xdisplay, (x0, y0, W.WIDTH, W.HEIGHT))
+    assert _close_to(shot[gain[1] + gain[3] // 2, int(gain[0] + gain[2] * u)], W.BAR_FILL), "the host moved Gain"
     side, force, angle = boxes["side"][1], boxes["force"][1], boxes["contact_angle"][1]
     _xdo(xdisplay, "mousemove", *_centre(side, (x0, y0), 0.8), "click", "1")
     time.sleep(0.8)

@@ -1,6 +1,6 @@
 /* A CLAP host with a window, for the tests of the plugin's window (issue 32). It loads the plugin, plays it on
  * an audio thread of its own in real time (blocks of 256 frames at 48 kHz, each finished by its deadline or
- * counted late), holds eight rubbed notes, and on its main thread (an X11 window named "sb-clap-host", the plugin's
+ * counted late), holds eight rubbed notes, sets the Gain to 0 dB at block 100 (its own automation), and on its main thread (an X11 window named "sb-clap-host", the plugin's
  * window embedded in it; clap.gui, clap.timer-support) does one of:
  *
  *   clap_gui_host PLUGIN.clap ui SECONDS OUT          the window open for SECONDS (a test drives it with
@@ -43,6 +43,11 @@
 #define RATE 48000.0
 #define MAX_BLOCKS (60 * 48000 / FRAMES)
 #define MAX_CHANGES 4096
+/* the host's own change, at this block in every mode: parameter HOST_CHANGE_PARAM (the Gain, the table's 8th)
+ * to HOST_CHANGE_VALUE */
+#define HOST_CHANGE_BLOCK 100
+#define HOST_CHANGE_PARAM 7
+#define HOST_CHANGE_VALUE 0.0
 
 static const clap_plugin_t* plugin;
 static atomic_int callback_wanted;
@@ -191,6 +196,20 @@ static void* audio(void* arg)
         in_list.n = 0;
         if (k == 0)
             for (int key = 48; key < 72; key += 3) midi(0, 0x90, (uint8_t)key, 40);  /* eight rubbed notes, held */
+        if (k == HOST_CHANGE_BLOCK) {
+            /* the host's own automation: the Gain to 0 dB (every mode alike), which an open window shows */
+            any_event* e = &in_list.ev[in_list.n++];
+            memset(e, 0, sizeof *e);
+            e->header.size = sizeof e->param;
+            e->header.space_id = CLAP_CORE_EVENT_SPACE_ID;
+            e->header.type = CLAP_EVENT_PARAM_VALUE;
+            e->param.param_id = HOST_CHANGE_PARAM;
+            e->param.note_id = -1;
+            e->param.port_index = -1;
+            e->param.channel = -1;
+            e->param.key = -1;
+            e->param.value = HOST_CHANGE_VALUE;
+        }
         while (w < n_wanted && wanted[w].block == k) {
             any_event* e = &in_list.ev[in_list.n++];
             memset(e, 0, sizeof *e);
