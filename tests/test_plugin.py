@@ -197,10 +197,10 @@ def test_the_dsp_object_needs_only_libm(tmp_path):
     exported = sorted(line.split()[-1] for line in defined.splitlines() if " T " in line)
     assert exported == ["sb_midi_numba", "sb_param_numba", "sb_rate_numba", "sb_render_numba", "sb_room_numba",
                         "sb_view_numba"], exported
-    # the default level (x86-64-v2) runs on any x86-64 CPU since about 2009: no AVX register, no VEX encoding
+    # the default level, x86-64-v3: AVX2 and FMA, no AVX-512
     if shutil.which("objdump"):
         code = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(obj)], capture_output=True, text=True).stdout
-        assert "%ymm" not in code and "%zmm" not in code and "vfmadd" not in code
+        assert "%ymm" in code and "%zmm" not in code
 
 
 def test_the_plugin_refuses_a_cpu_it_was_not_built_for():
@@ -1258,9 +1258,9 @@ def test_the_window_opened_and_closed_100_times_leaks_nothing_and_costs_no_xrun(
 
 # -- Windows (issue 33): cross-built with MinGW-w64, played under Wine ------------------------------------
 def test_the_windows_plugin_plays_under_wine_as_the_linux_plugin(plugins, tmp_path):
-    """``plugin build --target windows`` cross-builds singingbowl.vst3 and singingbowl.clap with MinGW-w64 (the
-    DSP object emitted as COFF from the same IR): each DLL imports only Windows' own libraries and exports
-    only its format's entry. A CLAP host compiled with MinGW (tests/hosts/clap_play_host.c) plays a clip of
+    """``plugin build --target windows --cpu x86-64-v2`` cross-builds singingbowl.vst3 and singingbowl.clap with
+    MinGW-w64 (the DSP object emitted as COFF from the same IR): each DLL imports only Windows' own libraries,
+    exports only its format's entry and has no AVX instruction. A CLAP host compiled with MinGW (tests/hosts/clap_play_host.c) plays a clip of
     strikes and rubs into two instances under Wine at 44.1 and 96 kHz: each equals the Linux plugin's output
     in the same host within -100 dB re peak (the C runtimes' sin, exp and pow differ in the last bits)."""
     from singingbowl.synth.plugin.builder import (MINGW_CC, WINDOWS_DLLS, WINDOWS_EXPORTS, build, pe_imports_exports,
@@ -1269,11 +1269,16 @@ def test_the_windows_plugin_plays_under_wine_as_the_linux_plugin(plugins, tmp_pa
     wine = shutil.which("wine") or shutil.which("wine64")
     if shutil.which(MINGW_CC) is None or wine is None:
         pytest.skip("needs MinGW-w64 and Wine: apt-get install g++-mingw-w64-x86-64 wine64")
-    built = build(tmp_path / "win", voices=VOICES, system="windows", log=lambda text: None)
+    # for x86-64-v2, the level any x86-64 CPU since about 2009 runs: no AVX register anywhere in the DLLs
+    built = build(tmp_path / "win", voices=VOICES, system="windows", cpu="x86-64-v2", log=lambda text: None)
     for kind in ("vst3", "clap"):
-        imports, exports = pe_imports_exports(windows_binary(built, kind))
+        dll = windows_binary(built, kind)
+        imports, exports = pe_imports_exports(dll)
         assert set(imports) <= WINDOWS_DLLS and "kernel32.dll" in imports, (kind, imports)
         assert set(exports) <= WINDOWS_EXPORTS[kind] and exports, (kind, exports)
+        code = subprocess.run(["x86_64-w64-mingw32-objdump", "-d", "--no-show-raw-insn", str(dll)],
+                              capture_output=True, text=True).stdout
+        assert "%ymm" not in code and "%zmm" not in code and "vfmadd" not in code, kind
     headers = "/usr/share/dpf/distrho/src/clap"
     source = str(Path(__file__).parent / "hosts" / "clap_play_host.c")
     subprocess.run(["gcc", "-O1", f"-I{headers}", "-o", str(tmp_path / "play"), source, "-ldl", "-lm"], check=True)

@@ -23,9 +23,9 @@ def add_parser(sub) -> None:
                     help="voices of the plugin (default: 16)")
     pb.add_argument("--install", action="store_true", help="copy the plugins to ~/.lv2, ~/.vst3 and ~/.clap")
     pb.add_argument("--cpu", choices=("x86-64-v2", "x86-64-v3", "native"), default=None,
-                    help="the CPU level of the DSP code (default: x86-64-v2, which every x86-64 CPU since about 2009 "
-                         "runs; x86-64-v3: AVX2 and FMA; native: this machine's CPU). The plugin checks it at load "
-                         "and stays silent, saying why, on a CPU without it")
+                    help="the CPU level of the DSP code (default: x86-64-v3, AVX2 and FMA: Intel since 2013, AMD since 2015; "
+                         "x86-64-v2: every x86-64 CPU since about 2009, at twice the CPU time; native: this machine's "
+                         "CPU). The plugin checks it at load and stays silent, saying why, on a CPU without it")
     pb.add_argument("--target", choices=("linux", "windows"), default="linux",
                     help="the system the plugins are for (default: linux; windows: singingbowl.vst3 and "
                          "singingbowl.clap for Windows x86-64, cross-built with MinGW-w64)")

@@ -74,8 +74,11 @@ CPU_LEVELS = {
     "native": "this machine's CPU and every feature it has (what play compiles for): fastest here, and it may "
               "stop on an illegal instruction on another machine",
 }
-#: the level a build is for unless ``--cpu`` says otherwise (docs/plugin.md, "CPU level": what each costs)
-DEFAULT_CPU = "x86-64-v2"
+#: the level a build is for unless ``--cpu`` says otherwise (docs/plugin.md, "CPU level"; measured in
+#: docs/reports/bench_cpu.md: x86-64-v3 is as fast as native and sounds as native bit for bit on this machine,
+#: x86-64-v2 takes 1.7 to 2.1 times its CPU time; a CPU without AVX2 gets a silent plugin that says why, not a
+#: crash)
+DEFAULT_CPU = "x86-64-v3"
 #: CPU features a native build is checked for at load (those GCC's __builtin_cpu_supports knows)
 CHECKED_FEATURES = ("cmov", "mmx", "popcnt", "sse", "sse2", "sse3", "ssse3", "sse4.1", "sse4.2", "avx", "avx2",
                     "fma", "bmi", "bmi2", "f16c", "movbe", "sse4a", "fma4", "xop", "avx512f", "avx512vl", "avx512bw",
