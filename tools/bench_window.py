@@ -7,8 +7,11 @@ alternating rounds:
 
 - ``no window built``: the DSP-only plugin, not paced (as fast as the audio thread goes);
 - ``window built, closed``: the plugin with its window, none open, not paced;
-- ``window open``: the same, its window open under a private Xvfb, paced in real time (the DSP publishes
-  its snapshot about 60 times a second; the window draws on the main thread).
+- ``window built, closed, paced``: the same, none open, paced in real time (each block waits for its
+  deadline, as in a host: caches and clocks cool between blocks, so a paced block costs more than an
+  unpaced one);
+- ``window open (paced)``: the same, its window open under a private Xvfb, paced (the DSP publishes its
+  snapshot about 60 times a second; the window draws on the main thread).
 
 Writes ``docs/reports/bench_window.md``: the median over rounds of the audio thread's CPU time per block
 (CLOCK_THREAD_CPUTIME_ID), and each against the DSP-only plugin's. Needs DPF, g++, libgl-dev, libx11-dev
@@ -42,7 +45,8 @@ def xvfb():
 
 
 def per_block(host, plugin, mode, seconds, out, env) -> float:
-    args = [str(host), str(plugin), mode, str(seconds), str(out)] + (["/dev/null"] if mode == "replay" else [])
+    args = [str(host), str(plugin), mode, str(seconds)]
+    args += [str(out), "/dev/null"] if mode == "replay" else [str(out)] if mode == "ui" else []
     run = subprocess.run(args, env=env, capture_output=True, text=True, timeout=seconds * 4 + 60, check=True)
     words = run.stdout.strip().splitlines()[-1].split()
     return float(dict(zip(words[::2], words[1::2]))["cpu_ns_per_block"]) / 1000.0
@@ -65,13 +69,15 @@ def main(argv=None) -> int:
                         "-ldl", "-lm", "-lpthread", "-lX11"], check=True)
         server, display = xvfb()
         env = dict(os.environ, DISPLAY=display)
-        times = {"no window built": [], "window built, closed": [], "window open": []}
+        times = {"no window built": [], "window built, closed": [], "window built, closed, paced": [],
+                 "window open (paced)": []}
         try:
             for _ in range(args.rounds):
                 times["no window built"].append(per_block(host, without, "replay", args.seconds, tmp / "a.f32", env))
                 times["window built, closed"].append(per_block(host, with_ui, "replay", args.seconds, tmp / "b.f32",
                                                                env))
-                times["window open"].append(per_block(host, with_ui, "ui", args.seconds, tmp / "c.f32", env))
+                times["window built, closed, paced"].append(per_block(host, with_ui, "floor", args.seconds, None, env))
+                times["window open (paced)"].append(per_block(host, with_ui, "ui", args.seconds, tmp / "c.f32", env))
         finally:
             server.terminate()
             server.wait(timeout=10)
@@ -89,9 +95,16 @@ def main(argv=None) -> int:
         m = statistics.median(values)
         lines.append(f"| {name} | {m:.1f} | {m / base:.3f} | {100 * m / budget:.1f} % | "
                      f"{', '.join(f'{v:.1f}' for v in values)} |")
-    lines += ["", "Closed, the window costs the DSP one relaxed atomic load a block; open, the DSP also reads its "
-              "output for the meters and writes the view's snapshot about 60 times a second (sb_view), and the "
-              "window's drawing (software OpenGL here) runs beside it on the other core."]
+    paced = statistics.median(times["window built, closed, paced"])
+    opened = statistics.median(times["window open (paced)"])
+    closed = statistics.median(times["window built, closed"])
+    lines += ["", f"Closed, the window costs the DSP nothing measurable ({closed / base:.3f} of the plugin built "
+              "without it: one relaxed atomic load a block). A paced block costs more than an unpaced one: between "
+              "blocks the CPU idles, and its caches and clock cool. With the window open the other core stays "
+              f"busy drawing (software OpenGL here), and the paced block costs {opened / paced:.3f} of the paced "
+              "block with none open: what the open window adds to the DSP (the view's snapshot about 60 times a "
+              "second, sb_view, and the meters' pass over the output) is smaller than this machine's own pacing "
+              "effect, and not resolved by this measure."]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -112,7 +112,7 @@ def main(argv=None) -> int:
              "as fast as it can (not paced by a clock), so its speed is the plugin's throughput.", ""]
     if final:
         lines += [f"- {final['blocks']} blocks, {final['events']} events, {final['states']} states loaded; "
-                  f"peak {final['peak']} (full scale is 1; the room after the limiter can reach about 4)", ""]
+                  f"peak {final['peak']} (full scale is 1; the room at its highest level, after the limiter, reaches about 5; the burst bound is 8)", ""]
     lines += [("- ✔ " if ok else "- ✘ ") + text for ok, text in checks]
     lines += ["", "| t (s) | resident memory (kB) | CPU per wall s | speed (audio s at 48 kHz per CPU s) |",
               "|---|---|---|---|"]
