@@ -43,13 +43,23 @@ def copy_package(tree, caches=False):
     """A copy of the package's sources (the instrument's folder and the bank included) under ``tree``,
     importable with ``PYTHONPATH=tree``: for tests that edit or move an install. No compiled code, or with
     ``caches`` the checkout's ``__pycache__`` folders as they are now (what the tests before compiled:
-    Numba finds a cached function by its source file's name, line, size and time, which the copy keeps)."""
+    Numba finds a cached function by its source file's name, line, size and time, which the copy keeps), or,
+    where the package is installed from the checkout rather than editable, the installed tree with the
+    caches its wheel's build compiled."""
     import shutil
     from pathlib import Path
+
+    import singingbowl
 
     root = Path(__file__).resolve().parents[1]
     skip = None if caches else shutil.ignore_patterns("__pycache__")
     package = Path(tree) / "singingbowl"
+    installed = Path(singingbowl.__file__).resolve().parent
+    if caches and installed != root / "singingbowl" and (installed / "synth").is_dir() and (installed / "bank").is_dir():
+        # an install from this checkout (CI's `pip install .`): its tree as the wheel laid it out, with the
+        # caches its build compiled (from the checkout's, empty there, the compile-ahead took minutes)
+        shutil.copytree(installed, package)
+        return Path(tree)
     shutil.copytree(root / "singingbowl", package, ignore=skip)  # laid out as pip installs it
     shutil.copytree(root / "synth", package / "synth", ignore=skip)
     shutil.copytree(root / "presets", package / "bank", ignore=skip)

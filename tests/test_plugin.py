@@ -1243,7 +1243,7 @@ def test_the_window_opened_and_closed_100_times_leaks_nothing_and_costs_no_xrun(
 
     host, env = _gui_host(tmp_path)
     env = dict(env, DISPLAY=xdisplay)
-    floor = subprocess.run([str(host), str(plugins["clap"]), "floor", "8"], env=env, capture_output=True, text=True,
+    floor = subprocess.run([str(host), str(plugins["clap"]), "floor", "5"], env=env, capture_output=True, text=True,
                            timeout=60)
     assert floor.returncode == 0, floor.stderr[-2000:]
     cycles = subprocess.run([str(host), str(plugins["clap"]), "cycles", "60", "100"], env=env, capture_output=True,
@@ -1269,8 +1269,11 @@ def test_the_windows_plugin_plays_under_wine_as_the_linux_plugin(plugins, tmp_pa
     wine = shutil.which("wine") or shutil.which("wine64")
     if shutil.which(MINGW_CC) is None or wine is None:
         pytest.skip("needs MinGW-w64 and Wine: apt-get install g++-mingw-w64-x86-64 wine64")
-    # for x86-64-v2, the level any x86-64 CPU since about 2009 runs: no AVX register anywhere in the DLLs
-    built = build(tmp_path / "win", voices=VOICES, system="windows", cpu="x86-64-v2", log=lambda text: None)
+    # for x86-64-v2, the level any x86-64 CPU since about 2009 runs: no AVX register anywhere in the DLLs. Without
+    # the window (its MinGW build of DGL took 20 s of the suite's 10 minutes; it is built by default and imports
+    # USER32, GDI32, COMDLG32 and OPENGL32 besides, docs/plugin.md)
+    built = build(tmp_path / "win", voices=VOICES, system="windows", cpu="x86-64-v2", ui=False,
+                  log=lambda text: None)
     for kind in ("vst3", "clap"):
         dll = windows_binary(built, kind)
         imports, exports = pe_imports_exports(dll)

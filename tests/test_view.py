@@ -35,11 +35,13 @@ def _voice(out, v):
 
 
 @settings(max_examples=40, deadline=None)
-@given(phi=st.floats(-math.pi / 4 + 1e-6, math.pi / 4 - 1e-6), phase=st.floats(0, 2 * math.pi),
-       k=st.integers(0, 3))
+@given(phi=st.floats(-math.pi / 4 + 1e-6, math.pi / 4 - 1e-6, allow_subnormal=False),
+       phase=st.floats(0, 2 * math.pi, allow_subnormal=False), k=st.integers(0, 3))
 def test_a_standing_wave_is_seen_where_its_antinodes_are(proc, phi, phase, k):
     """A standing (n,0) wave with its antinode at phi (q_A = A cos(n phi), q_B = A sin(n phi), any phase of its
-    period) is seen at phi, modulo pi / n: the view finds the pair with most energy and its orientation."""
+    period) is seen at phi, modulo pi / n: the view finds the pair with most energy and its orientation. (No
+    subnormal draws: a plugin loaded in the session by pedalboard sets flush-to-zero for the process, DPF's
+    -ffast-math, and hypothesis refuses subnormals then.)"""
     a = proc.pool.arrays
     n = a.orders.shape[1]
     L = state_layout(n)

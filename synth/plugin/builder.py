@@ -607,7 +607,8 @@ def _patched_dpf(dest) -> Path:
 #: extension interfaces DPF lists in the LV2 TTL whose ontology Debian does not ship: declared in the TTL, so
 #: that lv2_validate finds them in range (KXStudio's programs interface: hosts such as Carla switch the
 #: plugin's presets through it)
-UNDECLARED_EXTENSIONS = ("http://kxstudio.sf.net/ns/lv2ext/programs#Interface",)
+UNDECLARED_EXTENSIONS = ("http://kxstudio.sf.net/ns/lv2ext/programs#Interface",
+                         "http://kxstudio.sf.net/ns/lv2ext/programs#UIInterface")
 
 
 def _declare_extensions(ttl: Path) -> None:
@@ -739,7 +740,8 @@ def _build_in(work, out_dir, voices, bank_dir, ui, cpu, system, log) -> dict:
     lv2 = out_dir / "singingbowl.lv2"
     binary = lv2_binary(ui)
     subprocess.run([str(gen), f"./{binary}"], cwd=lv2, check=True, capture_output=True)
-    _declare_extensions(lv2 / binary.replace(".so", ".ttl"))
+    for ttl in (lv2 / binary.replace(".so", ".ttl"), lv2 / "manifest.ttl"):  # the window's UI is in the manifest
+        _declare_extensions(ttl)
     built = {"lv2": lv2, "vst3": out_dir / "singingbowl.vst3", "clap": out_dir / "singingbowl.clap"}
     for kind, path in built.items():
         if not path.exists():

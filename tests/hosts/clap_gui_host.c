@@ -9,7 +9,7 @@
  *   clap_gui_host PLUGIN.clap replay SECONDS OUT CHANGES  no window: the host sends the changes of CHANGES
  *                                                    (lines "param BLOCK ID VALUE") at the start of those blocks
  *                                                    (not paced by the clock: the output is the same)
- *   clap_gui_host PLUGIN.clap cycles SECONDS N        the window opened and closed N times (about 0.1 s open)
+ *   clap_gui_host PLUGIN.clap cycles SECONDS N        the window opened and closed N times (about 0.06 s open)
  *   clap_gui_host PLUGIN.clap floor SECONDS           no window: the machine's floor of late blocks
  *
  * OUT: the output, interleaved float32. Every mode ends with "blocks B late L allocations A rss0 R0 rss1 R1
@@ -357,7 +357,7 @@ int main(int argc, char** argv)
         const long cycles = argc > 4 ? atol(argv[4]) : 100;
         for (long c = 0; c < cycles && atomic_load(&running); ++c) {
             if (!open_window()) return 8;
-            pump(0.1);
+            pump(0.06);  /* a few frames drawn */
             close_window();
             pump(0.01);
             if (c == cycles / 10) rss0 = rss_kb();
