@@ -165,6 +165,22 @@ static void midi(uint32_t time, uint8_t b0, uint8_t b1, uint8_t b2)
 
 static int realtime;  /* 1: the audio thread runs SCHED_FIFO, as a host's does (where the system lets it) */
 
+/* a parameter change from the host at the block's first frame */
+static void param(uint32_t id, double value)
+{
+    any_event* e = &in_list.ev[in_list.n++];
+    memset(e, 0, sizeof *e);
+    e->header.size = sizeof e->param;
+    e->header.space_id = CLAP_CORE_EVENT_SPACE_ID;
+    e->header.type = CLAP_EVENT_PARAM_VALUE;
+    e->param.param_id = id;
+    e->param.note_id = -1;
+    e->param.port_index = -1;
+    e->param.channel = -1;
+    e->param.key = -1;
+    e->param.value = value;
+}
+
 static void* audio(void* arg)
 {
     (void)arg;
@@ -196,34 +212,10 @@ static void* audio(void* arg)
         in_list.n = 0;
         if (k == 0)
             for (int key = 48; key < 72; key += 3) midi(0, 0x90, (uint8_t)key, 40);  /* eight rubbed notes, held */
-        if (k == HOST_CHANGE_BLOCK) {
-            /* the host's own automation: the Gain to 0 dB (every mode alike), which an open window shows */
-            any_event* e = &in_list.ev[in_list.n++];
-            memset(e, 0, sizeof *e);
-            e->header.size = sizeof e->param;
-            e->header.space_id = CLAP_CORE_EVENT_SPACE_ID;
-            e->header.type = CLAP_EVENT_PARAM_VALUE;
-            e->param.param_id = HOST_CHANGE_PARAM;
-            e->param.note_id = -1;
-            e->param.port_index = -1;
-            e->param.channel = -1;
-            e->param.key = -1;
-            e->param.value = HOST_CHANGE_VALUE;
-        }
-        while (w < n_wanted && wanted[w].block == k) {
-            any_event* e = &in_list.ev[in_list.n++];
-            memset(e, 0, sizeof *e);
-            e->header.size = sizeof e->param;
-            e->header.space_id = CLAP_CORE_EVENT_SPACE_ID;
-            e->header.type = CLAP_EVENT_PARAM_VALUE;
-            e->param.param_id = wanted[w].id;
-            e->param.note_id = -1;
-            e->param.port_index = -1;
-            e->param.channel = -1;
-            e->param.key = -1;
-            e->param.value = wanted[w].value;
-            ++w;
-        }
+        if (k == HOST_CHANGE_BLOCK)  /* the host's own automation (every mode alike), which an open window shows */
+            param(HOST_CHANGE_PARAM, HOST_CHANGE_VALUE);
+        for (; w < n_wanted && wanted[w].block == k; ++w)
+            param(wanted[w].id, wanted[w].value);
         block_now = k;
         plugin->process(plugin, &p);
         if (keep_output)
